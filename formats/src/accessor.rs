@@ -1,0 +1,155 @@
+//! Bounds-checked reads of glTF accessors from a [`GltfDocument`]'s single buffer.
+//!
+//! The `gltf` crate's own readers assume the file is well-formed (they can panic on a wrong
+//! component type or a zero count); these check every offset, type and count first.
+
+use crate::DataError;
+use gltf::accessor::{DataType, Dimensions};
+
+fn dims_len(dims: Dimensions) -> usize {
+    match dims {
+        Dimensions::Scalar => 1,
+        Dimensions::Vec2 => 2,
+        Dimensions::Vec3 => 3,
+        Dimensions::Vec4 | Dimensions::Mat2 => 4,
+        Dimensions::Mat3 => 9,
+        Dimensions::Mat4 => 16,
+    }
+}
+
+/// The raw bytes of each element of `accessor`, after checking type and bounds.
+fn elements<'a>(
+    accessor: &gltf::Accessor,
+    bin: &'a [u8],
+    allowed: &[DataType],
+    dims: Dimensions,
+) -> Result<(&'a [u8], usize, usize), DataError> {
+    let name = format!("accessor {}", accessor.index());
+    if accessor.sparse().is_some() {
+        return Err(DataError::new(format!(
+            "{name}: sparse accessors are not supported"
+        )));
+    }
+    if !allowed.contains(&accessor.data_type()) || accessor.dimensions() != dims {
+        return Err(DataError::new(format!(
+            "{name}: {:?} {:?}, expected {dims:?} of {allowed:?}",
+            accessor.dimensions(),
+            accessor.data_type()
+        )));
+    }
+    if accessor.normalized() {
+        return Err(DataError::new(format!(
+            "{name}: normalized integers are not supported here"
+        )));
+    }
+    let view = accessor
+        .view()
+        .ok_or_else(|| DataError::new(format!("{name} has no bufferView")))?;
+    let element = accessor.size();
+    let stride = view.stride().unwrap_or(element);
+    if stride < element {
+        return Err(DataError::new(format!(
+            "{name}: byteStride {stride} is smaller than the element ({element} bytes)"
+        )));
+    }
+    let count = accessor.count();
+    let view_end = view.offset().checked_add(view.length());
+    let view_bytes = view_end
+        .and_then(|end| bin.get(view.offset()..end))
+        .ok_or_else(|| {
+            DataError::new(format!(
+                "bufferView {} lies outside the buffer",
+                view.index()
+            ))
+        })?;
+    let needed = match count {
+        0 => 0,
+        n => accessor.offset() + stride * (n - 1) + element,
+    };
+    if needed > view_bytes.len() {
+        return Err(DataError::new(format!(
+            "{name}: {count} elements need {needed} bytes, bufferView {} has {}",
+            view.index(),
+            view_bytes.len()
+        )));
+    }
+    Ok((
+        &view_bytes[accessor.offset().min(view_bytes.len())..],
+        stride,
+        count,
+    ))
+}
+
+/// Reads a float accessor with `N` components per element.
+pub fn read_f32<const N: usize>(
+    accessor: &gltf::Accessor,
+    bin: &[u8],
+) -> Result<Vec<[f32; N]>, DataError> {
+    let dims = match N {
+        1 => Dimensions::Scalar,
+        2 => Dimensions::Vec2,
+        3 => Dimensions::Vec3,
+        _ => Dimensions::Vec4,
+    };
+    debug_assert_eq!(dims_len(dims), N);
+    let (bytes, stride, count) = elements(accessor, bin, &[DataType::F32], dims)?;
+    Ok((0..count)
+        .map(|i| {
+            std::array::from_fn(|k| {
+                let at = i * stride + k * 4;
+                f32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+            })
+        })
+        .collect())
+}
+
+/// Reads an index accessor (u8, u16 or u32) as u32.
+pub fn read_indices(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u32>, DataError> {
+    let (bytes, stride, count) = elements(
+        accessor,
+        bin,
+        &[DataType::U8, DataType::U16, DataType::U32],
+        Dimensions::Scalar,
+    )?;
+    let size = accessor.data_type().size();
+    Ok((0..count)
+        .map(|i| {
+            let b = &bytes[i * stride..i * stride + size];
+            match size {
+                1 => b[0] as u32,
+                2 => u16::from_le_bytes([b[0], b[1]]) as u32,
+                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::GltfDocument;
+    use serde_json::json;
+
+    #[test]
+    fn reads_what_was_pushed_and_rejects_out_of_range() {
+        let mut doc = GltfDocument::new_empty("t");
+        let values = [[1.0f32, 2.0], [3.0, 4.0], [5.0, 6.0]];
+        doc.push_f32_accessor(&values);
+        let typed = doc.typed().unwrap();
+        let accessor = typed.accessors().next().unwrap();
+        assert_eq!(read_f32::<2>(&accessor, &doc.bin).unwrap(), values);
+        assert!(
+            read_f32::<3>(&accessor, &doc.bin).is_err(),
+            "wrong dimensions"
+        );
+        assert!(
+            read_indices(&accessor, &doc.bin).is_err(),
+            "wrong component type"
+        );
+
+        doc.json["accessors"][0]["count"] = json!(4);
+        let typed = doc.typed().unwrap();
+        let err = read_f32::<2>(&typed.accessors().next().unwrap(), &doc.bin).unwrap_err();
+        assert!(err.0.contains("need"), "{err}");
+    }
+}

@@ -1,0 +1,441 @@
+//! Reading and writing a whole baked asset: the source glTF plus the `SKETCH_pencil` data.
+
+use crate::extension::*;
+use crate::ktx2::{Ktx2Texture, TexelFormat};
+use crate::{Container, DataError, FormatError, GltfDocument, Located};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// The baked data of one mesh primitive, one entry per vertex of that primitive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveBake {
+    pub mesh: usize,
+    pub primitive: usize,
+    /// Unit stroke direction, tangent to the surface, model space.
+    pub directions: Vec<[f32; 3]>,
+    /// Principal curvatures (k1, k2), k1 ≥ k2.
+    pub curvatures: Vec<[f32; 2]>,
+    /// Confidence of the direction, 0 (umbilic / flat) to 1.
+    pub weights: Vec<f32>,
+}
+
+/// Textures every baked asset carries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BakedTextures {
+    pub tam: Ktx2Texture,
+    /// Mean brightness of each TAM layer.
+    pub tam_tones: Vec<f32>,
+    pub paper_albedo: Ktx2Texture,
+    pub paper_relief: Ktx2Texture,
+}
+
+/// Everything a bake adds to a source document.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bake {
+    pub generator: String,
+    pub source: SourceInfo,
+    pub parameters: Value,
+    pub principal_direction: PrincipalDirection,
+    pub primitives: Vec<PrimitiveBake>,
+    /// Normals to add to primitives whose source had none, keyed by (mesh, primitive).
+    pub added_normals: Vec<((usize, usize), Vec<[f32; 3]>)>,
+    pub textures: BakedTextures,
+}
+
+/// Where the TAM goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TamStorage {
+    /// Inside the glTF's binary buffer.
+    Embedded,
+    /// A `.ktx2` file beside the asset, written separately with [`write_ktx2`] and shareable
+    /// by many assets; the string is its URI relative to the asset.
+    Sidecar(String),
+}
+
+/// A baked asset as read back.
+#[derive(Debug)]
+pub struct BakedAsset {
+    pub document: GltfDocument,
+    pub gltf: gltf::Document,
+    pub extension: RootExtension,
+    pub primitives: Vec<PrimitiveBake>,
+    pub textures: BakedTextures,
+}
+
+fn is_triangles(primitive: &Value) -> bool {
+    matches!(
+        primitive.get("mode").and_then(Value::as_u64).unwrap_or(4),
+        4..=6
+    )
+}
+
+/// (mesh, primitive) of every triangle primitive, in file order.
+pub fn triangle_primitives(json: &Value) -> Vec<(usize, usize)> {
+    let meshes = json.get("meshes").and_then(Value::as_array);
+    meshes
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .flat_map(|(m, mesh)| {
+            let prims = mesh.get("primitives").and_then(Value::as_array);
+            prims
+                .into_iter()
+                .flatten()
+                .enumerate()
+                .filter(|(_, p)| is_triangles(p))
+                .map(move |(p, _)| (m, p))
+        })
+        .collect()
+}
+
+fn position_count(
+    gltf: &gltf::Document,
+    mesh: usize,
+    primitive: usize,
+) -> Result<usize, DataError> {
+    gltf.meshes()
+        .nth(mesh)
+        .and_then(|m| m.primitives().nth(primitive))
+        .and_then(|p| p.get(&gltf::Semantic::Positions))
+        .map(|a| a.count())
+        .ok_or_else(|| DataError::new(format!("mesh {mesh} primitive {primitive} has no POSITION")))
+}
+
+fn check_primitive(bake: &PrimitiveBake, vertices: usize) -> Result<(), DataError> {
+    let at = format!("mesh {} primitive {}", bake.mesh, bake.primitive);
+    for (name, len) in [
+        (DIRECTION_ATTRIBUTE, bake.directions.len()),
+        (CURVATURES_ATTRIBUTE, bake.curvatures.len()),
+        (WEIGHT_ATTRIBUTE, bake.weights.len()),
+    ] {
+        if len != vertices {
+            return Err(DataError::new(format!(
+                "{at}: {name} has {len} values for {vertices} vertices"
+            )));
+        }
+    }
+    for (i, d) in bake.directions.iter().enumerate() {
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if !(len - 1.0).abs().lt(&1e-3) {
+            return Err(DataError::new(format!(
+                "{at}: direction of vertex {i} is not unit length ({d:?})"
+            )));
+        }
+    }
+    if let Some(i) = bake
+        .curvatures
+        .iter()
+        .position(|k| !(k[0].is_finite() && k[1].is_finite() && k[0] >= k[1]))
+    {
+        return Err(DataError::new(format!(
+            "{at}: curvatures of vertex {i} are not finite with k1 >= k2 ({:?})",
+            bake.curvatures[i]
+        )));
+    }
+    if let Some(i) = bake.weights.iter().position(|w| !(0.0..=1.0).contains(w)) {
+        return Err(DataError::new(format!(
+            "{at}: weight of vertex {i} is outside [0, 1] ({})",
+            bake.weights[i]
+        )));
+    }
+    Ok(())
+}
+
+fn check_texture(
+    name: &str,
+    t: &Ktx2Texture,
+    format: TexelFormat,
+    layers: Option<u32>,
+) -> Result<(), DataError> {
+    if t.format != format {
+        return Err(DataError::new(format!(
+            "{name}: format {:?}, {format:?} expected",
+            t.format
+        )));
+    }
+    if let Some(layers) = layers {
+        if t.layers != layers {
+            return Err(DataError::new(format!(
+                "{name}: {} layers, {layers} expected",
+                t.layers
+            )));
+        }
+    }
+    if !t.has_full_mip_chain() {
+        return Err(DataError::new(format!(
+            "{name}: {} mip levels, a full chain of {} expected",
+            t.levels.len(),
+            crate::ktx2::full_mip_count(t.width, t.height)
+        )));
+    }
+    Ok(())
+}
+
+fn check_textures(t: &BakedTextures) -> Result<(), DataError> {
+    check_texture(
+        "TAM",
+        &t.tam,
+        TexelFormat::R8Unorm,
+        Some(t.tam_tones.len() as u32),
+    )?;
+    if t.tam_tones.iter().any(|v| !(0.0..=1.0).contains(v))
+        || t.tam_tones.windows(2).any(|w| w[1] > w[0])
+    {
+        return Err(DataError::new(format!(
+            "TAM tones must lie in [0, 1] and never increase: {:?}",
+            t.tam_tones
+        )));
+    }
+    check_texture(
+        "paper albedo",
+        &t.paper_albedo,
+        TexelFormat::Rgba8Srgb,
+        Some(1),
+    )?;
+    check_texture(
+        "paper relief",
+        &t.paper_relief,
+        TexelFormat::Rgba8Unorm,
+        Some(1),
+    )
+}
+
+/// Adds the bake to a copy of `source`. Pure: nothing touches the disk.
+pub fn bake_document(
+    source: &GltfDocument,
+    bake: &Bake,
+    tam: &TamStorage,
+) -> Result<GltfDocument, DataError> {
+    let gltf = source.typed()?;
+    check_textures(&bake.textures)?;
+    let mut doc = source.clone();
+    let wanted = triangle_primitives(&doc.json);
+    for &(mesh, primitive) in &wanted {
+        let mut matching = bake
+            .primitives
+            .iter()
+            .filter(|b| (b.mesh, b.primitive) == (mesh, primitive));
+        let data = matching.next().ok_or_else(|| {
+            DataError::new(format!(
+                "mesh {mesh} primitive {primitive} has no baked data"
+            ))
+        })?;
+        if matching.next().is_some() {
+            return Err(DataError::new(format!(
+                "mesh {mesh} primitive {primitive} is baked twice"
+            )));
+        }
+        check_primitive(data, position_count(&gltf, mesh, primitive)?)?;
+    }
+    if let Some(extra) = bake
+        .primitives
+        .iter()
+        .find(|b| !wanted.contains(&(b.mesh, b.primitive)))
+    {
+        return Err(DataError::new(format!(
+            "baked data for mesh {} primitive {}, which is not a triangle primitive of the source",
+            extra.mesh, extra.primitive
+        )));
+    }
+
+    for ((mesh, primitive), normals) in &bake.added_normals {
+        let vertices = position_count(&gltf, *mesh, *primitive)?;
+        if normals.len() != vertices {
+            return Err(DataError::new(format!(
+                "mesh {mesh} primitive {primitive}: {} normals for {vertices} vertices",
+                normals.len()
+            )));
+        }
+        let accessor = doc.push_f32_accessor(normals);
+        doc.json["meshes"][mesh]["primitives"][primitive]["attributes"]["NORMAL"] = json!(accessor);
+    }
+    let extension = PrimitiveExtension {
+        principal_direction: bake.principal_direction,
+        ..PrimitiveExtension::default()
+    };
+    for data in &bake.primitives {
+        let direction = doc.push_f32_accessor(&data.directions);
+        let curvatures = doc.push_f32_accessor(&data.curvatures);
+        let weights: Vec<[f32; 1]> = data.weights.iter().map(|&w| [w]).collect();
+        let weight = doc.push_f32_accessor(&weights);
+        let prim = &mut doc.json["meshes"][data.mesh]["primitives"][data.primitive];
+        prim["attributes"][&extension.direction] = json!(direction);
+        prim["attributes"][&extension.curvatures] = json!(curvatures);
+        prim["attributes"][&extension.weight] = json!(weight);
+        set_extension(prim, json!(extension));
+    }
+
+    let embed =
+        |doc: &mut GltfDocument, texture: &Ktx2Texture| -> Result<TextureSource, DataError> {
+            let view = doc.push_buffer_view(&texture.to_bytes()?, None);
+            Ok(TextureSource {
+                buffer_view: Some(view),
+                uri: None,
+            })
+        };
+    let tam_source = match tam {
+        TamStorage::Embedded => embed(&mut doc, &bake.textures.tam)?,
+        TamStorage::Sidecar(uri) => TextureSource {
+            buffer_view: None,
+            uri: Some(uri.clone()),
+        },
+    };
+    let root = RootExtension {
+        format_version: FORMAT_VERSION,
+        generator: bake.generator.clone(),
+        source: bake.source.clone(),
+        bake_parameters: bake.parameters.clone(),
+        tam: TonalArtMap {
+            texture: tam_source,
+            tones: bake.textures.tam_tones.clone(),
+        },
+        paper: Paper {
+            albedo: embed(&mut doc, &bake.textures.paper_albedo)?,
+            relief: embed(&mut doc, &bake.textures.paper_relief)?,
+        },
+    };
+    set_extension(&mut doc.json, json!(root));
+    doc.declare_extension_used(EXTENSION_NAME);
+    Ok(doc)
+}
+
+fn set_extension(object: &mut Value, value: Value) {
+    if !object["extensions"].is_object() {
+        object["extensions"] = json!({});
+    }
+    object["extensions"][EXTENSION_NAME] = value;
+}
+
+/// Writes a baked asset atomically. A [`TamStorage::Sidecar`] file is not written here.
+pub fn write_baked(
+    path: &Path,
+    source: &GltfDocument,
+    bake: &Bake,
+    container: Container,
+    tam: &TamStorage,
+) -> Result<(), FormatError> {
+    bake_document(source, bake, tam)
+        .at(path)?
+        .write(path, container)
+}
+
+/// Writes a KTX2 file atomically (for a shared sidecar TAM).
+pub fn write_ktx2(path: &Path, texture: &Ktx2Texture) -> Result<(), FormatError> {
+    crate::write_atomic(path, &texture.to_bytes().at(path)?)
+}
+
+/// Reads a KTX2 file.
+pub fn read_ktx2(path: &Path) -> Result<Ktx2Texture, FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
+    Ktx2Texture::from_bytes(&bytes).at(path)
+}
+
+/// Reads and checks a baked asset: the extension, its version, every primitive's data and counts,
+/// and the textures (a sidecar TAM is read from beside the file).
+pub fn read_baked(path: &Path) -> Result<BakedAsset, FormatError> {
+    let document = GltfDocument::read(path)?;
+    let used = document
+        .json
+        .get("extensionsUsed")
+        .and_then(Value::as_array);
+    let declared = used.is_some_and(|u| u.iter().any(|v| v == EXTENSION_NAME));
+    let root = document
+        .json
+        .pointer(&format!("/extensions/{EXTENSION_NAME}"));
+    let root = match root {
+        Some(root) if declared => root,
+        _ => {
+            return Err(FormatError::NotBaked {
+                path: path.to_owned(),
+                extension: EXTENSION_NAME,
+            })
+        }
+    };
+    let found = root
+        .get("formatVersion")
+        .and_then(Value::as_u64)
+        .unwrap_or(0);
+    if found != FORMAT_VERSION as u64 {
+        return Err(FormatError::IncompatibleVersion {
+            path: path.to_owned(),
+            found: found.min(u32::MAX as u64) as u32,
+            supported: FORMAT_VERSION,
+        });
+    }
+    let extension: RootExtension = serde_json::from_value(root.clone())
+        .map_err(|e| FormatError::invalid(path, format!("{EXTENSION_NAME} root object: {e}")))?;
+    let gltf = document.typed().at(path)?;
+
+    let mut primitives = Vec::new();
+    for (mesh, primitive) in triangle_primitives(&document.json) {
+        let data = read_primitive(&document, &gltf, mesh, primitive).at(path)?;
+        check_primitive(&data, position_count(&gltf, mesh, primitive).at(path)?).at(path)?;
+        primitives.push(data);
+    }
+
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let load = |name: &str, source: &TextureSource| -> Result<Ktx2Texture, FormatError> {
+        match (source.buffer_view, &source.uri) {
+            (Some(view), None) => {
+                let bytes = document.buffer_view_bytes(view).at(path)?;
+                Ktx2Texture::from_bytes(bytes)
+                    .map_err(|e| FormatError::invalid(path, format!("{name}: {e}")))
+            }
+            (None, Some(uri)) => read_ktx2(&dir.join(uri)),
+            _ => Err(FormatError::invalid(
+                path,
+                format!("{name}: exactly one of bufferView and uri must be given"),
+            )),
+        }
+    };
+    let textures = BakedTextures {
+        tam: load("TAM", &extension.tam.texture)?,
+        tam_tones: extension.tam.tones.clone(),
+        paper_albedo: load("paper albedo", &extension.paper.albedo)?,
+        paper_relief: load("paper relief", &extension.paper.relief)?,
+    };
+    check_textures(&textures).at(path)?;
+    Ok(BakedAsset {
+        document,
+        gltf,
+        extension,
+        primitives,
+        textures,
+    })
+}
+
+fn read_primitive(
+    document: &GltfDocument,
+    gltf: &gltf::Document,
+    mesh: usize,
+    primitive: usize,
+) -> Result<PrimitiveBake, DataError> {
+    let at = format!("mesh {mesh} primitive {primitive}");
+    let prim = &document.json["meshes"][mesh]["primitives"][primitive];
+    let ext: PrimitiveExtension =
+        serde_json::from_value(prim["extensions"][EXTENSION_NAME].clone()).map_err(|e| {
+            DataError::new(format!(
+                "{at}: missing or invalid {EXTENSION_NAME} object ({e})"
+            ))
+        })?;
+    let accessor = |name: &str| {
+        prim["attributes"][name]
+            .as_u64()
+            .and_then(|i| gltf.accessors().nth(i as usize))
+            .ok_or_else(|| DataError::new(format!("{at}: attribute {name} is missing")))
+    };
+    let named = |name: &str, e: DataError| DataError::new(format!("{at}: {name}: {e}"));
+    Ok(PrimitiveBake {
+        mesh,
+        primitive,
+        directions: crate::accessor::read_f32::<3>(&accessor(&ext.direction)?, &document.bin)
+            .map_err(|e| named(&ext.direction, e))?,
+        curvatures: crate::accessor::read_f32::<2>(&accessor(&ext.curvatures)?, &document.bin)
+            .map_err(|e| named(&ext.curvatures, e))?,
+        weights: crate::accessor::read_f32::<1>(&accessor(&ext.weight)?, &document.bin)
+            .map_err(|e| named(&ext.weight, e))?
+            .into_iter()
+            .map(|[w]| w)
+            .collect(),
+    })
+}

@@ -1,0 +1,608 @@
+//! A glTF 2.0 document kept as JSON plus one binary buffer.
+//!
+//! The bake must keep everything a source file had (nodes, materials, textures, names, extras, other
+//! extensions), so the document is held as untyped JSON and only the parts we touch are rewritten.
+//! On reading, all buffers (GLB chunk, external `.bin`, `data:` URIs) are merged into one and
+//! external images are embedded, so the result can be written anywhere as GLB or `.gltf` + `.bin`.
+
+use crate::{DataError, FormatError, Located};
+use base64::Engine as _;
+use serde_json::{json, Map, Value};
+use std::path::{Path, PathBuf};
+
+const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// glTF extensions that may be *required* by a source without changing its geometry.
+const GEOMETRY_NEUTRAL_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_texture_transform",
+    "KHR_texture_basisu",
+    "EXT_texture_webp",
+    "KHR_materials_unlit",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    "KHR_materials_variants",
+    "KHR_materials_pbrSpecularGlossiness",
+];
+
+/// How a document is written to disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Container {
+    /// One binary `.glb` file.
+    #[default]
+    Glb,
+    /// A `.gltf` JSON file and a `.bin` beside it.
+    Gltf,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfDocument {
+    /// The glTF JSON. `buffers` has at most one entry, which is [`GltfDocument::bin`].
+    pub json: Value,
+    /// The single binary buffer every bufferView points into.
+    pub bin: Vec<u8>,
+}
+
+impl GltfDocument {
+    /// Reads a `.glb` or `.gltf` file, resolving external and `data:` buffers and images.
+    pub fn read(path: &Path) -> Result<Self, FormatError> {
+        let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
+        Self::parse(&bytes, path)
+    }
+
+    /// Parses file bytes; `path` names the file in errors and anchors relative URIs.
+    pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, FormatError> {
+        let (json_bytes, glb_bin) = if bytes.len() >= 4 && read_u32(bytes, 0) == Some(GLB_MAGIC) {
+            split_glb(bytes).at(path)?
+        } else {
+            (bytes, None)
+        };
+        let json: Value = serde_json::from_slice(json_bytes)
+            .map_err(|e| FormatError::invalid(path, format!("glTF JSON does not parse: {e}")))?;
+        if !json.is_object() {
+            return Err(FormatError::invalid(path, "glTF JSON is not an object"));
+        }
+        let version = json.pointer("/asset/version").and_then(Value::as_str);
+        if !version.is_some_and(|v| v.starts_with("2.")) {
+            return Err(FormatError::invalid(
+                path,
+                format!("not a glTF 2.0 asset (asset.version {version:?})"),
+            ));
+        }
+        check_required_extensions(&json).at(path)?;
+        let base_dir = path.parent().unwrap_or(Path::new("."));
+        let mut document = GltfDocument {
+            json,
+            bin: Vec::new(),
+        };
+        document.merge_buffers(glb_bin, base_dir, path)?;
+        document.embed_images(base_dir, path)?;
+        Ok(document)
+    }
+
+    /// Builds a document from scratch (for OBJ / PLY sources).
+    pub fn new_empty(generator: &str) -> Self {
+        GltfDocument {
+            json: json!({ "asset": { "version": "2.0", "generator": generator } }),
+            bin: Vec::new(),
+        }
+    }
+
+    /// The typed view of the document, validated by the `gltf` crate (index ranges etc.).
+    pub fn typed(&self) -> Result<gltf::Document, DataError> {
+        let root: gltf::json::Root = serde_json::from_value(self.json.clone())
+            .map_err(|e| DataError::new(format!("glTF structure is invalid: {e}")))?;
+        gltf::Document::from_json(root)
+            .map_err(|e| DataError::new(format!("glTF does not validate: {e}")))
+    }
+
+    /// The bytes of bufferView `index`, bounds-checked.
+    pub fn buffer_view_bytes(&self, index: usize) -> Result<&[u8], DataError> {
+        let view = self
+            .json
+            .get("bufferViews")
+            .and_then(|v| v.get(index))
+            .ok_or_else(|| DataError::new(format!("bufferView {index} does not exist")))?;
+        let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
+        let length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
+        offset
+            .checked_add(length)
+            .and_then(|end| self.bin.get(offset..end))
+            .ok_or_else(|| DataError::new(format!("bufferView {index} lies outside the buffer")))
+    }
+
+    /// Appends `bytes` as a new bufferView (4-byte aligned) and returns its index.
+    pub fn push_buffer_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
+        let mut view = json!({
+            "buffer": 0,
+            "byteOffset": self.bin.len(),
+            "byteLength": bytes.len(),
+        });
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        self.bin.extend_from_slice(bytes);
+        self.set_buffer_length();
+        push(&mut self.json, "bufferViews", view)
+    }
+
+    /// Appends a tightly packed float vertex attribute accessor and returns its index.
+    pub fn push_f32_accessor<const N: usize>(&mut self, values: &[[f32; N]]) -> usize {
+        const ARRAY_BUFFER: u32 = 34962;
+        let bytes: Vec<u8> = values
+            .iter()
+            .flatten()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let view = self.push_buffer_view(&bytes, Some(ARRAY_BUFFER));
+        let kind = match N {
+            1 => "SCALAR",
+            2 => "VEC2",
+            3 => "VEC3",
+            _ => "VEC4",
+        };
+        let mut accessor = json!({
+            "bufferView": view,
+            "componentType": 5126,
+            "count": values.len(),
+            "type": kind,
+        });
+        if !values.is_empty() {
+            let (min, max) = bounds(values);
+            accessor["min"] = json!(min);
+            accessor["max"] = json!(max);
+        }
+        push(&mut self.json, "accessors", accessor)
+    }
+
+    /// Appends a u32 index accessor and returns its index.
+    pub fn push_index_accessor(&mut self, indices: &[u32]) -> usize {
+        const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+        let bytes: Vec<u8> = indices.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.push_buffer_view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
+        push(
+            &mut self.json,
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }),
+        )
+    }
+
+    /// Adds `name` to `extensionsUsed` once.
+    pub fn declare_extension_used(&mut self, name: &str) {
+        let used = self
+            .json
+            .as_object_mut()
+            .map(|o| o.entry("extensionsUsed").or_insert_with(|| json!([])));
+        if let Some(Value::Array(list)) = used {
+            if !list.iter().any(|v| v == name) {
+                list.push(json!(name));
+            }
+        }
+    }
+
+    /// Serialises as one GLB file.
+    pub fn to_glb(&self) -> Vec<u8> {
+        let mut json = self.json.clone();
+        if let Some(buffer) = json
+            .pointer_mut("/buffers/0")
+            .and_then(Value::as_object_mut)
+        {
+            buffer.remove("uri");
+        }
+        let mut json_chunk = serde_json::to_vec(&json).unwrap_or_default();
+        json_chunk.resize(json_chunk.len().next_multiple_of(4), b' ');
+        let mut bin_chunk = self.bin.clone();
+        bin_chunk.resize(bin_chunk.len().next_multiple_of(4), 0);
+        let has_bin = !self.bin.is_empty();
+        let total = 12 + 8 + json_chunk.len() + if has_bin { 8 + bin_chunk.len() } else { 0 };
+        let mut out = Vec::with_capacity(total);
+        for word in [
+            GLB_MAGIC,
+            2,
+            total as u32,
+            json_chunk.len() as u32,
+            CHUNK_JSON,
+        ] {
+            out.extend_from_slice(&word.to_le_bytes());
+        }
+        out.extend_from_slice(&json_chunk);
+        if has_bin {
+            out.extend_from_slice(&(bin_chunk.len() as u32).to_le_bytes());
+            out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
+            out.extend_from_slice(&bin_chunk);
+        }
+        out
+    }
+
+    /// Serialises as `.gltf` JSON text whose buffer is the file `bin_uri` (holding [`Self::bin`]).
+    pub fn to_gltf_json(&self, bin_uri: &str) -> Vec<u8> {
+        let mut json = self.json.clone();
+        if let Some(buffer) = json
+            .pointer_mut("/buffers/0")
+            .and_then(Value::as_object_mut)
+        {
+            buffer.insert("uri".to_owned(), json!(bin_uri));
+        }
+        let mut text = serde_json::to_vec_pretty(&json).unwrap_or_default();
+        text.push(b'\n');
+        text
+    }
+
+    /// Writes the document atomically as `path` (and `path` with `.bin` for [`Container::Gltf`]).
+    pub fn write(&self, path: &Path, container: Container) -> Result<(), FormatError> {
+        match container {
+            Container::Glb => crate::write_atomic(path, &self.to_glb()),
+            Container::Gltf => {
+                let bin_path = path.with_extension("bin");
+                let bin_uri = bin_path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                crate::write_atomic(&bin_path, &self.bin)?;
+                crate::write_atomic(path, &self.to_gltf_json(&uri_encode(&bin_uri)))
+            }
+        }
+    }
+
+    fn set_buffer_length(&mut self) {
+        let len = self.bin.len();
+        match self.json.get_mut("buffers").and_then(Value::as_array_mut) {
+            Some(buffers) if !buffers.is_empty() => buffers[0]["byteLength"] = json!(len),
+            _ => self.json["buffers"] = json!([{ "byteLength": len }]),
+        }
+    }
+
+    fn merge_buffers(
+        &mut self,
+        glb_bin: Option<&[u8]>,
+        base_dir: &Path,
+        path: &Path,
+    ) -> Result<(), FormatError> {
+        let buffers = self
+            .json
+            .get("buffers")
+            .and_then(Value::as_array)
+            .cloned()
+            .unwrap_or_default();
+        let mut merged = Vec::new();
+        let mut bases = Vec::with_capacity(buffers.len());
+        let mut lengths = Vec::with_capacity(buffers.len());
+        for (i, buffer) in buffers.iter().enumerate() {
+            let declared = buffer
+                .get("byteLength")
+                .and_then(Value::as_u64)
+                .ok_or_else(|| {
+                    FormatError::invalid(path, format!("buffer {i} has no byteLength"))
+                })? as usize;
+            let data = match buffer.get("uri").and_then(Value::as_str) {
+                Some(uri) => load_uri(uri, base_dir, path)?,
+                None if i == 0 && glb_bin.is_some() => glb_bin.unwrap_or_default().to_vec(),
+                None => {
+                    return Err(FormatError::invalid(
+                        path,
+                        format!("buffer {i} has no uri and there is no GLB binary chunk"),
+                    ))
+                }
+            };
+            if data.len() < declared {
+                return Err(FormatError::invalid(
+                    path,
+                    format!(
+                        "buffer {i} is truncated: byteLength {declared}, {} bytes present",
+                        data.len()
+                    ),
+                ));
+            }
+            merged.resize(merged.len().next_multiple_of(8), 0);
+            bases.push(merged.len());
+            lengths.push(declared);
+            merged.extend_from_slice(&data[..declared]);
+        }
+        if let Some(views) = self
+            .json
+            .get_mut("bufferViews")
+            .and_then(Value::as_array_mut)
+        {
+            for (i, view) in views.iter_mut().enumerate() {
+                let buffer = view
+                    .get("buffer")
+                    .and_then(Value::as_u64)
+                    .unwrap_or(u64::MAX) as usize;
+                let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
+                let length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
+                let Some(&buffer_len) = lengths.get(buffer) else {
+                    return Err(FormatError::invalid(
+                        path,
+                        format!("bufferView {i} points to buffer {buffer}, which does not exist"),
+                    ));
+                };
+                if offset
+                    .checked_add(length)
+                    .is_none_or(|end| end > buffer_len)
+                {
+                    return Err(FormatError::invalid(
+                        path,
+                        format!(
+                            "bufferView {i} (bytes {offset}..{}) lies outside buffer {buffer} ({buffer_len} bytes)",
+                            offset.saturating_add(length)
+                        ),
+                    ));
+                }
+                view["buffer"] = json!(0);
+                view["byteOffset"] = json!(bases[buffer] + offset);
+            }
+        }
+        self.bin = merged;
+        if let Some(obj) = self.json.as_object_mut() {
+            obj.remove("buffers");
+        }
+        if !buffers.is_empty() {
+            self.set_buffer_length();
+        }
+        Ok(())
+    }
+
+    fn embed_images(&mut self, base_dir: &Path, path: &Path) -> Result<(), FormatError> {
+        let count = self
+            .json
+            .get("images")
+            .and_then(Value::as_array)
+            .map_or(0, Vec::len);
+        for i in 0..count {
+            let Some(uri) = self.json["images"][i].get("uri").and_then(Value::as_str) else {
+                continue;
+            };
+            let bytes = load_uri(&uri.to_owned(), base_dir, path)?;
+            let mime = self.json["images"][i]
+                .get("mimeType")
+                .and_then(Value::as_str)
+                .map(str::to_owned)
+                .or_else(|| sniff_image_mime(&bytes).map(str::to_owned))
+                .ok_or_else(|| {
+                    FormatError::invalid(
+                        path,
+                        format!("image {i}: cannot tell its type to embed it"),
+                    )
+                })?;
+            let view = self.push_buffer_view(&bytes, None);
+            let image: &mut Map<String, Value> = self.json["images"][i]
+                .as_object_mut()
+                .ok_or_else(|| FormatError::invalid(path, format!("image {i} is not an object")))?;
+            image.remove("uri");
+            image.insert("bufferView".to_owned(), json!(view));
+            image.insert("mimeType".to_owned(), json!(mime));
+        }
+        Ok(())
+    }
+}
+
+fn check_required_extensions(json: &Value) -> Result<(), DataError> {
+    let required = json.get("extensionsRequired").and_then(Value::as_array);
+    for name in required.into_iter().flatten() {
+        let name = name.as_str().unwrap_or("?");
+        if !GEOMETRY_NEUTRAL_EXTENSIONS.contains(&name) {
+            return Err(DataError::new(format!(
+                "requires the glTF extension {name}, which is not supported (geometry would be read wrong)"
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), DataError> {
+    let version = read_u32(bytes, 4).unwrap_or(0);
+    if version != 2 {
+        return Err(DataError::new(format!(
+            "GLB container version {version}, 2 expected"
+        )));
+    }
+    let declared = read_u32(bytes, 8).unwrap_or(0) as usize;
+    if declared > bytes.len() {
+        return Err(DataError::new(format!(
+            "truncated GLB: header says {declared} bytes, the file has {}",
+            bytes.len()
+        )));
+    }
+    let mut offset = 12;
+    let mut json = None;
+    let mut bin = None;
+    while offset + 8 <= declared {
+        let len = read_u32(bytes, offset).unwrap_or(0) as usize;
+        let kind = read_u32(bytes, offset + 4).unwrap_or(0);
+        let data = bytes
+            .get(offset + 8..offset + 8 + len)
+            .filter(|_| offset + 8 + len <= declared)
+            .ok_or_else(|| {
+                DataError::new(format!(
+                    "truncated GLB: chunk at byte {offset} runs past the end"
+                ))
+            })?;
+        match kind {
+            CHUNK_JSON if json.is_none() => json = Some(data),
+            CHUNK_BIN if bin.is_none() && json.is_some() => bin = Some(data),
+            _ => {} // unknown chunks are skipped, as the specification says
+        }
+        offset += 8 + len.next_multiple_of(4);
+    }
+    let json = json.ok_or_else(|| DataError::new("GLB has no JSON chunk"))?;
+    Ok((json, bin))
+}
+
+fn load_uri(uri: &str, base_dir: &Path, path: &Path) -> Result<Vec<u8>, FormatError> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, payload) = rest
+            .split_once(";base64,")
+            .ok_or_else(|| FormatError::invalid(path, "data: URI is not base64"))?;
+        return base64::engine::general_purpose::STANDARD
+            .decode(payload)
+            .map_err(|e| FormatError::invalid(path, format!("data: URI does not decode: {e}")));
+    }
+    if uri.contains("://") {
+        return Err(FormatError::invalid(
+            path,
+            format!("refers to {uri}, only relative file URIs are supported"),
+        ));
+    }
+    let file: PathBuf = base_dir.join(uri_decode(uri));
+    std::fs::read(&file).map_err(|e| {
+        FormatError::invalid(
+            path,
+            format!("cannot read referenced file {}: {e}", file.display()),
+        )
+    })
+}
+
+fn sniff_image_mime(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        Some("image/png")
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        Some("image/jpeg")
+    } else if bytes.starts_with(&[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB]) {
+        Some("image/ktx2")
+    } else if bytes.len() > 12 && &bytes[..4] == b"RIFF" && &bytes[8..12] == b"WEBP" {
+        Some("image/webp")
+    } else {
+        None
+    }
+}
+
+/// Percent-decoding of relative URIs (`%20` and friends).
+fn uri_decode(uri: &str) -> String {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = bytes
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok());
+        match (bytes[i], hex.and_then(|h| u8::from_str_radix(h, 16).ok())) {
+            (b'%', Some(value)) => {
+                out.push(value);
+                i += 3;
+            }
+            (b, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Percent-encodes the characters a relative URI may not hold.
+pub fn uri_encode(name: &str) -> String {
+    name.bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' | b'/' => {
+                (b as char).to_string()
+            }
+            _ => format!("%{b:02X}"),
+        })
+        .collect()
+}
+
+fn read_u32(bytes: &[u8], offset: usize) -> Option<u32> {
+    let b = bytes.get(offset..offset + 4)?;
+    Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+}
+
+fn push(json: &mut Value, key: &str, value: Value) -> usize {
+    let list = &mut json[key];
+    if !list.is_array() {
+        *list = json!([]);
+    }
+    let array = list.as_array_mut().expect("just made an array");
+    array.push(value);
+    array.len() - 1
+}
+
+fn bounds<const N: usize>(values: &[[f32; N]]) -> (Vec<f32>, Vec<f32>) {
+    let mut min = [f32::INFINITY; N];
+    let mut max = [f32::NEG_INFINITY; N];
+    for v in values {
+        for k in 0..N {
+            min[k] = min[k].min(v[k]);
+            max[k] = max[k].max(v[k]);
+        }
+    }
+    (min.to_vec(), max.to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glb_round_trip_keeps_json_and_bin() {
+        let mut doc = GltfDocument::new_empty("test");
+        doc.push_f32_accessor(&[[0.0f32, 1.0, 2.0], [3.0, 4.0, 5.0]]);
+        let glb = doc.to_glb();
+        let back = GltfDocument::parse(&glb, Path::new("x.glb")).unwrap();
+        assert_eq!(back.json, doc.json);
+        assert_eq!(back.bin, doc.bin);
+    }
+
+    #[test]
+    fn truncated_glb_is_an_error() {
+        let mut doc = GltfDocument::new_empty("test");
+        doc.push_f32_accessor(&[[0.0f32, 1.0, 2.0]]);
+        let glb = doc.to_glb();
+        for cut in [13, 20, glb.len() - 4] {
+            let err = GltfDocument::parse(&glb[..cut], Path::new("cut.glb")).unwrap_err();
+            assert!(err.to_string().contains("cut.glb"), "{err}");
+        }
+    }
+
+    #[test]
+    fn unsupported_required_extension_is_an_error() {
+        let text =
+            br#"{"asset":{"version":"2.0"},"extensionsRequired":["KHR_draco_mesh_compression"]}"#;
+        let err = GltfDocument::parse(text, Path::new("d.gltf"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("KHR_draco_mesh_compression"), "{err}");
+    }
+
+    #[test]
+    fn uri_coding_round_trips() {
+        assert_eq!(uri_decode(&uri_encode("a b%.bin")), "a b%.bin");
+    }
+}
+
+impl GltfDocument {
+    /// A document with one node holding one mesh of one indexed triangle primitive,
+    /// as the bake writes for OBJ and PLY sources.
+    pub fn single_mesh(
+        generator: &str,
+        name: &str,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        indices: &[u32],
+    ) -> Self {
+        let mut doc = GltfDocument::new_empty(generator);
+        let position = doc.push_f32_accessor(positions);
+        let normal = doc.push_f32_accessor(normals);
+        let index = doc.push_index_accessor(indices);
+        doc.json["meshes"] = json!([{
+            "name": name,
+            "primitives": [{
+                "attributes": { "POSITION": position, "NORMAL": normal },
+                "indices": index,
+                "mode": 4,
+            }],
+        }]);
+        doc.json["nodes"] = json!([{ "name": name, "mesh": 0 }]);
+        doc.json["scenes"] = json!([{ "nodes": [0] }]);
+        doc.json["scene"] = json!(0);
+        doc
+    }
+}

@@ -1,0 +1,25 @@
+//! The contract between `sketch-bake` and `sketch-runtime`: what a baked asset is
+//! (`formats/SPEC.md`), with its reader and writer.
+//!
+//! - [`extension`]: serde types of the `SKETCH_pencil` glTF extension and [`FORMAT_VERSION`].
+//! - [`ktx2`]: KTX 2.0 2D-array textures with mip chains.
+//! - [`document`]: a glTF document as JSON + one binary buffer, read from and written to GLB / glTF.
+//! - [`accessor`]: bounds-checked accessor reads.
+//! - [`asset`]: a whole baked asset, written and read back with every check of the contract.
+
+pub mod accessor;
+pub mod asset;
+mod atomic;
+pub mod document;
+mod error;
+pub mod extension;
+pub mod ktx2;
+
+pub use asset::{
+    read_baked, write_baked, Bake, BakedAsset, BakedTextures, PrimitiveBake, TamStorage,
+};
+pub use atomic::write_atomic;
+pub use document::{Container, GltfDocument};
+pub use error::{DataError, FormatError, Located};
+pub use extension::{PrincipalDirection, EXTENSION_NAME, FORMAT_VERSION};
+pub use ktx2::{Ktx2Texture, TexelFormat};
