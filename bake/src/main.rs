@@ -1,1 +1,116 @@
-fn main() {}
+//! The `sketch-bake` command line: parse, call the library, print, exit code.
+
+use clap::{Parser, Subcommand};
+use sketch_bake::{inspect, params::DEFAULT_CONFIG, BakeError, Params, Progress};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Bakes meshes for sketch rendering: principal curvature directions, a smoothed stroke field, a
+/// tonal art map and paper textures, written as glTF 2.0 with the SKETCH_pencil extension.
+///
+/// Inputs: .glb, .gltf, .obj, .ply (ASCII or binary). Output: .glb (default) or .gltf + .bin.
+///
+/// Exit status: 0 on success, 1 when a file could not be read, checked or written (the message names
+/// the file and the problem), 2 on a usage error.
+///
+/// Status: the load and weld stages work (see `inspect`); the curvature and TAM stages are not
+/// implemented yet, so a bake reports that and writes nothing.
+#[derive(Debug, Parser)]
+#[command(name = "sketch-bake", version, args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+
+    /// Source mesh to bake.
+    #[arg(required_unless_present = "print_default_config")]
+    input: Option<PathBuf>,
+
+    /// Output file (.glb or .gltf); written to a temporary file and renamed, never half-written.
+    #[arg(short, long, required_unless_present = "print_default_config")]
+    output: Option<PathBuf>,
+
+    /// Print a parameter file with every parameter, its default and its meaning, then exit.
+    #[arg(long)]
+    print_default_config: bool,
+
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Debug, clap::Args)]
+struct Common {
+    /// Parameter file (TOML; see --print-default-config). Unknown keys are an error.
+    #[arg(short, long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+
+    /// No progress output (it is also hidden when stderr is not a terminal).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Read meshes and report what the import and weld stages make of them: vertices before and
+    /// after welding, components, boundary and non-manifold edges, degenerate triangles.
+    Inspect {
+        /// Files to inspect; each is reported, a failing one does not stop the others.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// One JSON object per file instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn load_params(config: Option<&Path>) -> Result<Params, BakeError> {
+    config.map_or_else(|| Ok(Params::default()), Params::from_file)
+}
+
+fn run(cli: Cli) -> Result<(), BakeError> {
+    if cli.print_default_config {
+        print!("{DEFAULT_CONFIG}");
+        return Ok(());
+    }
+    let params = load_params(cli.common.config.as_deref())?;
+    let progress = Progress::new(cli.common.quiet);
+    match cli.command {
+        Some(Command::Inspect { inputs, json }) => {
+            let mut failed = 0;
+            for input in &inputs {
+                match inspect::inspect(input, &params, progress) {
+                    Ok(report) if json => {
+                        println!("{}", serde_json::to_string(&report).unwrap_or_default())
+                    }
+                    Ok(report) => print!("{report}"),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        failed += 1;
+                    }
+                }
+            }
+            match failed {
+                0 => Ok(()),
+                n => Err(BakeError::Unfinished(format!(
+                    "{n} of {} file(s) could not be inspected",
+                    inputs.len()
+                ))),
+            }
+        }
+        None => {
+            let (Some(input), Some(output)) = (cli.input, cli.output) else {
+                unreachable!("clap requires INPUT and --output");
+            };
+            sketch_bake::bake(&input, &output, &params, progress)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

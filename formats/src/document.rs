@@ -586,19 +586,20 @@ impl GltfDocument {
         name: &str,
         positions: &[[f32; 3]],
         normals: &[[f32; 3]],
+        texcoords: Option<&[[f32; 2]]>,
         indices: &[u32],
     ) -> Self {
         let mut doc = GltfDocument::new_empty(generator);
-        let position = doc.push_f32_accessor(positions);
-        let normal = doc.push_f32_accessor(normals);
+        let mut attributes = Map::new();
+        attributes.insert("POSITION".into(), json!(doc.push_f32_accessor(positions)));
+        attributes.insert("NORMAL".into(), json!(doc.push_f32_accessor(normals)));
+        if let Some(texcoords) = texcoords {
+            attributes.insert("TEXCOORD_0".into(), json!(doc.push_f32_accessor(texcoords)));
+        }
         let index = doc.push_index_accessor(indices);
         doc.json["meshes"] = json!([{
             "name": name,
-            "primitives": [{
-                "attributes": { "POSITION": position, "NORMAL": normal },
-                "indices": index,
-                "mode": 4,
-            }],
+            "primitives": [{ "attributes": attributes, "indices": index, "mode": 4 }],
         }]);
         doc.json["nodes"] = json!([{ "name": name, "mesh": 0 }]);
         doc.json["scenes"] = json!([{ "nodes": [0] }]);

@@ -70,7 +70,7 @@ pub struct Ktx2Texture {
     pub layers: u32,
     pub levels: Vec<Vec<u8>>,
     /// Key/value metadata. Keys starting with `KTX` are reserved by the specification;
-    /// the writer always adds `KTXwriter`.
+    /// the writer adds `KTXwriter` when it is absent.
     pub key_values: BTreeMap<String, Vec<u8>>,
 }
 
@@ -137,10 +137,9 @@ impl Ktx2Texture {
         let level_count = self.levels.len();
         let dfd = data_format_descriptor(self.format);
         let mut key_values = self.key_values.clone();
-        key_values.insert(
-            "KTXwriter".to_owned(),
-            format!("sketch-formats {}\0", env!("CARGO_PKG_VERSION")).into_bytes(),
-        );
+        key_values.entry("KTXwriter".to_owned()).or_insert_with(|| {
+            format!("sketch-formats {}\0", env!("CARGO_PKG_VERSION")).into_bytes()
+        });
         let kvd = key_value_data(&key_values)?;
 
         let dfd_offset = HEADER_LEN + level_count * LEVEL_INDEX_ENTRY_LEN;

@@ -1,0 +1,23 @@
+use std::path::PathBuf;
+
+/// Every failure of the bake, each naming the file and the problem in one line.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError {
+    #[error(transparent)]
+    Format(#[from] sketch_formats::FormatError),
+    #[error("{path}: {message}")]
+    Input { path: PathBuf, message: String },
+    #[error("{path}: {message}")]
+    Config { path: PathBuf, message: String },
+    #[error("{0}")]
+    Unfinished(String),
+}
+
+impl BakeError {
+    pub fn input(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        BakeError::Input {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! One [`SurfaceMesh`] per glTF mesh: the vertices of all its triangle primitives side by side,
+//! read with every index and value checked.
+
+use glam::Vec3;
+use sketch_formats::{accessor, DataError, GltfDocument};
+
+/// Where one primitive's vertices lie in [`SurfaceMesh::positions`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveRange {
+    pub primitive: usize,
+    pub first_vertex: usize,
+    pub vertex_count: usize,
+    /// Whether the source gave normals for this primitive.
+    pub has_normals: bool,
+}
+
+/// The triangles of one glTF mesh in the mesh's own coordinates (the space of its POSITIONs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceMesh {
+    pub mesh: usize,
+    pub name: String,
+    pub positions: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub primitives: Vec<PrimitiveRange>,
+    /// Primitives that are not triangles (points, lines), which the bake leaves as they are.
+    pub skipped_primitives: usize,
+}
+
+/// Reads every mesh of `doc`. Meshes without any triangle are left out.
+pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError> {
+    use gltf::mesh::Mode;
+    let gltf = doc.typed()?;
+    let mut meshes = Vec::new();
+    for mesh in gltf.meshes() {
+        let mut surface = SurfaceMesh {
+            mesh: mesh.index(),
+            name: mesh.name().unwrap_or("").to_owned(),
+            positions: Vec::new(),
+            triangles: Vec::new(),
+            primitives: Vec::new(),
+            skipped_primitives: 0,
+        };
+        for primitive in mesh.primitives() {
+            let at = |e: DataError| {
+                DataError::new(format!(
+                    "mesh {} primitive {}: {e}",
+                    mesh.index(),
+                    primitive.index()
+                ))
+            };
+            let mode = primitive.mode();
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                surface.skipped_primitives += 1;
+                continue;
+            }
+            let position_accessor = primitive
+                .get(&gltf::Semantic::Positions)
+                .ok_or_else(|| at(DataError::new("no POSITION attribute")))?;
+            let positions = accessor::read_f32::<3>(&position_accessor, &doc.bin).map_err(at)?;
+            if let Some(i) = positions
+                .iter()
+                .position(|p| p.iter().any(|c| !c.is_finite()))
+            {
+                return Err(at(DataError::new(format!(
+                    "vertex {i} has a non-finite position {:?}",
+                    positions[i]
+                ))));
+            }
+            let indices = match primitive.indices() {
+                Some(a) => accessor::read_indices(&a, &doc.bin).map_err(at)?,
+                None => (0..positions.len() as u32).collect(),
+            };
+            if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+                return Err(at(DataError::new(format!(
+                    "index {bad} out of range ({} vertices)",
+                    positions.len()
+                ))));
+            }
+            let base = surface.positions.len() as u32;
+            let local = triangles_of(mode, &indices);
+            surface
+                .triangles
+                .extend(local.iter().map(|t| t.map(|i| i + base)));
+            surface.primitives.push(PrimitiveRange {
+                primitive: primitive.index(),
+                first_vertex: base as usize,
+                vertex_count: positions.len(),
+                has_normals: primitive.get(&gltf::Semantic::Normals).is_some(),
+            });
+            surface
+                .positions
+                .extend(positions.into_iter().map(Vec3::from));
+        }
+        if !surface.triangles.is_empty() {
+            meshes.push(surface);
+        }
+    }
+    Ok(meshes)
+}
+
+/// Triangle list of a triangles / strip / fan primitive, with the glTF winding rules.
+fn triangles_of(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]> {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::TriangleStrip => (2..indices.len())
+            .map(|i| {
+                let (a, b, c) = (indices[i - 2], indices[i - 1], indices[i]);
+                if i % 2 == 0 {
+                    [a, b, c]
+                } else {
+                    [b, a, c]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..indices.len())
+            .map(|i| [indices[i - 1], indices[i], indices[0]])
+            .collect(),
+        _ => indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
+    }
+}

@@ -1,0 +1,30 @@
+//! The import stages: read a source file, turn each glTF mesh into one triangle surface, weld it,
+//! and describe its topology.
+//!
+//! Every source becomes a [`GltfDocument`] (OBJ and PLY are converted on reading), so that the
+//! rest of the bake and the output writer see one kind of input.
+
+mod gltf_meshes;
+mod load;
+mod normals;
+mod obj;
+mod ply;
+mod topology;
+mod weld;
+
+pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
+pub use load::{load_model, SourceFormat, SourceModel};
+pub use normals::vertex_normals;
+pub use obj::parse_obj;
+pub use ply::parse_ply;
+pub use topology::{topology, Topology};
+pub use weld::{weld, Welded};
+
+/// Triangles as an OBJ or PLY file gives them, before conversion to glTF.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RawMesh {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Option<Vec<[f32; 3]>>,
+    pub texcoords: Option<Vec<[f32; 2]>>,
+    pub triangles: Vec<[u32; 3]>,
+}

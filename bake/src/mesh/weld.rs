@@ -1,0 +1,109 @@
+//! Welding: vertices within a tolerance become one, so curvature sees the real surface and not
+//! pieces split at UV or normal seams.
+
+use glam::Vec3;
+use std::collections::HashMap;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Welded {
+    pub positions: Vec<Vec3>,
+    /// For each original vertex, its welded vertex.
+    pub remap: Vec<u32>,
+    /// The merge distance used, in model units.
+    pub tolerance: f32,
+}
+
+/// Merges vertices closer than `relative_tolerance` × the bounding-box diagonal.
+///
+/// A uniform grid of cell size = tolerance finds candidates in the 27 cells around each vertex.
+/// Vertices are visited in order and each joins the first earlier representative within reach,
+/// so the result depends only on the input order (deterministic across runs and threads).
+pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
+    let (min, max) = positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let diagonal = if positions.is_empty() {
+        0.0
+    } else {
+        (max - min).length()
+    };
+    let tolerance = (diagonal as f64 * relative_tolerance) as f32;
+    let mut out = Welded {
+        positions: Vec::new(),
+        remap: Vec::with_capacity(positions.len()),
+        tolerance,
+    };
+    if tolerance <= 0.0 || !tolerance.is_finite() {
+        // Exact matches only: hash the bit patterns.
+        let mut seen: HashMap<[u32; 3], u32> = HashMap::new();
+        for p in positions {
+            let key = p.to_array().map(|c| (c + 0.0).to_bits()); // +0.0 folds -0 into 0
+            let id = *seen.entry(key).or_insert_with(|| {
+                out.positions.push(*p);
+                (out.positions.len() - 1) as u32
+            });
+            out.remap.push(id);
+        }
+        return out;
+    }
+    let cell_of = |p: Vec3| ((p - min) / tolerance).floor().as_ivec3();
+    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
+    let tolerance_sq = tolerance * tolerance;
+    for p in positions {
+        let cell = cell_of(*p);
+        let mut found: Option<u32> = None;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let Some(reps) = grid.get(&(cell + glam::IVec3::new(dx, dy, dz))) else {
+                        continue;
+                    };
+                    for &r in reps {
+                        if out.positions[r as usize].distance_squared(*p) <= tolerance_sq {
+                            found = Some(found.map_or(r, |f| f.min(r)));
+                        }
+                    }
+                }
+            }
+        }
+        let id = found.unwrap_or_else(|| {
+            out.positions.push(*p);
+            let id = (out.positions.len() - 1) as u32;
+            grid.entry(cell).or_default().push(id);
+            id
+        });
+        out.remap.push(id);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn near_duplicates_merge_and_distinct_points_stay() {
+        let p = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1e-8, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(1.0, 1e-9, 0.0),
+        ];
+        let w = weld(&p, 1e-6);
+        assert_eq!(w.positions.len(), 3);
+        assert_eq!(w.remap, vec![0, 1, 0, 2, 1]);
+    }
+
+    #[test]
+    fn zero_tolerance_merges_exact_copies_only() {
+        let p = [
+            Vec3::ZERO,
+            Vec3::new(-0.0, 0.0, 0.0),
+            Vec3::new(1e-7, 0.0, 0.0),
+        ];
+        let w = weld(&p, 0.0);
+        assert_eq!(w.remap, vec![0, 0, 1]);
+    }
+}
