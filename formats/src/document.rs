@@ -98,6 +98,7 @@ impl GltfDocument {
 
     /// The typed view of the document, validated by the `gltf` crate (index ranges etc.).
     pub fn typed(&self) -> Result<gltf::Document, DataError> {
+        check_primitive_accessors(&self.json)?;
         let root: gltf::json::Root = serde_json::from_value(self.json.clone())
             .map_err(|e| DataError::new(format!("glTF structure is invalid: {e}")))?;
         gltf::Document::from_json(root)
@@ -383,6 +384,35 @@ impl GltfDocument {
         }
         Ok(())
     }
+}
+
+/// The `gltf` crate indexes a primitive's POSITION accessor before checking that it exists
+/// (gltf-json 1.4.1 panics there), so primitive references are checked first.
+fn check_primitive_accessors(json: &Value) -> Result<(), DataError> {
+    let accessors = json
+        .get("accessors")
+        .and_then(Value::as_array)
+        .map_or(0, Vec::len);
+    let meshes = json.get("meshes").and_then(Value::as_array);
+    for (m, mesh) in meshes.into_iter().flatten().enumerate() {
+        let primitives = mesh.get("primitives").and_then(Value::as_array);
+        for (p, primitive) in primitives.into_iter().flatten().enumerate() {
+            let attributes = primitive.get("attributes").and_then(Value::as_object);
+            let references = attributes
+                .into_iter()
+                .flatten()
+                .map(|(name, v)| (name.as_str(), v))
+                .chain(primitive.get("indices").map(|v| ("indices", v)));
+            for (name, value) in references {
+                if !value.as_u64().is_some_and(|i| (i as usize) < accessors) {
+                    return Err(DataError::new(format!(
+                        "mesh {m} primitive {p}: {name} refers to accessor {value}, but the file has {accessors} accessors (index out of range)"
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_required_extensions(json: &Value) -> Result<(), DataError> {

@@ -1,0 +1,312 @@
+//! The `sketch-bake` command line on good and bad files: exit codes, messages, no output written.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn meshes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes")
+}
+
+fn sketch_bake(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
+        .args(args)
+        .output()
+        .expect("sketch-bake runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A failing run: exit code 1, one clear error line naming `name` and containing `problem`, no panic.
+fn assert_clean_failure(out: &Output, name: &str, problem: &str) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(1), "exit code; stderr: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(name), "the message names {name}: {err}");
+    assert!(
+        err.to_lowercase().contains(&problem.to_lowercase()),
+        "the message says {problem:?}: {err}"
+    );
+}
+
+fn inspect_json(path: &Path) -> Value {
+    let out = sketch_bake(&["inspect", "--json", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    serde_json::from_slice(&out.stdout).expect("inspect --json prints JSON")
+}
+
+#[test]
+fn inspect_reads_every_real_mesh() {
+    let mut seen = 0;
+    for entry in std::fs::read_dir(meshes()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "md") {
+            continue;
+        }
+        let report = inspect_json(&path);
+        let mesh = &report["meshes"][0];
+        assert!(mesh["vertices"].as_u64().unwrap() > 0, "{}", path.display());
+        assert!(mesh["topology"]["triangles"].as_u64().unwrap() > 0);
+        seen += 1;
+    }
+    assert_eq!(seen, 8);
+}
+
+#[test]
+fn welding_joins_the_seams_of_split_meshes() {
+    let suzanne = inspect_json(&meshes().join("suzanne_seams.glb"));
+    assert_eq!(suzanne["meshes"][0]["vertices"], 7872);
+    assert_eq!(suzanne["meshes"][0]["welded_vertices"], 2012);
+    let teapot = inspect_json(&meshes().join("teapot.obj"));
+    assert_eq!(teapot["meshes"][0]["welded_vertices"], 529);
+    let bunny = inspect_json(&meshes().join("bunny.obj"));
+    assert_eq!(bunny["meshes"][0]["welded_vertices"], 1839);
+    assert_eq!(bunny["meshes"][0]["topology"]["boundary_edges"], 0);
+    assert_eq!(bunny["meshes"][0]["topology"]["components"], 1);
+}
+
+#[test]
+fn topology_is_reported_honestly() {
+    let dragon = inspect_json(&meshes().join("dragon_res4.ply"));
+    assert_eq!(dragon["meshes"][0]["topology"]["non_manifold_edges"], 803);
+    let cylinder = inspect_json(&meshes().join("cylinder_locally_refined.glb"));
+    assert!(
+        cylinder["meshes"][0]["topology"]["boundary_edges"]
+            .as_u64()
+            .unwrap()
+            > 0,
+        "an open cylinder has borders"
+    );
+    let box_ = inspect_json(&meshes().join("box_textured.glb"));
+    assert_eq!(
+        box_["meshes"][0]["welded_vertices"], 8,
+        "a cube welds to its 8 corners"
+    );
+}
+
+#[test]
+fn inspect_text_names_the_weld() {
+    let out = sketch_bake(&[
+        "inspect",
+        meshes().join("suzanne_seams.glb").to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("7872 -> 2012 welded"), "{text}");
+}
+
+#[test]
+fn help_documents_the_commands_and_exit_codes() {
+    let out = sketch_bake(&["--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "inspect",
+        "--config",
+        "--print-default-config",
+        "--quiet",
+        "Exit status",
+    ] {
+        assert!(text.contains(needle), "--help lacks {needle}");
+    }
+}
+
+#[test]
+fn the_default_config_round_trips_through_config() {
+    let out = sketch_bake(&["--print-default-config"]);
+    assert!(out.status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("params.toml");
+    std::fs::write(&config, &out.stdout).unwrap();
+    let out = sketch_bake(&[
+        "inspect",
+        "--config",
+        config.to_str().unwrap(),
+        meshes().join("bunny.obj").to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn unknown_config_keys_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("params.toml");
+    std::fs::write(&config, "[weld]\ntolerence = 1e-5\n").unwrap();
+    let out = sketch_bake(&[
+        "inspect",
+        "-c",
+        config.to_str().unwrap(),
+        meshes().join("bunny.obj").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, "params.toml", "tolerence");
+}
+
+#[test]
+fn a_bake_without_curvature_stages_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("bunny.glb");
+    let out = sketch_bake(&[
+        meshes().join("bunny.obj").to_str().unwrap(),
+        "-o",
+        output.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, "bunny.obj", "not implemented");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "nothing written"
+    );
+}
+
+#[test]
+fn usage_errors_exit_with_2() {
+    assert_eq!(sketch_bake(&[]).status.code(), Some(2));
+    assert_eq!(
+        sketch_bake(&["in.obj"]).status.code(),
+        Some(2),
+        "missing --output"
+    );
+}
+
+/// Writes `bytes` as `name` in a fresh directory, bakes and inspects it, and checks both fail
+/// cleanly with `problem` and leave no output.
+fn assert_bad_input(name: &str, bytes: &[u8], problem: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join(name);
+    std::fs::write(&input, bytes).unwrap();
+    let output = dir.path().join("out.glb");
+    let out = sketch_bake(&[input.to_str().unwrap(), "-o", output.to_str().unwrap()]);
+    assert_clean_failure(&out, name, problem);
+    let out = sketch_bake(&["inspect", input.to_str().unwrap()]);
+    assert_clean_failure(&out, name, problem);
+    assert!(!output.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the input is left"
+    );
+}
+
+fn box_document() -> (Value, Vec<u8>) {
+    let doc = sketch_formats::GltfDocument::read(&meshes().join("box_textured.glb")).unwrap();
+    (doc.json, doc.bin)
+}
+
+fn glb(json: Value, bin: Vec<u8>) -> Vec<u8> {
+    sketch_formats::GltfDocument { json, bin }.to_glb()
+}
+
+#[test]
+fn missing_file() {
+    let out = sketch_bake(&["inspect", "/nonexistent/model.glb"]);
+    assert_clean_failure(&out, "model.glb", "no such file");
+}
+
+#[test]
+fn unreadable_file() {
+    // A directory named like a mesh cannot be read as one (works as root too, unlike chmod).
+    let dir = tempfile::tempdir().unwrap();
+    let fake = dir.path().join("folder.obj");
+    std::fs::create_dir(&fake).unwrap();
+    let out = sketch_bake(&["inspect", fake.to_str().unwrap()]);
+    assert_clean_failure(&out, "folder.obj", "directory");
+}
+
+#[test]
+fn truncated_glb() {
+    let bytes = std::fs::read(meshes().join("suzanne_seams.glb")).unwrap();
+    assert_bad_input("suzanne.glb", &bytes[..bytes.len() / 2], "truncated");
+}
+
+#[test]
+fn accessor_out_of_range() {
+    let (mut json, bin) = box_document();
+    let position = json["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize;
+    json["accessors"][position]["count"] = 10_000.into();
+    assert_bad_input("box.glb", &glb(json, bin), "need");
+}
+
+#[test]
+fn accessor_reference_out_of_range() {
+    let (mut json, bin) = box_document();
+    json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 99.into();
+    assert_bad_input("box.glb", &glb(json, bin), "index");
+}
+
+#[test]
+fn index_value_out_of_range() {
+    let (mut json, mut bin) = box_document();
+    let indices = json["meshes"][0]["primitives"][0]["indices"]
+        .as_u64()
+        .unwrap() as usize;
+    let view = json["accessors"][indices]["bufferView"].as_u64().unwrap() as usize;
+    let offset = json["bufferViews"][view]["byteOffset"]
+        .as_u64()
+        .unwrap_or(0) as usize
+        + json["accessors"][indices]["byteOffset"]
+            .as_u64()
+            .unwrap_or(0) as usize;
+    match json["accessors"][indices]["componentType"].as_u64() {
+        Some(5123) => bin[offset..offset + 2].copy_from_slice(&500u16.to_le_bytes()),
+        Some(5125) => bin[offset..offset + 4].copy_from_slice(&500u32.to_le_bytes()),
+        other => panic!("box indices are {other:?}"),
+    }
+    assert_bad_input("box.glb", &glb(json, bin), "index 500 out of range");
+}
+
+#[test]
+fn obj_index_out_of_range() {
+    assert_bad_input("tri.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", "line 4");
+}
+
+#[test]
+fn nan_and_infinite_positions() {
+    assert_bad_input(
+        "nan.obj",
+        b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n",
+        "non-finite",
+    );
+    let ply = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 inf 0\n0 1 0\n3 0 1 2\n";
+    assert_bad_input("inf.ply", ply, "non-finite");
+    let (json, mut bin) = box_document();
+    let position = json["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize;
+    let view = json["accessors"][position]["bufferView"].as_u64().unwrap() as usize;
+    let offset = json["bufferViews"][view]["byteOffset"]
+        .as_u64()
+        .unwrap_or(0) as usize
+        + json["accessors"][position]["byteOffset"]
+            .as_u64()
+            .unwrap_or(0) as usize;
+    bin[offset..offset + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert_bad_input("nan.glb", &glb(json, bin), "non-finite");
+}
+
+#[test]
+fn mesh_without_triangles() {
+    assert_bad_input("points.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "no triangles");
+    let (mut json, bin) = box_document();
+    json["meshes"][0]["primitives"][0]["mode"] = 0.into(); // points
+    assert_bad_input("points.glb", &glb(json, bin), "no triangles");
+}
+
+#[test]
+fn unknown_extension() {
+    assert_bad_input("model.fbx", b"Kaydara FBX Binary", "unsupported file type");
+    let (mut json, bin) = box_document();
+    json["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    json["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    assert_bad_input("draco.glb", &glb(json, bin), "KHR_draco_mesh_compression");
+}
+
+#[test]
+fn not_a_mesh_at_all() {
+    assert_bad_input("garbage.glb", b"glTF\x02\x00\x00\x00garbage", "truncated");
+    assert_bad_input("garbage.gltf", b"{ not json", "does not parse");
+    assert_bad_input("garbage.ply", b"\x00\x01\x02", "ply");
+}
