@@ -180,10 +180,13 @@ fn normals_are_added_where_the_source_has_none() {
         .unwrap()
         .remove("NORMAL");
     let mut bake = test_bake(&source);
-    let n = bake.primitives[0].directions.len();
-    bake.added_normals = vec![((0, 0), vec![[0.0, 0.0, 1.0]; n])];
+    assert_eq!(bake.added_normals.len(), 1);
     let doc = sketch_formats::asset::bake_document(&source, &bake, &TamStorage::Embedded).unwrap();
     assert!(doc.json["meshes"][0]["primitives"][0]["attributes"]["NORMAL"].is_u64());
+    bake.added_normals.clear();
+    let err =
+        sketch_formats::asset::bake_document(&source, &bake, &TamStorage::Embedded).unwrap_err();
+    assert!(err.0.contains("no NORMAL"), "{err}");
 }
 
 fn write_then_edit(
@@ -260,40 +263,20 @@ fn the_writer_refuses_data_that_breaks_the_contract() {
     let good = test_bake(&source);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("never.glb");
-    let cases: Vec<(&str, Box<dyn Fn(&mut Bake)>)> = vec![
-        (
-            "vertices",
-            Box::new(|b| {
-                b.primitives[0].weights.pop();
-            }),
-        ),
-        (
-            "unit length",
-            Box::new(|b| b.primitives[0].directions[0] = [2.0, 0.0, 0.0]),
-        ),
-        (
-            "k1 >= k2",
-            Box::new(|b| b.primitives[0].curvatures[0] = [f32::NAN, 0.0]),
-        ),
-        ("[0, 1]", Box::new(|b| b.primitives[0].weights[0] = 1.5)),
-        (
-            "no baked data",
-            Box::new(|b| {
-                b.primitives.clear();
-            }),
-        ),
-        (
-            "layers",
-            Box::new(|b| {
-                b.textures.tam_tones.pop();
-            }),
-        ),
-        (
-            "mip",
-            Box::new(|b| {
-                b.textures.paper_relief.levels.pop();
-            }),
-        ),
+    type BreakIt = fn(&mut Bake);
+    let cases: Vec<(&str, BreakIt)> = vec![
+        ("vertices", |b| b.primitives[0].weights.truncate(3)),
+        ("unit length", |b| {
+            b.primitives[0].directions[0] = [2.0, 0.0, 0.0]
+        }),
+        ("k1 >= k2", |b| {
+            b.primitives[0].curvatures[0] = [f32::NAN, 0.0]
+        }),
+        ("[0, 1]", |b| b.primitives[0].weights[0] = 1.5),
+        ("no baked data", |b| b.primitives.clear()),
+        ("layers", |b| b.textures.tam_tones.truncate(7)),
+        ("mip", |b| drop(b.textures.paper_relief.levels.pop())),
+        ("never increase", |b| b.textures.tam_tones[3] = 1.0),
     ];
     for (problem, break_it) in cases {
         let mut bake = good.clone();

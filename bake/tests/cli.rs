@@ -239,7 +239,7 @@ fn accessor_reference_out_of_range() {
 
 #[test]
 fn index_value_out_of_range() {
-    let (mut json, mut bin) = box_document();
+    let (json, mut bin) = box_document();
     let indices = json["meshes"][0]["primitives"][0]["indices"]
         .as_u64()
         .unwrap() as usize;

@@ -6,6 +6,9 @@ use crate::{Container, DataError, FormatError, GltfDocument, Located};
 use serde_json::{json, Value};
 use std::path::Path;
 
+/// (mesh index, primitive index within the mesh).
+pub type PrimitiveKey = (usize, usize);
+
 /// The baked data of one mesh primitive, one entry per vertex of that primitive.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PrimitiveBake {
@@ -37,8 +40,8 @@ pub struct Bake {
     pub parameters: Value,
     pub principal_direction: PrincipalDirection,
     pub primitives: Vec<PrimitiveBake>,
-    /// Normals to add to primitives whose source had none, keyed by (mesh, primitive).
-    pub added_normals: Vec<((usize, usize), Vec<[f32; 3]>)>,
+    /// Normals to add to primitives whose source had none.
+    pub added_normals: Vec<(PrimitiveKey, Vec<[f32; 3]>)>,
     pub textures: BakedTextures,
 }
 
@@ -101,6 +104,15 @@ fn position_count(
         .ok_or_else(|| DataError::new(format!("mesh {mesh} primitive {primitive} has no POSITION")))
 }
 
+fn check_has_normals(json: &Value, mesh: usize, primitive: usize) -> Result<(), DataError> {
+    match json["meshes"][mesh]["primitives"][primitive]["attributes"].get("NORMAL") {
+        Some(_) => Ok(()),
+        None => Err(DataError::new(format!(
+            "mesh {mesh} primitive {primitive} has no NORMAL attribute"
+        ))),
+    }
+}
+
 fn check_primitive(bake: &PrimitiveBake, vertices: usize) -> Result<(), DataError> {
     let at = format!("mesh {} primitive {}", bake.mesh, bake.primitive);
     for (name, len) in [
@@ -160,6 +172,12 @@ fn check_texture(
                 t.layers
             )));
         }
+    }
+    if t.width != t.height || !t.width.is_power_of_two() {
+        return Err(DataError::new(format!(
+            "{name}: {}x{}, a square power-of-two size expected",
+            t.width, t.height
+        )));
     }
     if !t.has_full_mip_chain() {
         return Err(DataError::new(format!(
@@ -248,6 +266,9 @@ pub fn bake_document(
         }
         let accessor = doc.push_f32_accessor(normals);
         doc.json["meshes"][mesh]["primitives"][primitive]["attributes"]["NORMAL"] = json!(accessor);
+    }
+    for &(mesh, primitive) in &wanted {
+        check_has_normals(&doc.json, mesh, primitive)?;
     }
     let extension = PrimitiveExtension {
         principal_direction: bake.principal_direction,
@@ -368,6 +389,7 @@ pub fn read_baked(path: &Path) -> Result<BakedAsset, FormatError> {
 
     let mut primitives = Vec::new();
     for (mesh, primitive) in triangle_primitives(&document.json) {
+        check_has_normals(&document.json, mesh, primitive).at(path)?;
         let data = read_primitive(&document, &gltf, mesh, primitive).at(path)?;
         check_primitive(&data, position_count(&gltf, mesh, primitive).at(path)?).at(path)?;
         primitives.push(data);

@@ -362,7 +362,7 @@ impl GltfDocument {
             let Some(uri) = self.json["images"][i].get("uri").and_then(Value::as_str) else {
                 continue;
             };
-            let bytes = load_uri(&uri.to_owned(), base_dir, path)?;
+            let bytes = load_uri(uri, base_dir, path)?;
             let mime = self.json["images"][i]
                 .get("mimeType")
                 .and_then(Value::as_str)
@@ -404,7 +404,7 @@ fn check_primitive_accessors(json: &Value) -> Result<(), DataError> {
                 .map(|(name, v)| (name.as_str(), v))
                 .chain(primitive.get("indices").map(|v| ("indices", v)));
             for (name, value) in references {
-                if !value.as_u64().is_some_and(|i| (i as usize) < accessors) {
+                if value.as_u64().is_none_or(|i| i as usize >= accessors) {
                     return Err(DataError::new(format!(
                         "mesh {m} primitive {p}: {name} refers to accessor {value}, but the file has {accessors} accessors (index out of range)"
                     )));
@@ -567,6 +567,36 @@ fn bounds<const N: usize>(values: &[[f32; N]]) -> (Vec<f32>, Vec<f32>) {
     (min.to_vec(), max.to_vec())
 }
 
+impl GltfDocument {
+    /// A document with one node holding one mesh of one indexed triangle primitive,
+    /// as the bake writes for OBJ and PLY sources.
+    pub fn single_mesh(
+        generator: &str,
+        name: &str,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        texcoords: Option<&[[f32; 2]]>,
+        indices: &[u32],
+    ) -> Self {
+        let mut doc = GltfDocument::new_empty(generator);
+        let mut attributes = Map::new();
+        attributes.insert("POSITION".into(), json!(doc.push_f32_accessor(positions)));
+        attributes.insert("NORMAL".into(), json!(doc.push_f32_accessor(normals)));
+        if let Some(texcoords) = texcoords {
+            attributes.insert("TEXCOORD_0".into(), json!(doc.push_f32_accessor(texcoords)));
+        }
+        let index = doc.push_index_accessor(indices);
+        doc.json["meshes"] = json!([{
+            "name": name,
+            "primitives": [{ "attributes": attributes, "indices": index, "mode": 4 }],
+        }]);
+        doc.json["nodes"] = json!([{ "name": name, "mesh": 0 }]);
+        doc.json["scenes"] = json!([{ "nodes": [0] }]);
+        doc.json["scene"] = json!(0);
+        doc
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -605,35 +635,5 @@ mod tests {
     #[test]
     fn uri_coding_round_trips() {
         assert_eq!(uri_decode(&uri_encode("a b%.bin")), "a b%.bin");
-    }
-}
-
-impl GltfDocument {
-    /// A document with one node holding one mesh of one indexed triangle primitive,
-    /// as the bake writes for OBJ and PLY sources.
-    pub fn single_mesh(
-        generator: &str,
-        name: &str,
-        positions: &[[f32; 3]],
-        normals: &[[f32; 3]],
-        texcoords: Option<&[[f32; 2]]>,
-        indices: &[u32],
-    ) -> Self {
-        let mut doc = GltfDocument::new_empty(generator);
-        let mut attributes = Map::new();
-        attributes.insert("POSITION".into(), json!(doc.push_f32_accessor(positions)));
-        attributes.insert("NORMAL".into(), json!(doc.push_f32_accessor(normals)));
-        if let Some(texcoords) = texcoords {
-            attributes.insert("TEXCOORD_0".into(), json!(doc.push_f32_accessor(texcoords)));
-        }
-        let index = doc.push_index_accessor(indices);
-        doc.json["meshes"] = json!([{
-            "name": name,
-            "primitives": [{ "attributes": attributes, "indices": index, "mode": 4 }],
-        }]);
-        doc.json["nodes"] = json!([{ "name": name, "mesh": 0 }]);
-        doc.json["scenes"] = json!([{ "nodes": [0] }]);
-        doc.json["scene"] = json!(0);
-        doc
     }
 }

@@ -49,6 +49,23 @@ pub fn test_textures() -> BakedTextures {
 /// Per-vertex values of the right shapes for every triangle primitive of `doc` (test data only).
 pub fn test_bake(doc: &GltfDocument) -> Bake {
     let gltf = doc.typed().expect("valid document");
+    let count = |mesh: usize, primitive: usize| {
+        gltf.meshes()
+            .nth(mesh)
+            .and_then(|m| m.primitives().nth(primitive))
+            .and_then(|p| p.get(&gltf::Semantic::Positions))
+            .map(|a| a.count())
+            .expect("POSITION")
+    };
+    let added_normals = triangle_primitives(&doc.json)
+        .into_iter()
+        .filter(|&(m, p)| {
+            doc.json["meshes"][m]["primitives"][p]["attributes"]
+                .get("NORMAL")
+                .is_none()
+        })
+        .map(|(m, p)| ((m, p), vec![[0.0, 0.0, 1.0]; count(m, p)]))
+        .collect();
     let primitives = triangle_primitives(&doc.json)
         .into_iter()
         .map(|(mesh, primitive)| {
@@ -83,7 +100,7 @@ pub fn test_bake(doc: &GltfDocument) -> Bake {
         parameters: serde_json::json!({ "weld": { "tolerance": 1e-6 } }),
         principal_direction: PrincipalDirection::Maximum,
         primitives,
-        added_normals: Vec::new(),
+        added_normals,
         textures: test_textures(),
     }
 }

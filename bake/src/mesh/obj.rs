@@ -4,12 +4,14 @@
 use super::RawMesh;
 use std::collections::HashMap;
 
+/// A polygon corner: (position, texcoord, normal) indices, 0-based.
+type Corner = (usize, Option<usize>, Option<usize>);
+
 pub fn parse_obj(text: &str) -> Result<RawMesh, String> {
     let mut positions: Vec<[f32; 3]> = Vec::new();
     let mut texcoords: Vec<[f32; 2]> = Vec::new();
     let mut normals: Vec<[f32; 3]> = Vec::new();
-    // Each polygon corner as (position, texcoord, normal) indices, 0-based.
-    let mut polygons: Vec<Vec<(usize, Option<usize>, Option<usize>)>> = Vec::new();
+    let mut polygons: Vec<Vec<Corner>> = Vec::new();
 
     let mut joined = String::new();
     for (number, raw) in text.lines().enumerate() {

@@ -60,8 +60,8 @@ pub fn topology(positions: &[Vec3], triangles: &[[u32; 3]]) -> Topology {
             _ => report.non_manifold_edges += 1,
         }
     }
-    for v in 0..positions.len() {
-        if !used[v] {
+    for (v, &used) in used.iter().enumerate() {
+        if !used {
             report.isolated_vertices += 1;
         } else if find(&mut parent, v as u32) == v as u32 {
             report.components += 1;
