@@ -124,11 +124,51 @@ pub fn read_indices(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u32>, D
         .collect())
 }
 
+/// The triangles of a TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN primitive, with glTF's winding
+/// rules; other modes give none.
+pub fn triangle_list(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]> {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::Triangles => indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
+        Mode::TriangleStrip => (2..indices.len())
+            .map(|i| {
+                let (a, b, c) = (indices[i - 2], indices[i - 1], indices[i]);
+                if i % 2 == 0 {
+                    [a, b, c]
+                } else {
+                    [b, a, c]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..indices.len())
+            .map(|i| [indices[i - 1], indices[i], indices[0]])
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::GltfDocument;
     use serde_json::json;
+
+    #[test]
+    fn strips_and_fans_keep_the_winding() {
+        use gltf::mesh::Mode;
+        assert_eq!(
+            triangle_list(Mode::TriangleStrip, &[0, 1, 2, 3]),
+            vec![[0, 1, 2], [2, 1, 3]]
+        );
+        assert_eq!(
+            triangle_list(Mode::TriangleFan, &[0, 1, 2, 3]),
+            vec![[1, 2, 0], [2, 3, 0]]
+        );
+        assert!(triangle_list(Mode::Lines, &[0, 1, 2]).is_empty());
+    }
 
     #[test]
     fn reads_what_was_pushed_and_rejects_out_of_range() {

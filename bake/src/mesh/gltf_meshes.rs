@@ -80,7 +80,7 @@ pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError>
                 ))));
             }
             let base = surface.positions.len() as u32;
-            let local = triangles_of(mode, &indices);
+            let local = accessor::triangle_list(mode, &indices);
             surface
                 .triangles
                 .extend(local.iter().map(|t| t.map(|i| i + base)));
@@ -99,28 +99,4 @@ pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError>
         }
     }
     Ok(meshes)
-}
-
-/// Triangle list of a triangles / strip / fan primitive, with the glTF winding rules.
-fn triangles_of(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]> {
-    use gltf::mesh::Mode;
-    match mode {
-        Mode::TriangleStrip => (2..indices.len())
-            .map(|i| {
-                let (a, b, c) = (indices[i - 2], indices[i - 1], indices[i]);
-                if i % 2 == 0 {
-                    [a, b, c]
-                } else {
-                    [b, a, c]
-                }
-            })
-            .collect(),
-        Mode::TriangleFan => (2..indices.len())
-            .map(|i| [indices[i - 1], indices[i], indices[0]])
-            .collect(),
-        _ => indices
-            .chunks_exact(3)
-            .map(|t| [t[0], t[1], t[2]])
-            .collect(),
-    }
 }
