@@ -1,43 +1,12 @@
 //! `sketch-bake inspect`: what the import and weld stages make of a file.
 
 use crate::mesh::{
-    load_model, topology, vertex_normals, weld, SourceFormat, SourceModel, SurfaceMesh, Topology,
+    bounds, load_model, topology, weld_surface, SourceFormat, SourceModel, SurfaceMesh, Topology,
 };
 use crate::{BakeError, Params, Progress};
-use glam::Vec3;
 use serde::Serialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
-
-/// A mesh after welding: the surface the curvature stage works on.
-#[derive(Debug, Clone)]
-pub struct WeldedSurface {
-    pub positions: Vec<Vec3>,
-    pub triangles: Vec<[u32; 3]>,
-    /// Angle-weighted normals of the welded surface.
-    pub normals: Vec<Vec3>,
-    /// Original vertex → welded vertex.
-    pub remap: Vec<u32>,
-    pub tolerance: f32,
-}
-
-/// The weld stage for one mesh.
-pub fn weld_surface(mesh: &SurfaceMesh, relative_tolerance: f64) -> WeldedSurface {
-    let welded = weld(&mesh.positions, relative_tolerance);
-    let triangles: Vec<[u32; 3]> = mesh
-        .triangles
-        .iter()
-        .map(|t| t.map(|i| welded.remap[i as usize]))
-        .collect();
-    let normals = vertex_normals(&welded.positions, &triangles);
-    WeldedSurface {
-        positions: welded.positions,
-        triangles,
-        normals,
-        remap: welded.remap,
-        tolerance: welded.tolerance,
-    }
-}
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MeshReport {
@@ -93,11 +62,8 @@ pub fn inspect(path: &Path, params: &Params, progress: Progress) -> Result<FileR
 }
 
 fn mesh_report(model: &SourceModel, mesh: &SurfaceMesh, params: &Params) -> MeshReport {
-    let welded = weld_surface(mesh, params.weld.tolerance);
-    let (lo, hi) = mesh.positions.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let welded = weld_surface(&mesh.positions, &mesh.triangles, params.weld.tolerance);
+    let (lo, hi) = bounds(&mesh.positions);
     let nodes = model.document.json.get("nodes").and_then(|n| n.as_array());
     MeshReport {
         mesh: mesh.mesh,

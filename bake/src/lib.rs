@@ -1,7 +1,7 @@
 //! `sketch-bake`: the offline half of the sketch renderer.
 //!
 //! The bake is a pipeline of stages, each a function of its inputs and parameters:
-//! load ([`mesh::load_model`]) → weld ([`inspect::weld_surface`]) → curvature → line field → TAM →
+//! load ([`mesh::load_model`]) → weld ([`mesh::weld_surface`]) → curvature → line field → TAM →
 //! write (`sketch_formats::write_baked`). The curvature, field and TAM stages are not written yet
 //! (issues #3 and #4), so [`bake`] stops after the weld with an error rather than invent values.
 
@@ -37,7 +37,7 @@ pub fn bake(
         model
             .meshes
             .iter()
-            .map(|m| inspect::weld_surface(m, params.weld.tolerance))
+            .map(|m| mesh::weld_surface(&m.positions, &m.triangles, params.weld.tolerance))
             .collect()
     });
     Err(BakeError::Unfinished(format!(

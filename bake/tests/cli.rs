@@ -194,6 +194,18 @@ fn box_document() -> (Value, Vec<u8>) {
     (doc.json, doc.bin)
 }
 
+/// Byte offset of the first element of `accessor` in the document's single buffer.
+fn accessor_offset(json: &Value, accessor: usize) -> usize {
+    let view = json["accessors"][accessor]["bufferView"].as_u64().unwrap() as usize;
+    let view_offset = json["bufferViews"][view]["byteOffset"]
+        .as_u64()
+        .unwrap_or(0);
+    (view_offset
+        + json["accessors"][accessor]["byteOffset"]
+            .as_u64()
+            .unwrap_or(0)) as usize
+}
+
 fn glb(json: Value, bin: Vec<u8>) -> Vec<u8> {
     sketch_formats::GltfDocument { json, bin }.to_glb()
 }
@@ -243,13 +255,7 @@ fn index_value_out_of_range() {
     let indices = json["meshes"][0]["primitives"][0]["indices"]
         .as_u64()
         .unwrap() as usize;
-    let view = json["accessors"][indices]["bufferView"].as_u64().unwrap() as usize;
-    let offset = json["bufferViews"][view]["byteOffset"]
-        .as_u64()
-        .unwrap_or(0) as usize
-        + json["accessors"][indices]["byteOffset"]
-            .as_u64()
-            .unwrap_or(0) as usize;
+    let offset = accessor_offset(&json, indices);
     match json["accessors"][indices]["componentType"].as_u64() {
         Some(5123) => bin[offset..offset + 2].copy_from_slice(&500u16.to_le_bytes()),
         Some(5125) => bin[offset..offset + 4].copy_from_slice(&500u32.to_le_bytes()),
@@ -276,13 +282,7 @@ fn nan_and_infinite_positions() {
     let position = json["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
         .as_u64()
         .unwrap() as usize;
-    let view = json["accessors"][position]["bufferView"].as_u64().unwrap() as usize;
-    let offset = json["bufferViews"][view]["byteOffset"]
-        .as_u64()
-        .unwrap_or(0) as usize
-        + json["accessors"][position]["byteOffset"]
-            .as_u64()
-            .unwrap_or(0) as usize;
+    let offset = accessor_offset(&json, position);
     bin[offset..offset + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     assert_bad_input("nan.glb", &glb(json, bin), "non-finite");
 }

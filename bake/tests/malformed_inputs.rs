@@ -45,7 +45,8 @@ fn refused(dir: &Path, name: &str, bytes: &[u8]) -> bool {
     match sketch_bake::mesh::load_model(&path, 1e-6) {
         Ok(model) => {
             for mesh in &model.meshes {
-                let welded = sketch_bake::inspect::weld_surface(mesh, 1e-6);
+                let welded =
+                    sketch_bake::mesh::weld_surface(&mesh.positions, &mesh.triangles, 1e-6);
                 sketch_bake::mesh::topology(&welded.positions, &welded.triangles);
             }
             false

@@ -1,6 +1,6 @@
 //! The load stage: any supported file in, a glTF document and its surfaces out.
 
-use super::{parse_obj, parse_ply, surface_meshes, vertex_normals, weld, RawMesh, SurfaceMesh};
+use super::{parse_obj, parse_ply, surface_meshes, weld_surface, RawMesh, SurfaceMesh};
 use crate::BakeError;
 use glam::Vec3;
 use sketch_formats::{GltfDocument, Located};
@@ -98,17 +98,11 @@ fn raw_to_document(
         None => {
             // Smooth normals over the welded surface, so seams introduced by UV splits do not show.
             let positions: Vec<Vec3> = raw.positions.iter().copied().map(Vec3::from).collect();
-            let welded = weld(&positions, weld_tolerance);
-            let triangles: Vec<[u32; 3]> = raw
-                .triangles
-                .iter()
-                .map(|t| t.map(|i| welded.remap[i as usize]))
-                .collect();
-            let normals = vertex_normals(&welded.positions, &triangles);
+            let welded = weld_surface(&positions, &raw.triangles, weld_tolerance);
             welded
                 .remap
                 .iter()
-                .map(|&w| normals[w as usize].to_array())
+                .map(|&w| welded.normals[w as usize].to_array())
                 .collect()
         }
     };

@@ -18,7 +18,7 @@ pub use normals::vertex_normals;
 pub use obj::parse_obj;
 pub use ply::parse_ply;
 pub use topology::{topology, Topology};
-pub use weld::{weld, Welded};
+pub use weld::{weld, weld_surface, Welded, WeldedSurface};
 
 /// Triangles as an OBJ or PLY file gives them, before conversion to glTF.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -27,4 +27,16 @@ pub struct RawMesh {
     pub normals: Option<Vec<[f32; 3]>>,
     pub texcoords: Option<Vec<[f32; 2]>>,
     pub triangles: Vec<[u32; 3]>,
+}
+
+/// Axis-aligned bounds (min, max); both zero for no points.
+pub fn bounds(positions: &[glam::Vec3]) -> (glam::Vec3, glam::Vec3) {
+    use glam::Vec3;
+    if positions.is_empty() {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
 }

@@ -23,7 +23,8 @@ pub struct Topology {
 
 /// Analyses `triangles` over `positions` (normally the welded mesh).
 pub fn topology(positions: &[Vec3], triangles: &[[u32; 3]]) -> Topology {
-    let diagonal = bounding_diagonal(positions);
+    let (lo, hi) = super::bounds(positions);
+    let diagonal = (hi - lo).length();
     let min_area2 = (diagonal * diagonal * 1e-12).max(f32::MIN_POSITIVE);
     let mut report = Topology {
         vertices: positions.len(),
@@ -68,17 +69,6 @@ pub fn topology(positions: &[Vec3], triangles: &[[u32; 3]]) -> Topology {
         }
     }
     report
-}
-
-pub(crate) fn bounding_diagonal(positions: &[Vec3]) -> f32 {
-    if positions.is_empty() {
-        return 0.0;
-    }
-    let (lo, hi) = positions.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    (hi - lo).length()
 }
 
 fn find(parent: &mut [u32], mut v: u32) -> u32 {

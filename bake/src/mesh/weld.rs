@@ -78,6 +78,40 @@ pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
     out
 }
 
+/// A mesh after welding: the surface the curvature stage works on.
+#[derive(Debug, Clone)]
+pub struct WeldedSurface {
+    pub positions: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Angle-weighted normals of the welded surface.
+    pub normals: Vec<Vec3>,
+    /// Original vertex → welded vertex.
+    pub remap: Vec<u32>,
+    /// The merge distance used, in model units.
+    pub tolerance: f32,
+}
+
+/// The weld stage: welds `positions`, re-indexes `triangles` and computes the surface's normals.
+pub fn weld_surface(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    relative_tolerance: f64,
+) -> WeldedSurface {
+    let welded = weld(positions, relative_tolerance);
+    let triangles: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|t| t.map(|i| welded.remap[i as usize]))
+        .collect();
+    let normals = super::vertex_normals(&welded.positions, &triangles);
+    WeldedSurface {
+        positions: welded.positions,
+        triangles,
+        normals,
+        remap: welded.remap,
+        tolerance: welded.tolerance,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
