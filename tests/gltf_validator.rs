@@ -95,6 +95,25 @@ fn baked_assets_pass_the_khronos_validator() {
 }
 
 #[test]
+fn an_asset_with_generated_tam_and_paper_passes_the_validator() {
+    let mut params = sketch_bake::Params::default();
+    params.tam.size = 64;
+    params.paper.size = 64;
+    let (tam, paper) =
+        sketch_bake::tam::textures(&params, sketch_bake::Progress::hidden()).unwrap();
+    let source = GltfDocument::read(&mesh_path("box_textured.glb")).unwrap();
+    let mut bake = test_bake(&source);
+    bake.textures = sketch_bake::tam::baked_textures(&tam, &paper);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("box.glb");
+    write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    validate(std::slice::from_ref(&out));
+    let back = read_baked(&out).unwrap();
+    assert_eq!(back.textures.tam_tones, tam.tones);
+    assert_eq!(back.textures.tam.levels, tam.texture.levels);
+}
+
+#[test]
 fn the_validator_catches_a_broken_file() {
     // Guards the guard: a file with an error must fail, or the test above proves nothing.
     let dir = tempfile::tempdir().unwrap();

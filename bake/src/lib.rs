@@ -2,14 +2,16 @@
 //!
 //! The bake is a pipeline of stages, each a function of its inputs and parameters:
 //! load ([`mesh::load_model`]) → weld ([`mesh::weld_surface`]) → curvature → line field → TAM →
-//! write (`sketch_formats::write_baked`). The curvature, field and TAM stages are not written yet
-//! (issues #3 and #4), so [`bake`] stops after the weld with an error rather than invent values.
+//! write (`sketch_formats::write_baked`). The TAM and paper stage ([`tam`]) is done; the curvature and
+//! field stages are not written yet (issue #3), so [`bake`] stops before writing with an error
+//! rather than invent values.
 
 mod error;
 pub mod inspect;
 pub mod mesh;
 pub mod params;
 mod progress;
+pub mod tam;
 
 pub use error::BakeError;
 pub use params::Params;
@@ -22,8 +24,9 @@ pub const GENERATOR: &str = concat!("sketch-bake ", env!("CARGO_PKG_VERSION"));
 
 /// Bakes `input` into `output`.
 ///
-/// Today this runs the stages that exist (load, weld) so that bad input is reported exactly as it
-/// will be, then fails: the curvature and TAM stages are missing and no file is written.
+/// Today this runs the stages that exist (load, weld, TAM and paper) so that bad input and bad
+/// parameters are reported exactly as they will be, then fails: the curvature stage is missing and
+/// no file is written.
 pub fn bake(
     input: &Path,
     output: &Path,
@@ -40,8 +43,9 @@ pub fn bake(
             .map(|m| mesh::weld_surface(&m.positions, &m.triangles, params.weld.tolerance))
             .collect()
     });
+    let _textures = tam::textures(params, progress)?;
     Err(BakeError::Unfinished(format!(
-        "{}: cannot bake {} yet: the curvature stage (issue #3) and the TAM stage (issue #4) are not implemented, so nothing was written; `sketch-bake inspect` checks the import",
+        "{}: cannot bake {} yet: the curvature stage (issue #3) is not implemented, so nothing was written; `sketch-bake inspect` checks the import, `sketch-bake tam` the textures",
         input.display(),
         output.display()
     )))

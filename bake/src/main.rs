@@ -13,8 +13,8 @@ use std::process::ExitCode;
 /// Exit status: 0 on success, 1 when a file could not be read, checked or written (the message names
 /// the file and the problem), 2 on a usage error.
 ///
-/// Status: the load and weld stages work (see `inspect`); the curvature and TAM stages are not
-/// implemented yet, so a bake reports that and writes nothing.
+/// Status: the load, weld (see `inspect`), TAM and paper (see `tam`) stages work; the curvature
+/// stage is not implemented yet, so a bake reports that and writes nothing.
 #[derive(Debug, Parser)]
 #[command(name = "sketch-bake", version, args_conflicts_with_subcommands = true)]
 struct Cli {
@@ -60,6 +60,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Generate the tonal art map and the paper from the parameter file (sections [tam] and
+    /// [paper]) and print each tone level's mean brightness.
+    Tam {
+        /// Write a contact sheet (PNG) of every tone and mip level and of the paper, to look at.
+        #[arg(long, value_name = "PNG")]
+        preview: Option<PathBuf>,
+        /// Write the TAM as a KTX2 file, e.g. a sidecar that many baked models share.
+        #[arg(short, long, value_name = "KTX2")]
+        output: Option<PathBuf>,
+    },
 }
 
 fn load_params(config: Option<&Path>) -> Result<Params, BakeError> {
@@ -95,6 +105,31 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                     inputs.len()
                 ))),
             }
+        }
+        Some(Command::Tam { preview, output }) => {
+            let (tam, paper) = sketch_bake::tam::textures(&params, progress)?;
+            let t = &tam.texture;
+            println!(
+                "TAM {}x{}, {} tone levels, {} mip levels, {} strokes",
+                t.width,
+                t.height,
+                t.layers,
+                t.levels.len(),
+                tam.strokes.len()
+            );
+            for (level, (tone, target)) in tam.tones.iter().zip(&params.tam.tones).enumerate() {
+                println!("  tone {level}: mean {tone:.4} (target {target:.4})");
+            }
+            println!("paper {}x{}", paper.albedo.width, paper.albedo.height);
+            if let Some(path) = preview {
+                sketch_bake::tam::write_preview(&path, &tam, &paper)?;
+                println!("wrote {}", path.display());
+            }
+            if let Some(path) = output {
+                sketch_formats::asset::write_ktx2(&path, &tam.texture)?;
+                println!("wrote {}", path.display());
+            }
+            Ok(())
         }
         None => {
             let (Some(input), Some(output)) = (cli.input, cli.output) else {

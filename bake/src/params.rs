@@ -3,6 +3,7 @@
 //! [`DEFAULT_CONFIG`] is the documented parameter file that `--print-default-config` prints; a test
 //! checks that it parses to exactly [`Params::default`], so the text and the code cannot drift apart.
 
+use crate::tam::{PaperParams, TamParams};
 use crate::BakeError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -11,6 +12,8 @@ use std::path::Path;
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
     pub weld: WeldParams,
+    pub tam: TamParams,
+    pub paper: PaperParams,
     pub output: OutputParams,
 }
 
@@ -53,6 +56,74 @@ pub const DEFAULT_CONFIG: &str = r#"# sketch-bake parameter file.
 # vertices, seams included.
 tolerance = 1e-6
 
+# The tonal art map (TAM): tone levels of pencil hatching from white paper to the darkest, each with
+# a full mip chain, every stroke of a lighter level also in every darker one and every finer mip.
+[tam]
+# Seed of every random choice: the same seed and parameters give the same bytes.
+seed = 1
+# Width and height of the finest level in pixels (a power of two).
+size = 1024
+# Target mean brightness of each tone level, lightest first (1 = white paper). Each level is
+# hatched until it reaches its target within 0.01, at every mip level.
+tones = [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3]
+# Smallest mip level that gets strokes of its own; smaller ones are averaged down from it.
+smallest_drawn = 32
+# First tone level (0-based) that also gets strokes across the reference direction
+# (cross-hatching); a number >= the number of tones turns it off.
+cross_hatch_from = 7
+
+# One pencil stroke. Strokes run along the texture's +u axis (the reference direction the runtime
+# turns onto the surface's curvature direction), with a small random deviation.
+[tam.stroke]
+# Width in pixels, the same at every mip level, so strokes keep their width on screen.
+width = 1.6
+# Length as a fraction of the tile, and its random variation (fraction of the length).
+length = 0.32
+length_jitter = 0.35
+# Largest deviation from the reference direction, in degrees.
+angle_jitter_degrees = 6.0
+# Largest bend: the curve's sagitta as a fraction of its length.
+bend = 0.015
+# Fractions of the stroke over which the pressure rises as the pencil lands and falls as it lifts.
+land = 0.12
+lift = 0.3
+# Each stroke's pressure is drawn in [min_pressure, 1].
+min_pressure = 0.55
+# Brightness of the pencil: the colour of one full-pressure stroke, 0 black ... 1 white.
+brightness = 0.35
+# Hardness, 0 soft ... 1 hard: how much of the paper's tooth shows through the graphite.
+hardness = 0.45
+# Size of the graphite grain in pixels.
+grain_size = 1.3
+
+# Lee et al.'s capped darkness (thesis eq. 2.1, 2.2): a stroke of colour c_s changes a pixel c_t to
+# c_t - mu_b * c_a with c_a = c_t * (1 - c_s); where c_t > white_threshold, c_a is first scaled by mu_w.
+# Repeated strokes darken ever less; paper that is still white resists the first strokes.
+[tam.darkness]
+mu_b = 0.4
+mu_w = 0.5
+white_threshold = 0.95
+
+# The paper (thesis 2.4.2): albedo, and a height map with the normal map derived from it; all tile.
+[paper]
+seed = 7
+# Width and height in pixels (a power of two); ignored when an image or height map is given.
+size = 512
+# Colour of the paper, sRGB in [0, 1].
+color = [0.96, 0.945, 0.91]
+# Size of the paper's coarsest bumps in pixels, and the number of fibres on one tile.
+tooth_size = 6.0
+fibres = 900
+# How much the height darkens the colour in the valleys (0: flat colour).
+shading = 0.12
+# Steepness of the normal map.
+relief = 4.0
+# Your own paper instead of the generated one: an albedo image (PNG) and/or a height map (PNG grey,
+# or EXR for float heights: its Y channel, else R). Square, power of two; relative paths are
+# relative to this file. Without a height map, the image's brightness is used as height.
+# image = "paper.png"
+# height_map = "paper-height.exr"
+
 [output]
 # The container follows the output's extension: .glb is one binary file, .gltf a JSON file with a
 # .bin beside it.
@@ -68,10 +139,21 @@ impl Params {
             path: path.to_owned(),
             message: e.to_string(),
         })?;
-        Self::from_toml(&text).map_err(|message| BakeError::Config {
+        let mut params = Self::from_toml(&text).map_err(|message| BakeError::Config {
             path: path.to_owned(),
             message,
-        })
+        })?;
+        // Paths in the file are relative to the file.
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for file in [&mut params.paper.image, &mut params.paper.height_map]
+            .into_iter()
+            .flatten()
+        {
+            if file.is_relative() {
+                *file = dir.join(&*file);
+            }
+        }
+        Ok(params)
     }
 
     pub fn from_toml(text: &str) -> Result<Self, String> {
@@ -82,6 +164,7 @@ impl Params {
     }
 
     fn validate(&self) -> Result<(), String> {
+        self.tam.validate()?;
         if !(self.weld.tolerance >= 0.0 && self.weld.tolerance < 0.1) {
             return Err(format!(
                 "weld.tolerance = {} is outside [0, 0.1) (it is relative to the bounding-box diagonal)",
@@ -131,5 +214,9 @@ mod tests {
     fn bad_values_are_rejected() {
         assert!(Params::from_toml("[weld]\ntolerance = -1.0\n").is_err());
         assert!(Params::from_toml("[output]\ntam = \"inline\"\n").is_err());
+        assert!(Params::from_toml("[tam]\nsize = 1000\n").is_err());
+        assert!(Params::from_toml("[tam]\ntones = [0.5, 0.9]\n").is_err());
+        let err = Params::from_toml("[tam.stroke]\nwidht = 2.0\n").unwrap_err();
+        assert!(err.contains("widht"), "{err}");
     }
 }

@@ -144,7 +144,7 @@ fn unknown_config_keys_are_named() {
 }
 
 #[test]
-fn a_bake_without_curvature_stages_writes_nothing() {
+fn a_bake_without_the_curvature_stage_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let output = dir.path().join("bunny.glb");
     let out = sketch_bake(&[

@@ -1,0 +1,251 @@
+//! The tonal art map (Praun et al. 2001): tone levels from white paper to the darkest, each a full
+//! mip chain, with strokes nested across tones and resolutions.
+//!
+//! Tones are built lightest first; a tone starts as a copy of the previous one, so every stroke of a
+//! lighter tone is in every darker one and a darker level is never lighter, pixel by pixel.
+//! Within a tone, the coarsest drawn resolution is filled first: each stroke added there is drawn
+//! into every finer resolution too (same pixel width, same texture-space path), then the next
+//! finer resolution gets strokes of its own until it reaches the tone, and so on. Strokes are
+//! added until the level's mean brightness reaches the target; as the gap closes, the last
+//! strokes are drawn lighter so the target is met closely rather than overshot.
+//! Resolutions below `smallest_drawn` are too small to hold a stroke and are box-filtered from
+//! the smallest drawn one, which keeps their mean exactly.
+
+use super::rng::Rng;
+use super::stroke::{Canvas, DarknessParams, Stroke, StrokeParams};
+use serde::{Deserialize, Serialize};
+use sketch_formats::ktx2::{full_mip_count, Ktx2Texture, TexelFormat};
+use std::collections::BTreeMap;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TamParams {
+    /// Seed of every random choice: the same seed gives the same bytes.
+    pub seed: u64,
+    /// Width and height of the finest level in pixels (a power of two).
+    pub size: u32,
+    /// Target mean brightness of each tone level, lightest first (1 = white paper).
+    pub tones: Vec<f32>,
+    /// Smallest mip level that gets strokes of its own; smaller ones are box-filtered from it.
+    pub smallest_drawn: u32,
+    /// First tone level that also gets strokes across the reference direction (cross-hatching);
+    /// a value ≥ the number of tones turns it off.
+    pub cross_hatch_from: usize,
+    pub stroke: StrokeParams,
+    pub darkness: DarknessParams,
+}
+
+impl Default for TamParams {
+    fn default() -> Self {
+        TamParams {
+            seed: 1,
+            size: 1024,
+            tones: vec![1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3],
+            smallest_drawn: 32,
+            cross_hatch_from: 7,
+            stroke: StrokeParams::default(),
+            darkness: DarknessParams::default(),
+        }
+    }
+}
+
+impl TamParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.size.is_power_of_two() || !(16..=8192).contains(&self.size) {
+            return Err(format!(
+                "tam.size = {} must be a power of two from 16 to 8192",
+                self.size
+            ));
+        }
+        if !self.smallest_drawn.is_power_of_two()
+            || self.smallest_drawn < 8
+            || self.smallest_drawn > self.size
+        {
+            return Err(format!(
+                "tam.smallest_drawn = {} must be a power of two from 8 to tam.size",
+                self.smallest_drawn
+            ));
+        }
+        if self.tones.is_empty()
+            || self.tones.iter().any(|t| !(0.05..=1.0).contains(t))
+            || self.tones.windows(2).any(|w| w[1] > w[0])
+        {
+            return Err(format!(
+                "tam.tones = {:?} must be non-empty, within [0.05, 1] and never increase",
+                self.tones
+            ));
+        }
+        let s = &self.stroke;
+        let in_unit = [
+            s.length,
+            s.brightness,
+            s.hardness,
+            s.min_pressure,
+            s.land,
+            s.lift,
+        ];
+        if in_unit.iter().any(|v| !(0.0..=1.0).contains(v)) || s.width <= 0.0 || s.grain_size < 0.5
+        {
+            return Err("tam.stroke: length, brightness, hardness, min_pressure, land, lift must lie in [0, 1], width > 0, grain_size >= 0.5".to_owned());
+        }
+        let d = &self.darkness;
+        if !(d.mu_b > 0.0
+            && d.mu_b <= 1.0
+            && (0.0..=1.0).contains(&d.mu_w)
+            && (0.0..=1.0).contains(&d.white_threshold))
+        {
+            return Err(
+                "tam.darkness: mu_b must lie in (0, 1], mu_w and white_threshold in [0, 1]"
+                    .to_owned(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// A stroke and where it was introduced: it is in this tone and every darker one, at this mip
+/// level and every finer one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedStroke {
+    pub stroke: Stroke,
+    pub tone: usize,
+    pub mip: u32,
+}
+
+#[derive(Debug, Clone)]
+pub struct Tam {
+    /// R8 2D array: one layer per tone, full mip chain.
+    pub texture: Ktx2Texture,
+    /// Mean brightness of each layer at the finest level, as stored (after 8-bit rounding).
+    pub tones: Vec<f32>,
+    pub strokes: Vec<PlacedStroke>,
+}
+
+/// Gives up on a level that this many strokes cannot darken to its target.
+const MAX_STROKES_PER_LEVEL: usize = 200_000;
+
+/// Builds the TAM. Fails when a tone cannot be reached with the given pencil (too light a target
+/// never fails; too dark a one for a very light pencil can).
+pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
+    params.validate()?;
+    let levels = full_mip_count(params.size, params.size);
+    let drawn = (0..levels)
+        .filter(|&m| params.size >> m >= params.smallest_drawn)
+        .count() as u32;
+    let mut rng = Rng::new(params.seed);
+    let grain: Vec<Vec<f32>> = (0..drawn)
+        .map(|m| super::grain::field(params.seed, params.size >> m, params.stroke.grain_size))
+        .collect();
+    let mut images: Vec<Vec<f32>> = (0..drawn)
+        .map(|m| vec![1.0f32; ((params.size >> m) as usize).pow(2)])
+        .collect();
+    let mut sums: Vec<f64> = images.iter().map(|i| i.len() as f64).collect();
+    let mut strokes = Vec::new();
+    let mut layers: Vec<Vec<Vec<f32>>> = Vec::with_capacity(params.tones.len());
+
+    for (tone, &target) in params.tones.iter().enumerate() {
+        for mip in (0..drawn).rev() {
+            let pixels = images[mip as usize].len() as f64;
+            let mut last_drop = 0.0f64;
+            let mut count = 0;
+            while sums[mip as usize] / pixels > target as f64 + 0.0005 {
+                count += 1;
+                if count > MAX_STROKES_PER_LEVEL {
+                    return Err(format!(
+                        "tam: tone {tone} (target {target}) is not reached after {MAX_STROKES_PER_LEVEL} strokes at mip {mip}; use a darker pencil (tam.stroke.brightness) or a lighter target"
+                    ));
+                }
+                let gap = sums[mip as usize] / pixels - target as f64;
+                let mut stroke = random_stroke(&mut rng, params, tone);
+                if last_drop > 0.0 && gap < last_drop {
+                    stroke.pressure *= (gap / last_drop).clamp(0.1, 1.0) as f32;
+                }
+                for m in 0..=mip {
+                    let size = params.size >> m;
+                    let mut canvas = Canvas {
+                        size,
+                        pixels: &mut images[m as usize],
+                        grain: &grain[m as usize],
+                    };
+                    let change = stroke.draw(&mut canvas, &params.stroke, &params.darkness);
+                    sums[m as usize] += change;
+                    if m == mip {
+                        last_drop = -change / pixels / stroke.pressure.max(1e-3) as f64;
+                    }
+                }
+                strokes.push(PlacedStroke { stroke, tone, mip });
+            }
+        }
+        layers.push(images.clone());
+    }
+
+    // Quantise (monotone, so nesting survives) and box-filter the levels too small to draw on.
+    let mut texture = Ktx2Texture {
+        format: TexelFormat::R8Unorm,
+        width: params.size,
+        height: params.size,
+        layers: params.tones.len() as u32,
+        levels: vec![Vec::new(); levels as usize],
+        key_values: BTreeMap::from([(
+            "SKETCHparams".to_owned(),
+            format!("{}\0", serde_json::to_string(params).unwrap_or_default()).into_bytes(),
+        )]),
+    };
+    for layer in &layers {
+        let mut level: Vec<f32> = Vec::new();
+        for m in 0..levels {
+            if m < drawn {
+                level = layer[m as usize].clone();
+            } else {
+                level = box_filter(&level, params.size >> (m - 1));
+            }
+            texture.levels[m as usize].extend(
+                level
+                    .iter()
+                    .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8),
+            );
+        }
+    }
+    let tones = (0..texture.layers)
+        .map(|layer| {
+            let bytes = texture.layer(0, layer);
+            (bytes.iter().map(|&b| b as f64).sum::<f64>() / bytes.len() as f64 / 255.0) as f32
+        })
+        .collect();
+    Ok(Tam {
+        texture,
+        tones,
+        strokes,
+    })
+}
+
+fn random_stroke(rng: &mut Rng, params: &TamParams, tone: usize) -> Stroke {
+    let s = &params.stroke;
+    let mut angle = rng.signed() * s.angle_jitter_degrees.to_radians();
+    if tone >= params.cross_hatch_from && rng.unit() < 0.5 {
+        angle += std::f32::consts::FRAC_PI_2;
+    }
+    Stroke {
+        center: [rng.unit(), rng.unit()],
+        angle,
+        length: s.length * (1.0 + s.length_jitter * rng.signed()),
+        bend: s.bend * rng.signed(),
+        pressure: s.min_pressure + (1.0 - s.min_pressure) * rng.unit(),
+    }
+}
+
+/// Halves a square image by averaging 2×2 blocks.
+pub fn box_filter(image: &[f32], size: u32) -> Vec<f32> {
+    let half = (size / 2).max(1) as usize;
+    let size = size as usize;
+    let mut out = vec![0.0; half * half];
+    for y in 0..half {
+        for x in 0..half {
+            let at = |dx: usize, dy: usize| {
+                image[((2 * y + dy).min(size - 1)) * size + (2 * x + dx).min(size - 1)]
+            };
+            out[y * half + x] = (at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1)) * 0.25;
+        }
+    }
+    out
+}
