@@ -72,13 +72,42 @@ enum Command {
     },
 }
 
+/// Set once stdout is a closed pipe (`sketch-bake inspect x | head`).
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Writes to stdout. Once the reader has closed the pipe, output is dropped and the work goes on
+/// (files are still written), instead of panicking as `println!` would.
+fn write_stdout(args: std::fmt::Arguments) {
+    use std::io::Write;
+    use std::sync::atomic::Ordering;
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+        } else {
+            eprintln!("error: cannot write to standard output: {e}");
+        }
+    }
+}
+
+macro_rules! out {
+    ($($arg:tt)*) => { write_stdout(format_args!($($arg)*)) };
+}
+
+macro_rules! outln {
+    ($($arg:tt)*) => { write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
 fn load_params(config: Option<&Path>) -> Result<Params, BakeError> {
     config.map_or_else(|| Ok(Params::default()), Params::from_file)
 }
 
 fn run(cli: Cli) -> Result<(), BakeError> {
     if cli.print_default_config {
-        print!("{DEFAULT_CONFIG}");
+        out!("{DEFAULT_CONFIG}");
         return Ok(());
     }
     let params = load_params(cli.common.config.as_deref())?;
@@ -89,9 +118,9 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             for input in &inputs {
                 match inspect::inspect(input, &params, progress) {
                     Ok(report) if json => {
-                        println!("{}", serde_json::to_string(&report).unwrap_or_default())
+                        outln!("{}", serde_json::to_string(&report).unwrap_or_default())
                     }
-                    Ok(report) => print!("{report}"),
+                    Ok(report) => out!("{report}"),
                     Err(e) => {
                         eprintln!("error: {e}");
                         failed += 1;
@@ -109,7 +138,7 @@ fn run(cli: Cli) -> Result<(), BakeError> {
         Some(Command::Tam { preview, output }) => {
             let (tam, paper) = sketch_bake::tam::textures(&params, progress)?;
             let t = &tam.texture;
-            println!(
+            outln!(
                 "TAM {}x{}, {} tone levels, {} mip levels, {} strokes",
                 t.width,
                 t.height,
@@ -118,16 +147,16 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                 tam.strokes.len()
             );
             for (level, (tone, target)) in tam.tones.iter().zip(&params.tam.tones).enumerate() {
-                println!("  tone {level}: mean {tone:.4} (target {target:.4})");
+                outln!("  tone {level}: mean {tone:.4} (target {target:.4})");
             }
-            println!("paper {}x{}", paper.albedo.width, paper.albedo.height);
+            outln!("paper {}x{}", paper.albedo.width, paper.albedo.height);
             if let Some(path) = preview {
                 sketch_bake::tam::write_preview(&path, &tam, &paper)?;
-                println!("wrote {}", path.display());
+                outln!("wrote {}", path.display());
             }
             if let Some(path) = output {
                 sketch_formats::asset::write_ktx2(&path, &tam.texture)?;
-                println!("wrote {}", path.display());
+                outln!("wrote {}", path.display());
             }
             Ok(())
         }

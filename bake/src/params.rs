@@ -117,7 +117,7 @@ fibres = 900
 # How much the height darkens the colour in the valleys (0: flat colour).
 shading = 0.12
 # Steepness of the normal map.
-relief = 4.0
+relief = 3.0
 # Your own paper instead of the generated one: an albedo image (PNG) and/or a height map (PNG grey,
 # or EXR for float heights: its Y channel, else R). Square, power of two; relative paths are
 # relative to this file. Without a height map, the image's brightness is used as height.
@@ -165,6 +165,7 @@ impl Params {
 
     fn validate(&self) -> Result<(), String> {
         self.tam.validate()?;
+        self.paper.validate()?;
         if !(self.weld.tolerance >= 0.0 && self.weld.tolerance < 0.1) {
             return Err(format!(
                 "weld.tolerance = {} is outside [0, 0.1) (it is relative to the bounding-box diagonal)",
@@ -215,6 +216,7 @@ mod tests {
         assert!(Params::from_toml("[weld]\ntolerance = -1.0\n").is_err());
         assert!(Params::from_toml("[output]\ntam = \"inline\"\n").is_err());
         assert!(Params::from_toml("[tam]\nsize = 1000\n").is_err());
+        assert!(Params::from_toml("[paper]\nsize = 100\n").is_err());
         assert!(Params::from_toml("[tam]\ntones = [0.5, 0.9]\n").is_err());
         let err = Params::from_toml("[tam.stroke]\nwidht = 2.0\n").unwrap_err();
         assert!(err.contains("widht"), "{err}");

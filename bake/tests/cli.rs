@@ -310,3 +310,58 @@ fn not_a_mesh_at_all() {
     assert_bad_input("garbage.gltf", b"{ not json", "does not parse");
     assert_bad_input("garbage.ply", b"\x00\x01\x02", "ply");
 }
+
+#[test]
+fn tam_writes_the_contact_sheet_and_the_ktx2() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("small.toml");
+    std::fs::write(&config, "[tam]\nsize = 64\n[paper]\nsize = 32\n").unwrap();
+    let (sheet, ktx2) = (dir.path().join("sheet.png"), dir.path().join("tam.ktx2"));
+    let out = sketch_bake(&[
+        "tam",
+        "-c",
+        config.to_str().unwrap(),
+        "--preview",
+        sheet.to_str().unwrap(),
+        "-o",
+        ktx2.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("tone 7: mean 0.30"), "{text}");
+    let png = image::open(&sheet).expect("the sheet is a PNG");
+    assert!(png.width() > 64 && png.height() > 8 * 64);
+    let tam = sketch_formats::asset::read_ktx2(&ktx2).unwrap();
+    assert_eq!((tam.width, tam.layers, tam.levels.len()), (64, 8, 7));
+}
+
+#[test]
+fn bad_tam_parameters_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("bad.toml");
+    std::fs::write(&config, "[tam]\nsize = 1000\n").unwrap();
+    let out = sketch_bake(&["tam", "-c", config.to_str().unwrap()]);
+    assert_clean_failure(&out, "bad.toml", "tam.size");
+    std::fs::write(&config, "[paper]\nimage = \"missing.png\"\n").unwrap();
+    let out = sketch_bake(&["tam", "-c", config.to_str().unwrap()]);
+    assert_clean_failure(&out, "missing.png", "no such file");
+}
+
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
+        .args([
+            "inspect",
+            meshes().join("bunny.obj").to_str().unwrap(),
+            meshes().join("teapot.obj").to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away at once, like `| head -0`
+    let out = child.wait_with_output().unwrap();
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(0));
+}

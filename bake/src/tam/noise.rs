@@ -30,13 +30,15 @@ pub fn tileable_fbm(seed: u64, px: f32, py: f32, size: u32, cell: f32, octaves: 
     let mut period = (size as f32 / cell).round().max(1.0) as i64;
     for octave in 0..octaves {
         let scale = period as f32 / size as f32;
-        sum += weight
-            * periodic_value_noise(
-                seed.wrapping_add(octave as u64),
-                px * scale,
-                py * scale,
-                period,
-            );
+        let seed = seed.wrapping_add(octave as u64);
+        // Value noise is flattest on its lattice lines; a random sub-cell shift keeps those off the
+        // tile border, so the border is statistically like any other row (tiling stays exact).
+        let (sx, sy) = (
+            super::rng::hash2(seed, -1, 0),
+            super::rng::hash2(seed, 0, -1),
+        );
+        let (x, y) = ((px + 0.5) * scale + sx, (py + 0.5) * scale + sy);
+        sum += weight * periodic_value_noise(seed, x, y, period);
         total += weight;
         weight *= 0.5;
         period *= 2;

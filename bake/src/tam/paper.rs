@@ -43,7 +43,7 @@ impl Default for PaperParams {
             tooth_size: 6.0,
             fibres: 900,
             shading: 0.12,
-            relief: 4.0,
+            relief: 3.0,
             image: None,
             height_map: None,
         }
@@ -57,6 +57,26 @@ pub struct Paper {
     pub albedo: Ktx2Texture,
     /// RGBA8: normal xyz in [0, 255], height in A.
     pub relief: Ktx2Texture,
+}
+
+impl PaperParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.size.is_power_of_two() || !(4..=8192).contains(&self.size) {
+            return Err(format!(
+                "paper.size = {} must be a power of two from 4 to 8192",
+                self.size
+            ));
+        }
+        if self.color.iter().any(|c| !(0.0..=1.0).contains(c))
+            || !(0.0..=1.0).contains(&self.shading)
+        {
+            return Err("paper.color components and paper.shading must lie in [0, 1]".to_owned());
+        }
+        if !(self.tooth_size >= 1.0 && self.relief >= 0.0 && self.relief.is_finite()) {
+            return Err("paper.tooth_size must be >= 1 and paper.relief >= 0".to_owned());
+        }
+        Ok(())
+    }
 }
 
 pub fn generate_paper(params: &PaperParams) -> Result<Paper, BakeError> {
@@ -128,7 +148,7 @@ fn generated_height(params: &PaperParams, size: u32) -> Vec<f32> {
         let angle = rng.unit() * std::f32::consts::TAU;
         let length = size as f32 * (0.02 + 0.08 * rng.unit());
         let curl = rng.signed() * 0.6;
-        let lift = 0.12 + 0.2 * rng.unit();
+        let lift = 0.05 + 0.1 * rng.unit();
         let steps = (length * 2.0) as usize + 1;
         for k in 0..=steps {
             let t = k as f32 / steps as f32 - 0.5;
@@ -139,7 +159,25 @@ fn generated_height(params: &PaperParams, size: u32) -> Vec<f32> {
             height[i] = height[i].max(0.0) + lift * (1.0 - (2.0 * t).powi(2)) * 0.5;
         }
     }
-    normalise(height)
+    // Soften the one-pixel fibre threads into rounded ones.
+    normalise(blur_wrapping(&height, n))
+}
+
+/// A 3×3 binomial blur that wraps around the tile.
+fn blur_wrapping(values: &[f32], n: usize) -> Vec<f32> {
+    let at = |x: usize, y: usize| values[(y % n) * n + (x % n)];
+    (0..n * n)
+        .map(|i| {
+            let (x, y) = (i % n + n, i / n + n);
+            let mut sum = 0.0;
+            for (dy, wy) in [(n - 1, 1.0), (0, 2.0), (1, 1.0)] {
+                for (dx, wx) in [(n - 1, 1.0), (0, 2.0), (1, 1.0)] {
+                    sum += wx * wy * at(x + dx, y + dy);
+                }
+            }
+            sum / 16.0
+        })
+        .collect()
 }
 
 fn normalise(mut values: Vec<f32>) -> Vec<f32> {
