@@ -6,6 +6,7 @@
 //! field stages are not written yet (issue #3), so [`bake`] stops before writing with an error
 //! rather than invent values.
 
+pub mod curvature;
 mod error;
 pub mod inspect;
 pub mod mesh;

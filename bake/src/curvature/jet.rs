@@ -1,0 +1,196 @@
+//! Osculating jet fitting (after Cazals & Pouget 2003): around each vertex, a cubic height
+//! function z = f(x, y) over its tangent plane is fitted by least squares to the vertices within
+//! a few rings; the principal frame is the fitted surface's at the vertex. The fit is done twice,
+//! the second time in the frame of the first fit's normal, which removes most of the error of the
+//! mesh's vertex normal.
+//!
+//! Unlike the normal-cycle estimators this uses only vertex positions, not edges, so it does not
+//! care how the surface is cut into triangles — which is why it holds up on irregular meshes.
+
+use super::edges::EdgeGraph;
+use super::principal::{from_shape_operator, Principal};
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+/// Monomials of the cubic jet without the constant term (the surface passes through the vertex).
+const TERMS: usize = 9;
+
+fn monomials(x: f64, y: f64) -> [f64; TERMS] {
+    [
+        x,
+        y,
+        x * x,
+        x * y,
+        y * y,
+        x * x * x,
+        x * x * y,
+        x * y * y,
+        y * y * y,
+    ]
+}
+
+/// The vertex and its neighbours within `rings` edge steps (more if that gives too few points).
+fn neighbourhood(
+    graph: &EdgeGraph,
+    vertex: u32,
+    rings: u32,
+    min_points: usize,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    out.push(vertex);
+    let mut start = 0;
+    let mut ring = 0;
+    while ring < rings || (out.len() < min_points && ring < rings + 3) {
+        let end = out.len();
+        for i in start..end {
+            for &e in graph.edges_of(out[i]) {
+                let other = graph.other_end(e, out[i]);
+                if !out.contains(&other) {
+                    out.push(other);
+                }
+            }
+        }
+        if out.len() == end {
+            break;
+        }
+        start = end;
+        ring += 1;
+    }
+}
+
+/// Least-squares solve of the normal equations with Gaussian elimination (partial pivoting).
+fn solve(mut a: [[f64; TERMS]; TERMS], mut b: [f64; TERMS]) -> Option<[f64; TERMS]> {
+    for col in 0..TERMS {
+        let pivot = (col..TERMS).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[pivot][col].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        let pivot_row = a[col];
+        for row in col + 1..TERMS {
+            let f = a[row][col] / pivot_row[col];
+            for (value, above) in a[row][col..].iter_mut().zip(&pivot_row[col..]) {
+                *value -= f * above;
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; TERMS];
+    for row in (0..TERMS).rev() {
+        let s: f64 = (row + 1..TERMS).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - s) / a[row][row];
+    }
+    Some(x)
+}
+
+/// One fit in the frame of `normal`; returns the fitted normal and the shape operator in the
+/// (t1, t2) basis of that normal, or None when the points do not determine a cubic.
+fn fit(
+    points: &[DVec3],
+    areas: &[f64],
+    centre: DVec3,
+    normal: DVec3,
+) -> Option<(DVec3, [f64; 3], DVec3, DVec3)> {
+    let (t1, t2) = normal.any_orthonormal_pair();
+    let scale = points
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0, f64::max)
+        .max(1e-30);
+    let mut ata = [[0.0; TERMS]; TERMS];
+    let mut atb = [0.0; TERMS];
+    for (p, area) in points.iter().zip(areas) {
+        let d = (*p - centre) / scale;
+        let (x, y, z) = (d.dot(t1), d.dot(t2), d.dot(normal));
+        // Each point stands for its share of the surface (so a densely meshed side does not
+        // outvote a coarse one), and nearer points count more: the jet is a local approximation.
+        let w = area / (1.0 + (x * x + y * y) * 4.0);
+        let m = monomials(x, y);
+        for i in 0..TERMS {
+            for j in 0..TERMS {
+                ata[i][j] += w * m[i] * m[j];
+            }
+            atb[i] += w * m[i] * z;
+        }
+    }
+    let c = solve(ata, atb)?;
+    // z = c0 x + c1 y + c2 x² + c3 xy + c4 y² + …, in units of `scale`.
+    let (fx, fy) = (c[0], c[1]);
+    let (fxx, fxy, fyy) = (2.0 * c[2] / scale, c[3] / scale, 2.0 * c[4] / scale);
+    let fitted_normal = (normal - t1 * fx - t2 * fy).normalize();
+    // Shape operator of a graph: I⁻¹ II with I = Id + ∇f∇fᵀ, II = −Hess f / sqrt(1 + |∇f|²); the
+    // minus makes bending away from the normal (convex, z falling off) positive, as the contract says.
+    let g2 = 1.0 + fx * fx + fy * fy;
+    let root = g2.sqrt();
+    let (e, f, g) = (1.0 + fx * fx, fx * fy, 1.0 + fy * fy);
+    let det = e * g - f * f;
+    let (l, m, n) = (-fxx / root, -fxy / root, -fyy / root);
+    let s11 = (g * l - f * m) / det;
+    let s12 = (g * m - f * n) / det;
+    let s22 = (e * n - f * m) / det;
+    Some((fitted_normal, [s11, s12, s22], t1, t2))
+}
+
+/// The principal frame at every vertex, and the mean |β| of its edges (for the confidence).
+pub fn jet(
+    graph: &EdgeGraph,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    triangles: &[[u32; 3]],
+    rings: u32,
+) -> Vec<(Principal, f32)> {
+    let vertex_area = super::normal_cycle::vertex_areas(positions, triangles);
+    (0..positions.len() as u32)
+        .into_par_iter()
+        .map_init(Vec::new, |ring, v| {
+            let normal = normals[v as usize];
+            let edges = graph.edges_of(v);
+            let beta = edges
+                .iter()
+                .map(|&e| graph.dihedral[e as usize].abs())
+                .sum::<f32>()
+                / edges.len().max(1) as f32;
+            neighbourhood(graph, v, rings, 2 * TERMS, ring);
+            let points: Vec<DVec3> = ring
+                .iter()
+                .map(|&i| positions[i as usize].as_dvec3())
+                .collect();
+            let areas: Vec<f64> = ring
+                .iter()
+                .map(|&i| vertex_area[i as usize].max(1e-30) as f64)
+                .collect();
+            let centre = positions[v as usize].as_dvec3();
+            let Some((n1, _, _, _)) = fit(&points, &areas, centre, normal.as_dvec3()) else {
+                return (Principal::undefined(normal), 0.0);
+            };
+            let Some((_, [a, b, c], t1, t2)) = fit(&points, &areas, centre, n1) else {
+                return (Principal::undefined(normal), 0.0);
+            };
+            // The shape operator was fitted in its own frame; express the directions in the
+            // vertex's tangent plane (the output must be tangent to the mesh normal).
+            let frame = from_shape_operator(
+                a as f32,
+                b as f32,
+                c as f32,
+                t1.as_vec3(),
+                t2.as_vec3(),
+                n1.as_vec3(),
+            );
+            let d1 = (frame.d1 - normal * frame.d1.dot(normal)).normalize_or_zero();
+            if d1 == Vec3::ZERO || !(frame.k1.is_finite() && frame.k2.is_finite()) {
+                return (Principal::undefined(normal), 0.0);
+            }
+            (
+                Principal {
+                    k1: frame.k1,
+                    d1,
+                    k2: frame.k2,
+                    d2: normal.cross(d1),
+                },
+                beta,
+            )
+        })
+        .collect()
+}
