@@ -8,6 +8,7 @@
 
 pub mod curvature;
 mod error;
+pub mod field;
 pub mod inspect;
 pub mod mesh;
 pub mod params;

@@ -1,0 +1,362 @@
+//! The line field: stroke directions are lines (d and −d are one stroke), so each is stored as a
+//! doubled angle, the unit complex number z = e^{2iθ} of its angle θ in a tangent frame of its
+//! vertex. Comparing neighbours needs the rotation between their frames (the discrete
+//! Levi-Civita connection): an edge keeps its angle to a transported direction.
+//!
+//! Two smoothings, selectable:
+//! - [`thesis_smoothing`]: the thesis's local iteration (2.3.3): each vertex moves toward the
+//!   average of its neighbours by (1 − weight). Cheap, but where opposing regions meet it leaves
+//!   vortices (thesis ch. 4).
+//! - [`global_smoothing`]: Knöppel, Crane, Pinkall & Schröder 2013: the smoothest field that
+//!   follows the principal directions where the weight is high, as one sparse linear system
+//!   (connection Laplacian + weighted data term) solved by sparse Cholesky (faer).
+//!
+//! [`singularities`] counts the faces around which the field turns (index ±1/2).
+
+use crate::curvature::{EdgeGraph, Principal};
+use faer::prelude::*;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::Side;
+use glam::Vec3;
+pub use num_complex_lite::C as Complex;
+use num_complex_lite::C;
+use serde::{Deserialize, Serialize};
+
+/// Minimal complex numbers (two f64), enough for the field.
+mod num_complex_lite {
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    pub struct C(pub f64, pub f64);
+    impl C {
+        pub fn polar(angle: f64) -> C {
+            C(angle.cos(), angle.sin())
+        }
+        pub fn scale(self, s: f64) -> C {
+            C(self.0 * s, self.1 * s)
+        }
+        pub fn norm(self) -> f64 {
+            self.0.hypot(self.1)
+        }
+        pub fn arg(self) -> f64 {
+            self.1.atan2(self.0)
+        }
+        pub fn conj(self) -> C {
+            C(self.0, -self.1)
+        }
+    }
+    impl std::ops::Mul for C {
+        type Output = C;
+        fn mul(self, o: C) -> C {
+            C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
+        }
+    }
+    impl std::ops::Add for C {
+        type Output = C;
+        fn add(self, o: C) -> C {
+            C(self.0 + o.0, self.1 + o.1)
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Smoothing {
+    /// The raw principal directions.
+    None,
+    /// The thesis's local iteration.
+    Thesis,
+    /// The global sparse solve.
+    Global,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FieldParams {
+    pub smoothing: Smoothing,
+    /// Global solve: how strongly confident vertices hold their principal direction against
+    /// smoothness (dimensionless; larger follows the data more closely).
+    pub alignment: f64,
+    /// Thesis smoothing: number of iterations.
+    pub iterations: u32,
+}
+
+impl Default for FieldParams {
+    fn default() -> Self {
+        FieldParams {
+            smoothing: Smoothing::Global,
+            alignment: 1.0,
+            iterations: 30,
+        }
+    }
+}
+
+/// Per-vertex tangent frames and the per-edge doubled-angle transport.
+pub struct Frames {
+    pub t1: Vec<Vec3>,
+    pub t2: Vec<Vec3>,
+    /// For edge e = (a, b): e^{2i ρ}, which carries a doubled angle at b into a's frame.
+    pub transport: Vec<C>,
+}
+
+pub fn frames(graph: &EdgeGraph, positions: &[Vec3], normals: &[Vec3]) -> Frames {
+    let (t1, t2): (Vec<Vec3>, Vec<Vec3>) = normals.iter().map(|n| n.any_orthonormal_pair()).unzip();
+    let transport = graph
+        .ends
+        .iter()
+        .map(|&[a, b]| {
+            let e = positions[b as usize] - positions[a as usize];
+            let angle_in =
+                |v: u32| (e.dot(t2[v as usize]) as f64).atan2(e.dot(t1[v as usize]) as f64);
+            C::polar(2.0 * (angle_in(a) - angle_in(b)))
+        })
+        .collect();
+    Frames { t1, t2, transport }
+}
+
+/// The doubled angle of each vertex's maximum-curvature direction.
+pub fn doubled_angles(frames: &Frames, principal: &[Principal]) -> Vec<C> {
+    principal
+        .iter()
+        .enumerate()
+        .map(|(v, p)| {
+            C::polar(2.0 * (p.d1.dot(frames.t2[v]) as f64).atan2(p.d1.dot(frames.t1[v]) as f64))
+        })
+        .collect()
+}
+
+/// Unit direction of each vertex from its doubled angle; where the field vanishes, `fallback`.
+pub fn directions(frames: &Frames, field: &[C], fallback: &[C]) -> Vec<Vec3> {
+    field
+        .iter()
+        .zip(fallback)
+        .enumerate()
+        .map(|(v, (z, f))| {
+            let z = if z.norm() > 1e-9 { *z } else { *f };
+            let theta = (z.arg() * 0.5) as f32;
+            (frames.t1[v] * theta.cos() + frames.t2[v] * theta.sin()).normalize_or_zero()
+        })
+        .collect()
+}
+
+/// Cotangent weight of each edge, clamped positive so the system stays definite on obtuse meshes.
+fn cotan_weights(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    graph
+        .ends
+        .iter()
+        .zip(&graph.faces)
+        .map(|(&[a, b], faces)| {
+            let mut w = 0.0f64;
+            for &f in faces
+                .iter()
+                .filter(|&&f| f != crate::curvature::edges::NONE)
+            {
+                let c = triangles[f as usize]
+                    .into_iter()
+                    .find(|&v| v != a && v != b)
+                    .unwrap_or(a);
+                let (u, v) = (
+                    positions[a as usize] - positions[c as usize],
+                    positions[b as usize] - positions[c as usize],
+                );
+                let cross = u.cross(v).length() as f64;
+                if cross > 0.0 {
+                    w += 0.5 * u.dot(v) as f64 / cross;
+                }
+            }
+            w.clamp(1e-3, 1e3)
+        })
+        .collect()
+}
+
+/// The thesis's local smoothing: `iterations` Jacobi steps of z_v ← w_v u_v + (1 − w_v) · mean of
+/// the transported neighbours, with u_v the raw doubled angle and w_v the confidence.
+pub fn thesis_smoothing(
+    graph: &EdgeGraph,
+    frames: &Frames,
+    raw: &[C],
+    weights: &[f32],
+    iterations: u32,
+) -> Vec<C> {
+    let mut z = raw.to_vec();
+    for _ in 0..iterations {
+        z = (0..raw.len())
+            .map(|v| {
+                let edges = graph.edges_of(v as u32);
+                if edges.is_empty() {
+                    return raw[v];
+                }
+                let mut sum = C::default();
+                for &e in edges {
+                    let [a, b] = graph.ends[e as usize];
+                    let t = frames.transport[e as usize];
+                    // transport[e] carries b into a; the reverse is its conjugate.
+                    let carried = if a as usize == v {
+                        t * z[b as usize]
+                    } else {
+                        t.conj() * z[a as usize]
+                    };
+                    sum = sum + carried;
+                }
+                let mean = sum.scale(1.0 / edges.len() as f64);
+                let w = weights[v] as f64;
+                let blended = raw[v].scale(w) + mean.scale(1.0 - w);
+                let n = blended.norm();
+                if n > 1e-12 {
+                    blended.scale(1.0 / n)
+                } else {
+                    blended
+                }
+            })
+            .collect();
+    }
+    z
+}
+
+/// The global solve: minimise Σ_edges w_e |z_a − r_e z_b|² + λ Σ_v A_v w_v |z_v − u_v|², with
+/// λ = alignment / (mean edge length)² so the balance does not depend on the mesh's scale.
+pub fn global_smoothing(
+    graph: &EdgeGraph,
+    frames: &Frames,
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    raw: &[C],
+    weights: &[f32],
+    alignment: f64,
+) -> Result<Vec<C>, String> {
+    let n = raw.len();
+    let cot = cotan_weights(graph, positions, triangles);
+    let area = crate::curvature::normal_cycle::vertex_areas(positions, triangles);
+    let h = crate::curvature::mean_edge_length(graph, positions) as f64;
+    let lambda = alignment / (h * h).max(1e-30);
+    let mut diagonal = vec![0.0f64; n];
+    let mut rhs = vec![0.0f64; 2 * n];
+    let mut triplets: Vec<Triplet<usize, usize, f64>> =
+        Vec::with_capacity(graph.ends.len() * 8 + n * 2);
+    for (e, &[a, b]) in graph.ends.iter().enumerate() {
+        let w = cot[e];
+        diagonal[a as usize] += w;
+        diagonal[b as usize] += w;
+        // Off-diagonal −w r (row a, column b) as a real 2×2 block [[re, −im], [im, re]],
+        // and its transpose at (b, a), so the real system is symmetric.
+        let C(re, im) = frames.transport[e].scale(-w);
+        let (ra, rb) = (2 * a as usize, 2 * b as usize);
+        for (r, c, v) in [
+            (ra, rb, re),
+            (ra, rb + 1, -im),
+            (ra + 1, rb, im),
+            (ra + 1, rb + 1, re),
+        ] {
+            triplets.push(Triplet::new(r, c, v));
+            triplets.push(Triplet::new(c, r, v));
+        }
+    }
+    for v in 0..n {
+        let data = lambda * area[v] as f64 * weights[v] as f64;
+        // A small mass term keeps the system definite where no vertex is confident.
+        let d = diagonal[v] + data + 1e-8 * lambda * area[v] as f64 + 1e-12;
+        triplets.push(Triplet::new(2 * v, 2 * v, d));
+        triplets.push(Triplet::new(2 * v + 1, 2 * v + 1, d));
+        rhs[2 * v] = data * raw[v].0;
+        rhs[2 * v + 1] = data * raw[v].1;
+    }
+    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(2 * n, 2 * n, &triplets)
+        .map_err(|e| format!("field: cannot build the sparse system: {e:?}"))?;
+    let llt = matrix
+        .sp_cholesky(Side::Lower)
+        .map_err(|e| format!("field: sparse Cholesky failed: {e:?}"))?;
+    let mut x = Mat::<f64>::from_fn(2 * n, 1, |i, _| rhs[i]);
+    llt.solve_in_place(x.as_mut());
+    Ok((0..n)
+        .map(|v| C(x[(2 * v, 0)], x[(2 * v + 1, 0)]))
+        .collect())
+}
+
+/// Index of the field around each face, in half-turns (a line field's singularities are ±1/2,
+/// i.e. ±1 here); 0 for faces of a smooth field. The turning of the field relative to the
+/// transport around the face, plus twice the face's share of Gaussian curvature (the angle
+/// defects of its interior vertices, shared among their faces), is a whole number of turns;
+/// over a closed surface the indices add up to 2χ (Poincaré–Hopf).
+pub fn face_indices(
+    graph: &EdgeGraph,
+    frames: &Frames,
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    field: &[C],
+) -> Vec<i32> {
+    let edge_of = |a: u32, b: u32| -> Option<usize> {
+        let (lo, hi) = (a.min(b), a.max(b));
+        graph
+            .edges_of(lo)
+            .iter()
+            .map(|&e| e as usize)
+            .find(|&e| graph.ends[e] == [lo, hi])
+    };
+    let wrap = |x: f64| {
+        let two_pi = std::f64::consts::TAU;
+        x - two_pi * ((x + std::f64::consts::PI) / two_pi).floor()
+    };
+    let curvature_share = face_curvature(graph, positions, triangles);
+    triangles
+        .iter()
+        .zip(&curvature_share)
+        .map(|(t, k)| {
+            let mut turning = 0.0;
+            for i in 0..3 {
+                let (x, y) = (t[i], t[(i + 1) % 3]);
+                let Some(e) = edge_of(x, y) else { return 0 };
+                // Transport from y into x's frame.
+                let r = frames.transport[e];
+                let r = if graph.ends[e][0] == x {
+                    r
+                } else {
+                    C(r.0, -r.1)
+                };
+                turning += wrap(field[y as usize].arg() + r.arg() - field[x as usize].arg());
+            }
+            ((turning + 2.0 * k) / std::f64::consts::TAU).round() as i32
+        })
+        .collect()
+}
+
+/// Each face's share of the Gaussian curvature: every interior vertex's angle defect
+/// 2π − Σ angles, split among its faces in proportion to their angle there. Boundary vertices
+/// give none.
+fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let angle = |t: &[u32; 3], k: usize| {
+        let p = t.map(|i| positions[i as usize]);
+        let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+        (a.normalize_or_zero().dot(b.normalize_or_zero()) as f64)
+            .clamp(-1.0, 1.0)
+            .acos()
+    };
+    let mut total = vec![0.0f64; positions.len()];
+    for t in triangles {
+        for k in 0..3 {
+            total[t[k] as usize] += angle(t, k);
+        }
+    }
+    let mut boundary = vec![false; positions.len()];
+    for (e, faces) in graph.faces.iter().enumerate() {
+        if faces[1] == crate::curvature::edges::NONE {
+            let [a, b] = graph.ends[e];
+            boundary[a as usize] = true;
+            boundary[b as usize] = true;
+        }
+    }
+    triangles
+        .iter()
+        .map(|t| {
+            (0..3)
+                .filter(|&k| !boundary[t[k] as usize] && total[t[k] as usize] > 0.0)
+                .map(|k| {
+                    let v = t[k] as usize;
+                    (std::f64::consts::TAU - total[v]) * angle(t, k) / total[v]
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// Number of faces with a nonzero index.
+pub fn singularities(indices: &[i32]) -> usize {
+    indices.iter().filter(|&&i| i != 0).count()
+}

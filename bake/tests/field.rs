@@ -1,0 +1,148 @@
+//! The line field: topology (Poincaré–Hopf), fidelity to the principal directions, and the
+//! singularity counts of the raw field, the thesis smoothing and the global solve.
+
+mod surfaces;
+
+use sketch_bake::curvature::{confidence, edge_graph, jet::jet, Principal};
+use sketch_bake::field::*;
+use surfaces::*;
+
+struct Prepared {
+    welded: sketch_bake::mesh::WeldedSurface,
+    graph: sketch_bake::curvature::EdgeGraph,
+    principal: Vec<Principal>,
+    weights: Vec<f32>,
+}
+
+fn prepare(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Prepared {
+    let welded = sketch_bake::mesh::weld_surface(positions, triangles, 1e-6);
+    let graph = edge_graph(&welded.positions, &welded.triangles);
+    let frames = jet(
+        &graph,
+        &welded.positions,
+        &welded.normals,
+        &welded.triangles,
+        2,
+    );
+    let weights = frames
+        .iter()
+        .map(|(p, beta)| confidence(p, *beta, 0.05))
+        .collect();
+    Prepared {
+        principal: frames.into_iter().map(|(p, _)| p).collect(),
+        weights,
+        welded,
+        graph,
+    }
+}
+
+/// (raw, thesis, global) fields of a prepared mesh.
+fn fields(p: &Prepared) -> (Frames, Vec<C3>) {
+    let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
+    let raw = doubled_angles(&frames, &p.principal);
+    let thesis = thesis_smoothing(&p.graph, &frames, &raw, &p.weights, 30);
+    let global = global_smoothing(
+        &p.graph,
+        &frames,
+        &p.welded.positions,
+        &p.welded.triangles,
+        &raw,
+        &p.weights,
+        1.0,
+    )
+    .unwrap();
+    (frames, vec![raw, thesis, global])
+}
+
+type C3 = Vec<sketch_bake::field::Complex>;
+
+fn index_sum(p: &Prepared, frames: &Frames, field: &[sketch_bake::field::Complex]) -> (i32, usize) {
+    let idx = face_indices(
+        &p.graph,
+        frames,
+        &p.welded.positions,
+        &p.welded.triangles,
+        field,
+    );
+    (idx.iter().sum(), singularities(&idx))
+}
+
+#[test]
+fn indices_add_up_to_the_euler_characteristic() {
+    // Σ index = χ, and a line field's indices are half-turns: Σ (in half-turns) = 2χ.
+    for (s, chi) in [(torus(48, 24), 0), (ellipsoid(48, 24), 2)] {
+        let p = prepare(&s.positions, &s.triangles);
+        let (frames, all) = fields(&p);
+        for (name, field) in ["raw", "thesis", "global"].iter().zip(&all) {
+            let (sum, count) = index_sum(&p, &frames, field);
+            println!(
+                "{} {name}: {count} singular faces, index sum {sum} half-turns",
+                s.name
+            );
+            assert_eq!(sum, 2 * chi, "{} {name}", s.name);
+        }
+    }
+}
+
+#[test]
+fn the_global_field_keeps_the_principal_directions_where_they_are_clear() {
+    let s = irregular(
+        torus(96, 48),
+        Shape::Torus,
+        |p| p.x > 0.5 && p.y > -1.0,
+        3,
+        0.35,
+        1,
+    );
+    let p = prepare(&s.positions, &s.triangles);
+    let (frames, all) = fields(&p);
+    let dirs = directions(&frames, &all[2], &all[0]);
+    let errors: Vec<f32> = (0..dirs.len())
+        .map(|i| line_angle_degrees(dirs[i], s.max_dir[i]))
+        .collect();
+    let (median, p90) = median_p90(errors);
+    println!(
+        "{}: global field vs exact: median {median:.3}°, p90 {p90:.3}°",
+        s.name
+    );
+    assert!(median < 0.5 && p90 < 1.5, "median {median}°, p90 {p90}°");
+    // Tangent and unit.
+    for (d, n) in dirs.iter().zip(&p.welded.normals) {
+        assert!((d.length() - 1.0).abs() < 1e-4 && d.dot(*n).abs() < 1e-3);
+    }
+}
+
+#[test]
+fn singularities_of_the_real_meshes() {
+    // The table is the report asked for (run with --nocapture). On the closed meshes every field's
+    // indices must add up to 2χ = 4 half-turns (genus 0), which checks the counting itself.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    println!(
+        "{:<30} {:>8} {:>8} {:>8}",
+        "singular faces", "raw", "thesis", "global"
+    );
+    for name in [
+        "bunny.obj",
+        "teapot.obj",
+        "dragon_res4.ply",
+        "fandisk.glb",
+        "cylinder_locally_refined.glb",
+        "bunny_38k.glb",
+        "suzanne_seams.glb",
+    ] {
+        let model = sketch_bake::mesh::load_model(&dir.join(name), 1e-6).unwrap();
+        let mesh = &model.meshes[0];
+        let p = prepare(&mesh.positions, &mesh.triangles);
+        let (frames, all) = fields(&p);
+        let results: Vec<(i32, usize)> = all.iter().map(|f| index_sum(&p, &frames, f)).collect();
+        println!(
+            "{name:<30} {:>8} {:>8} {:>8}",
+            results[0].1, results[1].1, results[2].1
+        );
+        if ["bunny.obj", "bunny_38k.glb", "fandisk.glb"].contains(&name) {
+            for (field, (sum, _)) in ["raw", "thesis", "global"].iter().zip(&results) {
+                assert_eq!(*sum, 4, "{name} {field}: index sum");
+            }
+        }
+    }
+}
