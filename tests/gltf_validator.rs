@@ -114,6 +114,37 @@ fn an_asset_with_generated_tam_and_paper_passes_the_validator() {
 }
 
 #[test]
+fn real_bakes_of_every_mesh_pass_the_validator() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut params = sketch_bake::Params::default();
+    params.tam.size = 64;
+    params.paper.size = 32;
+    let mut outputs = Vec::new();
+    for name in [
+        "box_textured.glb",
+        "suzanne_seams.glb",
+        "fandisk.glb",
+        "cylinder_locally_refined.glb",
+        "bunny_38k.glb",
+        "bunny.obj",
+        "teapot.obj",
+        "dragon_res4.ply",
+    ] {
+        let output = dir.path().join(Path::new(name).with_extension("glb"));
+        sketch_bake::bake(
+            &mesh_path(name),
+            &output,
+            &params,
+            sketch_bake::Progress::hidden(),
+        )
+        .unwrap();
+        read_baked(&output).unwrap();
+        outputs.push(output);
+    }
+    validate(&outputs);
+}
+
+#[test]
 fn the_validator_catches_a_broken_file() {
     // Guards the guard: a file with an error must fail, or the test above proves nothing.
     let dir = tempfile::tempdir().unwrap();

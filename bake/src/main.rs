@@ -13,8 +13,6 @@ use std::process::ExitCode;
 /// Exit status: 0 on success, 1 when a file could not be read, checked or written (the message names
 /// the file and the problem), 2 on a usage error.
 ///
-/// Status: the load, weld (see `inspect`), TAM and paper (see `tam`) stages work; the curvature
-/// stage is not implemented yet, so a bake reports that and writes nothing.
 #[derive(Debug, Parser)]
 #[command(name = "sketch-bake", version, args_conflicts_with_subcommands = true)]
 struct Cli {
@@ -164,7 +162,22 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             let (Some(input), Some(output)) = (cli.input, cli.output) else {
                 unreachable!("clap requires INPUT and --output");
             };
-            sketch_bake::bake(&input, &output, &params, progress)
+            let report = sketch_bake::bake(&input, &output, &params, progress)?;
+            for m in &report.meshes {
+                outln!(
+                    "mesh {}: {} vertices ({} welded), {:.0}% with a clear direction, {} singular faces in the stroke field",
+                    m.mesh,
+                    m.vertices,
+                    m.welded_vertices,
+                    m.confident * 100.0,
+                    m.singular_faces
+                );
+            }
+            if let Some(sidecar) = &report.sidecar {
+                outln!("wrote {}", sidecar.display());
+            }
+            outln!("wrote {}", report.output.display());
+            Ok(())
         }
     }
 }

@@ -3,6 +3,8 @@
 //! [`DEFAULT_CONFIG`] is the documented parameter file that `--print-default-config` prints; a test
 //! checks that it parses to exactly [`Params::default`], so the text and the code cannot drift apart.
 
+use crate::curvature::CurvatureParams;
+use crate::field::FieldParams;
 use crate::tam::{PaperParams, TamParams};
 use crate::BakeError;
 use serde::{Deserialize, Serialize};
@@ -12,6 +14,8 @@ use std::path::Path;
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
     pub weld: WeldParams,
+    pub curvature: CurvatureParams,
+    pub field: FieldParams,
     pub tam: TamParams,
     pub paper: PaperParams,
     pub output: OutputParams,
@@ -55,6 +59,33 @@ pub const DEFAULT_CONFIG: &str = r#"# sketch-bake parameter file.
 # of each mesh. Results are mapped back to every original vertex: the output keeps the source's
 # vertices, seams included.
 tolerance = 1e-6
+
+# Principal curvature directions of the welded surface.
+[curvature]
+# "jet": a cubic height function fitted around each vertex (accurate on irregular meshes; the
+# default). "sphere": the thesis's normal-cycle tensor over a ball (eq. 2.3). "rings": the thesis's
+# edge traversal (eq. 2.4).
+estimator = "jet"
+# jet: rings of neighbours in the fit (more are taken where these hold too few points).
+jet_rings = 2
+# sphere: radius of the ball, in mean edge lengths.
+sphere_radius = 2.0
+# rings: number of edge steps.
+rings = 2
+# Confidence of a direction = (1 - exp(-mean|dihedral| / flatness_angle)) * |k1 - k2| / (|k1| + |k2|):
+# 0 on flat parts and at umbilics, near 1 where the surface clearly bends one way. Radians.
+flatness_angle = 0.05
+
+# The stroke field: the maximum-curvature directions as a line field (d and -d are one stroke),
+# smoothed where the confidence is low.
+[field]
+# "global": the smoothest field that follows confident directions, one sparse solve (Knoppel et
+# al. 2013). "thesis": the thesis's local iteration. "none": the raw directions.
+smoothing = "global"
+# global: how strongly confident vertices keep their direction against smoothness.
+alignment = 1.0
+# thesis: number of iterations.
+iterations = 30
 
 # The tonal art map (TAM): tone levels of pencil hatching from white paper to the darkest, each with
 # a full mip chain, every stroke of a lighter level also in every darker one and every finer mip.
@@ -164,6 +195,8 @@ impl Params {
     }
 
     fn validate(&self) -> Result<(), String> {
+        self.curvature.validate()?;
+        self.field.validate()?;
         self.tam.validate()?;
         self.paper.validate()?;
         if !(self.weld.tolerance >= 0.0 && self.weld.tolerance < 0.1) {

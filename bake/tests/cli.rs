@@ -143,21 +143,110 @@ fn unknown_config_keys_are_named() {
     assert_clean_failure(&out, "params.toml", "tolerence");
 }
 
+/// A parameter file with a small TAM and paper, so that bakes in debug builds stay quick.
+fn small_config(dir: &Path, extra: &str) -> PathBuf {
+    let config = dir.join("small.toml");
+    std::fs::write(
+        &config,
+        format!("[tam]\nsize = 64\n[paper]\nsize = 32\n{extra}"),
+    )
+    .unwrap();
+    config
+}
+
 #[test]
-fn a_bake_without_the_curvature_stage_writes_nothing() {
+fn a_bake_writes_an_asset_that_reads_back() {
     let dir = tempfile::tempdir().unwrap();
+    let config = small_config(dir.path(), "");
     let output = dir.path().join("bunny.glb");
     let out = sketch_bake(&[
+        "-q",
+        "-c",
+        config.to_str().unwrap(),
         meshes().join("bunny.obj").to_str().unwrap(),
         "-o",
         output.to_str().unwrap(),
     ]);
-    assert_clean_failure(&out, "bunny.obj", "not implemented");
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("singular faces"));
+    let asset = sketch_formats::read_baked(&output).expect("the bake reads back");
+    assert_eq!(asset.primitives[0].directions.len(), 1839);
+    assert_eq!(asset.extension.source.name, "bunny.obj");
+    assert_eq!(
+        asset.extension.bake_parameters["curvature"]["estimator"],
+        "jet"
+    );
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),
-        0,
-        "nothing written"
+        2,
+        "config and output, no temporary left"
     );
+}
+
+#[test]
+fn a_bake_is_byte_deterministic_across_runs_and_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = small_config(dir.path(), "");
+    let bytes = |threads: &str, name: &str| {
+        let output = dir.path().join(name);
+        let out = Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "-q",
+                "-c",
+                config.to_str().unwrap(),
+                meshes().join("suzanne_seams.glb").to_str().unwrap(),
+                "-o",
+                output.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+        std::fs::read(output).unwrap()
+    };
+    let one = bytes("1", "a.glb");
+    assert_eq!(one, bytes("2", "b.glb"));
+    assert_eq!(one, bytes("2", "c.glb"));
+}
+
+#[test]
+fn gltf_output_with_a_shared_sidecar_tam() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = small_config(dir.path(), "[output]\ntam = \"sidecar\"\n");
+    for mesh in ["teapot.obj", "fandisk.glb"] {
+        let output = dir.path().join(mesh).with_extension("gltf");
+        let out = sketch_bake(&[
+            "-q",
+            "-c",
+            config.to_str().unwrap(),
+            meshes().join(mesh).to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        sketch_formats::read_baked(&output).expect("reads back with its sidecar");
+    }
+    let sidecars = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".ktx2")
+        })
+        .count();
+    assert_eq!(sidecars, 1, "both models share one TAM file");
+}
+
+#[test]
+fn a_bad_output_name_is_refused_before_any_work() {
+    let out = sketch_bake(&[
+        meshes().join("bunny.obj").to_str().unwrap(),
+        "-o",
+        "/tmp/out.fbx",
+    ]);
+    assert_clean_failure(&out, "out.fbx", ".glb or .gltf");
 }
 
 #[test]

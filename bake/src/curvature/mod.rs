@@ -1,7 +1,14 @@
-//! The curvature stage (issue #3), **in progress**: the thesis's two normal-cycle estimators
-//! ([`normal_cycle::sphere`], [`normal_cycle::rings`]), the principal-frame extraction and the
-//! confidence weight. Not yet here: the accurate default estimator, the line-field smoothing and
-//! the wiring into the bake and its parameter file.
+//! The curvature stage: per-vertex principal frames of the welded surface and their confidence.
+//!
+//! Three estimators, chosen with `[curvature] estimator`:
+//! - `jet` (the default, [`jet::jet`]): a cubic height function fitted around each vertex. Chosen
+//!   because it is the one that holds up on irregular tessellations. Measured on irregular meshes
+//!   (edges varying 23–49×, valences 3 to 21 and more, every vertex on the exact surface;
+//!   `tests/curvature_accuracy.rs`), angle of the maximum-curvature direction, median / 90th
+//!   percentile: torus 0.05° / 0.27°, cylinder 0.07° / 0.22°, ellipsoid 0.06° / 0.41°.
+//!   The normal-cycle estimators on the same meshes: `sphere` 0.41–0.62° / 1.4–4.4°,
+//!   `rings` 4.1–9.4° / 9.8–43°.
+//! - `sphere` (thesis eq. 2.3) and `rings` (thesis eq. 2.4): [`normal_cycle`].
 
 pub mod edges;
 pub mod jet;
@@ -12,6 +19,89 @@ pub use edges::{edge_graph, EdgeGraph};
 pub use principal::Principal;
 
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Estimator {
+    Jet,
+    Sphere,
+    Rings,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CurvatureParams {
+    pub estimator: Estimator,
+    /// `jet`: rings of neighbours fitted (more are taken where these hold too few points).
+    pub jet_rings: u32,
+    /// `sphere`: radius of the ball, in mean edge lengths.
+    pub sphere_radius: f32,
+    /// `rings`: number of edge steps.
+    pub rings: u32,
+    /// Confidence: the dihedral angle (radians) at which a vertex counts as clearly curved.
+    pub flatness_angle: f32,
+}
+
+impl Default for CurvatureParams {
+    fn default() -> Self {
+        CurvatureParams {
+            estimator: Estimator::Jet,
+            jet_rings: 2,
+            sphere_radius: 2.0,
+            rings: 2,
+            flatness_angle: 0.05,
+        }
+    }
+}
+
+impl CurvatureParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(1..=6).contains(&self.jet_rings) || !(1..=6).contains(&self.rings) {
+            return Err("curvature.jet_rings and curvature.rings must lie in 1..=6".to_owned());
+        }
+        let radius_ok = self.sphere_radius > 0.0 && self.sphere_radius <= 20.0;
+        if !(radius_ok && self.flatness_angle > 0.0) {
+            return Err(
+                "curvature.sphere_radius must lie in (0, 20] and curvature.flatness_angle be > 0"
+                    .to_owned(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Principal frames and confidence weights of a welded surface.
+pub struct Curvature {
+    pub principal: Vec<Principal>,
+    pub weights: Vec<f32>,
+}
+
+/// The curvature stage for one welded surface.
+pub fn estimate(
+    graph: &EdgeGraph,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    triangles: &[[u32; 3]],
+    params: &CurvatureParams,
+) -> Curvature {
+    let frames = match params.estimator {
+        Estimator::Jet => jet::jet(graph, positions, normals, triangles, params.jet_rings),
+        Estimator::Sphere => {
+            let radius = params.sphere_radius * mean_edge_length(graph, positions);
+            normal_cycle::sphere(graph, positions, normals, radius)
+        }
+        Estimator::Rings => normal_cycle::rings(graph, positions, normals, triangles, params.rings),
+    };
+    let weights = frames
+        .iter()
+        .map(|(p, beta)| confidence(p, *beta, params.flatness_angle))
+        .collect();
+    Curvature {
+        principal: frames.into_iter().map(|(p, _)| p).collect(),
+        weights,
+    }
+}
 
 /// Mean length of the mesh's edges (the unit of relative radii).
 pub fn mean_edge_length(graph: &EdgeGraph, positions: &[Vec3]) -> f32 {

@@ -360,3 +360,50 @@ fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]])
 pub fn singularities(indices: &[i32]) -> usize {
     indices.iter().filter(|&&i| i != 0).count()
 }
+
+/// The field stage: smoothed unit stroke directions (tangent to `normals`) and the number of
+/// singular faces of the result.
+pub fn line_field(
+    graph: &EdgeGraph,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    triangles: &[[u32; 3]],
+    principal: &[Principal],
+    weights: &[f32],
+    params: &FieldParams,
+) -> Result<(Vec<Vec3>, usize), String> {
+    let frames = frames(graph, positions, normals);
+    let raw = doubled_angles(&frames, principal);
+    let field = match params.smoothing {
+        Smoothing::None => raw.clone(),
+        Smoothing::Thesis => thesis_smoothing(graph, &frames, &raw, weights, params.iterations),
+        Smoothing::Global => global_smoothing(
+            graph,
+            &frames,
+            positions,
+            triangles,
+            &raw,
+            weights,
+            params.alignment,
+        )?,
+    };
+    let singular = singularities(&face_indices(graph, &frames, positions, triangles, &field));
+    let mut dirs = directions(&frames, &field, &raw);
+    for (d, t) in dirs.iter_mut().zip(&frames.t1) {
+        if *d == Vec3::ZERO {
+            *d = *t;
+        }
+    }
+    Ok((dirs, singular))
+}
+
+impl FieldParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.alignment > 0.0 && self.alignment.is_finite()) || self.iterations > 10_000 {
+            return Err(
+                "field.alignment must be > 0 and field.iterations at most 10000".to_owned(),
+            );
+        }
+        Ok(())
+    }
+}
