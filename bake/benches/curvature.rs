@@ -1,0 +1,92 @@
+//! Benchmark of the curvature and field stages and of a whole bake, on tori of 10k, 100k and 1M
+//! vertices: `cargo bench -p sketch-bake --bench curvature` (add `-- 1000000` for one size).
+
+use glam::Vec3;
+use sketch_bake::{curvature, field, mesh, Params, Progress};
+use std::f32::consts::TAU;
+use std::io::Write;
+use std::time::Instant;
+
+/// A torus (R = 2, r = 0.7) as an n × n/4 grid, written as a binary PLY.
+fn torus_ply(path: &std::path::Path, vertices: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let nv = ((vertices as f64 / 4.0).sqrt().round() as usize).max(3);
+    let nu = 4 * nv;
+    let mut positions = Vec::with_capacity(nu * nv);
+    for j in 0..nv {
+        for i in 0..nu {
+            let (u, v) = (TAU * i as f32 / nu as f32, TAU * j as f32 / nv as f32);
+            let ring = 2.0 + 0.7 * v.cos();
+            positions.push(Vec3::new(ring * u.cos(), ring * u.sin(), 0.7 * v.sin()));
+        }
+    }
+    let id = |i: usize, j: usize| ((j % nv) * nu + i % nu) as u32;
+    let mut triangles = Vec::with_capacity(2 * nu * nv);
+    for j in 0..nv {
+        for i in 0..nu {
+            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).expect("temp file"));
+    let header = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        positions.len(),
+        triangles.len()
+    );
+    out.write_all(header.as_bytes()).unwrap();
+    for p in &positions {
+        for c in p.to_array() {
+            out.write_all(&c.to_le_bytes()).unwrap();
+        }
+    }
+    for t in &triangles {
+        out.write_all(&[3]).unwrap();
+        for i in t {
+            out.write_all(&i.to_le_bytes()).unwrap();
+        }
+    }
+    (positions, triangles)
+}
+
+fn seconds(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64()
+}
+
+fn main() {
+    let sizes: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let sizes = if sizes.is_empty() { vec![10_000, 100_000, 1_000_000] } else { sizes };
+    let dir = std::env::temp_dir().join(format!("sketch-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    println!("{:>9} {:>10} {:>9} {:>9} {:>12} {:>10} {:>10}", "vertices", "load+weld", "graph", "jet+w", "field(glob)", "field(th)", "full bake");
+    for &n in &sizes {
+        let input = dir.join(format!("torus-{n}.ply"));
+        let (positions, triangles) = torus_ply(&input, n);
+        let params = Params::default();
+        let t = Instant::now();
+        let model = mesh::load_model(&input, 1e-6).unwrap();
+        let welded = mesh::weld_surface(&model.meshes[0].positions, &model.meshes[0].triangles, 1e-6);
+        let load_weld = seconds(t);
+        let t = Instant::now();
+        let graph = curvature::edge_graph(&welded.positions, &welded.triangles);
+        let graph_time = seconds(t);
+        let t = Instant::now();
+        let curv = curvature::estimate(&graph, &welded.positions, &welded.normals, &welded.triangles, &params.curvature);
+        let jet_time = seconds(t);
+        let t = Instant::now();
+        field::line_field(&graph, &welded.positions, &welded.normals, &welded.triangles, &curv.principal, &curv.weights, &params.field).unwrap();
+        let global = seconds(t);
+        let thesis_params = field::FieldParams { smoothing: field::Smoothing::Thesis, ..params.field.clone() };
+        let t = Instant::now();
+        field::line_field(&graph, &welded.positions, &welded.normals, &welded.triangles, &curv.principal, &curv.weights, &thesis_params).unwrap();
+        let thesis = seconds(t);
+        let t = Instant::now();
+        sketch_bake::bake(&input, &dir.join(format!("torus-{n}.glb")), &params, Progress::hidden()).unwrap();
+        let full = seconds(t);
+        println!(
+            "{:>9} {load_weld:>9.3}s {graph_time:>8.3}s {jet_time:>8.3}s {global:>11.3}s {thesis:>9.3}s {full:>9.3}s",
+            positions.len(),
+        );
+        let _ = triangles;
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
