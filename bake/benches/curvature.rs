@@ -8,7 +8,7 @@ use std::io::Write;
 use std::time::Instant;
 
 /// A torus (R = 2, r = 0.7) as an n × n/4 grid, written as a binary PLY.
-fn torus_ply(path: &std::path::Path, vertices: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+fn torus_ply(path: &std::path::Path, vertices: usize) -> usize {
     let nv = ((vertices as f64 / 4.0).sqrt().round() as usize).max(3);
     let nu = 4 * nv;
     let mut positions = Vec::with_capacity(nu * nv);
@@ -45,7 +45,7 @@ fn torus_ply(path: &std::path::Path, vertices: usize) -> (Vec<Vec3>, Vec<[u32; 3
             out.write_all(&i.to_le_bytes()).unwrap();
         }
     }
-    (positions, triangles)
+    positions.len()
 }
 
 fn seconds(start: Instant) -> f64 {
@@ -53,40 +53,83 @@ fn seconds(start: Instant) -> f64 {
 }
 
 fn main() {
-    let sizes: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let sizes = if sizes.is_empty() { vec![10_000, 100_000, 1_000_000] } else { sizes };
+    let sizes: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let sizes = if sizes.is_empty() {
+        vec![10_000, 100_000, 1_000_000]
+    } else {
+        sizes
+    };
     let dir = std::env::temp_dir().join(format!("sketch-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    println!("{:>9} {:>10} {:>9} {:>9} {:>12} {:>10} {:>10}", "vertices", "load+weld", "graph", "jet+w", "field(glob)", "field(th)", "full bake");
+    println!(
+        "{:>9} {:>10} {:>9} {:>9} {:>12} {:>10} {:>10}",
+        "vertices", "load+weld", "graph", "jet+w", "field(glob)", "field(th)", "full bake"
+    );
     for &n in &sizes {
         let input = dir.join(format!("torus-{n}.ply"));
-        let (positions, triangles) = torus_ply(&input, n);
+        let vertex_count = torus_ply(&input, n);
         let params = Params::default();
         let t = Instant::now();
         let model = mesh::load_model(&input, 1e-6).unwrap();
-        let welded = mesh::weld_surface(&model.meshes[0].positions, &model.meshes[0].triangles, 1e-6);
+        let welded =
+            mesh::weld_surface(&model.meshes[0].positions, &model.meshes[0].triangles, 1e-6);
         let load_weld = seconds(t);
         let t = Instant::now();
         let graph = curvature::edge_graph(&welded.positions, &welded.triangles);
         let graph_time = seconds(t);
         let t = Instant::now();
-        let curv = curvature::estimate(&graph, &welded.positions, &welded.normals, &welded.triangles, &params.curvature);
+        let curv = curvature::estimate(
+            &graph,
+            &welded.positions,
+            &welded.normals,
+            &welded.triangles,
+            &params.curvature,
+        );
         let jet_time = seconds(t);
         let t = Instant::now();
-        field::line_field(&graph, &welded.positions, &welded.normals, &welded.triangles, &curv.principal, &curv.weights, &params.field).unwrap();
+        field::line_field(
+            &graph,
+            &welded.positions,
+            &welded.normals,
+            &welded.triangles,
+            &curv.principal,
+            &curv.weights,
+            &params.field,
+        )
+        .unwrap();
         let global = seconds(t);
-        let thesis_params = field::FieldParams { smoothing: field::Smoothing::Thesis, ..params.field.clone() };
+        let thesis_params = field::FieldParams {
+            smoothing: field::Smoothing::Thesis,
+            ..params.field.clone()
+        };
         let t = Instant::now();
-        field::line_field(&graph, &welded.positions, &welded.normals, &welded.triangles, &curv.principal, &curv.weights, &thesis_params).unwrap();
+        field::line_field(
+            &graph,
+            &welded.positions,
+            &welded.normals,
+            &welded.triangles,
+            &curv.principal,
+            &curv.weights,
+            &thesis_params,
+        )
+        .unwrap();
         let thesis = seconds(t);
         let t = Instant::now();
-        sketch_bake::bake(&input, &dir.join(format!("torus-{n}.glb")), &params, Progress::hidden()).unwrap();
+        sketch_bake::bake(
+            &input,
+            &dir.join(format!("torus-{n}.glb")),
+            &params,
+            Progress::hidden(),
+        )
+        .unwrap();
         let full = seconds(t);
         println!(
             "{:>9} {load_weld:>9.3}s {graph_time:>8.3}s {jet_time:>8.3}s {global:>11.3}s {thesis:>9.3}s {full:>9.3}s",
-            positions.len(),
+            vertex_count,
         );
-        let _ = triangles;
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
