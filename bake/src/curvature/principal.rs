@@ -49,37 +49,28 @@ pub fn from_normal_cycle(tensor: &Mat3, normal: Vec3) -> Principal {
     let b = t1.dot(*tensor * t2);
     let c = t2.dot(*tensor * t2);
     let (large, small, angle) = symmetric_eigen_2x2(a, b, c);
-    if !(large.is_finite() && small.is_finite()) {
-        return Principal::undefined(normal);
-    }
     let e_large = t1 * angle.cos() + t2 * angle.sin();
-    let d1 = normal.cross(e_large).normalize_or_zero(); // ⟂ to e_large in the tangent plane
-    if d1 == Vec3::ZERO {
-        return Principal::undefined(normal);
-    }
-    Principal {
-        k1: large,
-        d1,
-        k2: small,
-        d2: normal.cross(d1),
-    }
+    // d1 is perpendicular to e_large in the tangent plane.
+    checked_frame(large, normal.cross(e_large), small, normal)
 }
 
 /// Principal frame of a *shape-operator* tensor (second fundamental form), whose eigenvectors
 /// are the principal directions with their own curvatures.
 pub fn from_shape_operator(a: f32, b: f32, c: f32, t1: Vec3, t2: Vec3, normal: Vec3) -> Principal {
     let (large, small, angle) = symmetric_eigen_2x2(a, b, c);
-    if !(large.is_finite() && small.is_finite()) {
-        return Principal::undefined(normal);
-    }
-    let d1 = (t1 * angle.cos() + t2 * angle.sin()).normalize_or_zero();
-    if d1 == Vec3::ZERO {
+    checked_frame(large, t1 * angle.cos() + t2 * angle.sin(), small, normal)
+}
+
+/// The frame (k1, d1, k2, n × d1), or the undefined frame when a value is not finite or d1 vanishes.
+fn checked_frame(k1: f32, d1: Vec3, k2: f32, normal: Vec3) -> Principal {
+    let d1 = d1.normalize_or_zero();
+    if !(k1.is_finite() && k2.is_finite()) || d1 == Vec3::ZERO {
         return Principal::undefined(normal);
     }
     Principal {
-        k1: large,
+        k1,
         d1,
-        k2: small,
+        k2,
         d2: normal.cross(d1),
     }
 }
