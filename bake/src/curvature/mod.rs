@@ -5,7 +5,7 @@
 //!   because it is the one that holds up on irregular tessellations. Measured on irregular meshes
 //!   (edges varying 23–49×, valences 3 to 21 and more, every vertex on the exact surface;
 //!   `tests/curvature_accuracy.rs`), angle of the maximum-curvature direction, median / 90th
-//!   percentile: torus 0.05° / 0.27°, cylinder 0.07° / 0.22°, ellipsoid 0.06° / 0.41°.
+//!   percentile: torus 0.06° / 0.27°, cylinder 0.07° / 0.22°, ellipsoid 0.06° / 0.41°.
 //!   The normal-cycle estimators on the same meshes: `sphere` 0.41–0.62° / 1.4–4.4°,
 //!   `rings` 4.1–9.4° / 9.8–43°.
 //! - `sphere` (thesis eq. 2.3) and `rings` (thesis eq. 2.4): [`normal_cycle`].
