@@ -9,14 +9,15 @@
 //!   vortices (thesis ch. 4).
 //! - [`global_smoothing`]: Knöppel, Crane, Pinkall & Schröder 2013: the smoothest field that
 //!   follows the principal directions where the weight is high, as one sparse linear system
-//!   (connection Laplacian + weighted data term) solved by sparse Cholesky (faer).
+//!   (connection Laplacian + weighted data term), Hermitian, solved in complex form by sparse
+//!   Cholesky (faer).
 //!
 //! [`singularities`] counts the faces around which the field turns (index ±1/2).
 
 use crate::curvature::{EdgeGraph, Principal};
 use faer::prelude::*;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::Side;
+use faer::{c64, Side};
 use glam::Vec3;
 pub use num_complex_lite::C as Complex;
 use num_complex_lite::C;
@@ -228,46 +229,33 @@ pub fn global_smoothing(
     let h = crate::curvature::mean_edge_length(graph, positions) as f64;
     let lambda = alignment / (h * h).max(1e-30);
     let mut diagonal = vec![0.0f64; n];
-    let mut rhs = vec![0.0f64; 2 * n];
-    let mut triplets: Vec<Triplet<usize, usize, f64>> =
-        Vec::with_capacity(graph.ends.len() * 8 + n * 2);
+    // The Hermitian system in complex form: half the unknowns of its real 2n×2n embedding.
+    let mut triplets: Vec<Triplet<usize, usize, c64>> =
+        Vec::with_capacity(graph.ends.len() * 2 + n);
     for (e, &[a, b]) in graph.ends.iter().enumerate() {
         let w = cot[e];
         diagonal[a as usize] += w;
         diagonal[b as usize] += w;
-        // Off-diagonal −w r (row a, column b) as a real 2×2 block [[re, −im], [im, re]],
-        // and its transpose at (b, a), so the real system is symmetric.
+        // −w r at (a, b) and its conjugate at (b, a).
         let C(re, im) = frames.transport[e].scale(-w);
-        let (ra, rb) = (2 * a as usize, 2 * b as usize);
-        for (r, c, v) in [
-            (ra, rb, re),
-            (ra, rb + 1, -im),
-            (ra + 1, rb, im),
-            (ra + 1, rb + 1, re),
-        ] {
-            triplets.push(Triplet::new(r, c, v));
-            triplets.push(Triplet::new(c, r, v));
-        }
+        triplets.push(Triplet::new(a as usize, b as usize, c64::new(re, im)));
+        triplets.push(Triplet::new(b as usize, a as usize, c64::new(re, -im)));
     }
+    let mut rhs = Mat::<c64>::zeros(n, 1);
     for v in 0..n {
         let data = lambda * area[v] as f64 * weights[v] as f64;
         // A small mass term keeps the system definite where no vertex is confident.
         let d = diagonal[v] + data + 1e-8 * lambda * area[v] as f64 + 1e-12;
-        triplets.push(Triplet::new(2 * v, 2 * v, d));
-        triplets.push(Triplet::new(2 * v + 1, 2 * v + 1, d));
-        rhs[2 * v] = data * raw[v].0;
-        rhs[2 * v + 1] = data * raw[v].1;
+        triplets.push(Triplet::new(v, v, c64::new(d, 0.0)));
+        rhs[(v, 0)] = c64::new(data * raw[v].0, data * raw[v].1);
     }
-    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(2 * n, 2 * n, &triplets)
+    let matrix = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, &triplets)
         .map_err(|e| format!("field: cannot build the sparse system: {e:?}"))?;
     let llt = matrix
         .sp_cholesky(Side::Lower)
         .map_err(|e| format!("field: sparse Cholesky failed: {e:?}"))?;
-    let mut x = Mat::<f64>::from_fn(2 * n, 1, |i, _| rhs[i]);
-    llt.solve_in_place(x.as_mut());
-    Ok((0..n)
-        .map(|v| C(x[(2 * v, 0)], x[(2 * v + 1, 0)]))
-        .collect())
+    llt.solve_in_place(rhs.as_mut());
+    Ok((0..n).map(|v| C(rhs[(v, 0)].re, rhs[(v, 0)].im)).collect())
 }
 
 /// Index of the field around each face, in half-turns (a line field's singularities are ±1/2,
