@@ -19,15 +19,8 @@ pub struct Welded {
 /// Vertices are visited in order and each joins the first earlier representative within reach,
 /// so the result depends only on the input order (deterministic across runs and threads).
 pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
-    let (min, max) = positions.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    let diagonal = if positions.is_empty() {
-        0.0
-    } else {
-        (max - min).length()
-    };
+    let (min, max) = super::bounds(positions);
+    let diagonal = (max - min).length();
     let tolerance = (diagonal as f64 * relative_tolerance) as f32;
     let mut out = Welded {
         positions: Vec::new(),

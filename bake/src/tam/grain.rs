@@ -1,12 +1,12 @@
 //! The graphite grain: a tileable field of the paper's tooth at pixel scale, in [0, 1].
 
-use super::noise::tileable_fbm;
+use super::noise::{stretch_to_unit, tileable_fbm};
 
 /// The grain of a `size`² level; features about `grain_size` pixels across, contrast stretched so
 /// that peaks reach 1 and valleys 0.
 pub fn field(seed: u64, size: u32, grain_size: f32) -> Vec<f32> {
     let cell = grain_size.max(0.5);
-    let mut values: Vec<f32> = (0..size * size)
+    let values: Vec<f32> = (0..size * size)
         .map(|i| {
             tileable_fbm(
                 seed ^ 0xA5A5,
@@ -18,12 +18,5 @@ pub fn field(seed: u64, size: u32, grain_size: f32) -> Vec<f32> {
             )
         })
         .collect();
-    let (lo, hi) = values
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    let span = (hi - lo).max(1e-6);
-    for v in &mut values {
-        *v = ((*v - lo) / span).clamp(0.0, 1.0);
-    }
-    values
+    stretch_to_unit(values)
 }

@@ -46,6 +46,18 @@ pub fn tileable_fbm(seed: u64, px: f32, py: f32, size: u32, cell: f32, octaves: 
     sum / total
 }
 
+/// Stretches `values` linearly so the lowest becomes 0 and the highest 1.
+pub fn stretch_to_unit(mut values: Vec<f32>) -> Vec<f32> {
+    let (lo, hi) = values
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let span = (hi - lo).max(1e-6);
+    for v in &mut values {
+        *v = ((*v - lo) / span).clamp(0.0, 1.0);
+    }
+    values
+}
+
 fn smooth(t: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }

@@ -1,7 +1,7 @@
 //! Paper (thesis 2.4.2): a tileable albedo with fibres and grain, its height map, and the normal
 //! map derived from the height. A user may give their own paper image and/or height map instead.
 
-use super::noise::tileable_fbm;
+use super::noise::{stretch_to_unit, tileable_fbm};
 use super::rng::Rng;
 use crate::BakeError;
 use serde::{Deserialize, Serialize};
@@ -102,7 +102,7 @@ pub fn generate_paper(params: &PaperParams) -> Result<Paper, BakeError> {
     let height = match (user_height, &user_image) {
         (Some((_, h)), _) => h,
         // An image without a height map: its darker parts are the valleys.
-        (None, Some((_, rgb))) => normalise(
+        (None, Some((_, rgb))) => stretch_to_unit(
             rgb.iter()
                 .map(|p| 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2])
                 .collect(),
@@ -160,7 +160,7 @@ fn generated_height(params: &PaperParams, size: u32) -> Vec<f32> {
         }
     }
     // Soften the one-pixel fibre threads into rounded ones.
-    normalise(blur_wrapping(&height, n))
+    stretch_to_unit(blur_wrapping(&height, n))
 }
 
 /// A 3×3 binomial blur that wraps around the tile.
@@ -178,15 +178,6 @@ fn blur_wrapping(values: &[f32], n: usize) -> Vec<f32> {
             sum / 16.0
         })
         .collect()
-}
-
-fn normalise(mut values: Vec<f32>) -> Vec<f32> {
-    let (lo, hi) = values
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    let span = (hi - lo).max(1e-6);
-    values.iter_mut().for_each(|v| *v = (*v - lo) / span);
-    values
 }
 
 fn albedo_levels(albedo: &[[f32; 3]], size: u32) -> Vec<Vec<[f32; 4]>> {
@@ -295,7 +286,7 @@ fn load_height(path: &Path) -> Result<(u32, Vec<f32>), BakeError> {
         let size = check_square(path, image.width(), image.height())?;
         return Ok((
             size,
-            normalise(image.pixels().map(|p| p.0[0] as f32).collect()),
+            stretch_to_unit(image.pixels().map(|p| p.0[0] as f32).collect()),
         ));
     }
     use exr::prelude::*;
@@ -320,5 +311,5 @@ fn load_height(path: &Path) -> Result<(u32, Vec<f32>), BakeError> {
     if values.iter().any(|v| !v.is_finite()) {
         return Err(BakeError::input(path, "height map holds non-finite values"));
     }
-    Ok((size, normalise(values)))
+    Ok((size, stretch_to_unit(values)))
 }
