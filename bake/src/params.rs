@@ -72,9 +72,12 @@ jet_rings = 2
 sphere_radius = 2.0
 # rings: number of edge steps.
 rings = 2
-# Confidence of a direction = (1 - exp(-mean|dihedral| / flatness_angle)) * |k1 - k2| / (|k1| + |k2|):
-# 0 on flat parts and at umbilics, near 1 where the surface clearly bends one way. Radians.
-flatness_angle = 0.05
+# Confidence of a direction = (1 - exp(-bending * flat_radius * diagonal)) * |k1 - k2| / (|k1| + |k2|),
+# bending = sum |dihedral| / sum |edge| of the edges used (about the curvature, so independent of
+# the mesh's resolution), diagonal = the bounding box's; the surface counts as clearly curved once
+# its radius of curvature is well below flat_radius * diagonal. The weight is 0 on flat parts and
+# at umbilics, near 1 where the surface clearly bends one way.
+flat_radius = 0.25
 
 # The stroke field: the maximum-curvature directions as a line field (d and -d are one stroke),
 # smoothed where the confidence is low.
@@ -86,6 +89,13 @@ smoothing = "global"
 alignment = 1.0
 # thesis: number of iterations.
 iterations = 30
+# global: the linear solver. "conjugate-gradient": preconditioned conjugate gradients, linear in
+# the mesh size. "cholesky": sparse Cholesky, exact but slower beyond ~100k vertices.
+solver = "conjugate-gradient"
+# conjugate-gradient: stop when the relative residual |b - Az| / |b| falls below this...
+tolerance = 1e-6
+# ...or after this many iterations.
+max_iterations = 2000
 
 # The tonal art map (TAM): tone levels of pencil hatching from white paper to the darkest, each with
 # a full mip chain, every stroke of a lighter level also in every darker one and every finer mip.

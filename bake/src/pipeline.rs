@@ -122,17 +122,26 @@ pub fn bake(
     progress: Progress,
 ) -> Result<BakeReport, BakeError> {
     let container = output_container(output)?;
-    let model = progress.stage(&format!("loading {}", input.display()), || {
-        load_model(input, params.weld.tolerance)
-    })?;
-    let baked = progress.stage("curvature and stroke field", || {
-        model
-            .meshes
-            .iter()
-            .map(|m| bake_mesh(m, params, input))
-            .collect::<Result<Vec<_>, _>>()
-    })?;
-    let (tam_result, paper) = tam::textures(params, progress)?;
+    // The textures do not depend on the mesh, so they are made alongside the mesh stages (whose
+    // serial parts leave a core free); their spinner stays hidden so the two do not interleave.
+    let (mesh_stages, textures) = rayon::join(
+        || -> Result<_, BakeError> {
+            let model = progress.stage(&format!("loading {}", input.display()), || {
+                load_model(input, params.weld.tolerance)
+            })?;
+            let baked = progress.stage("curvature and stroke field", || {
+                model
+                    .meshes
+                    .iter()
+                    .map(|m| bake_mesh(m, params, input))
+                    .collect::<Result<Vec<_>, _>>()
+            })?;
+            Ok((model, baked))
+        },
+        || tam::textures(params, Progress::hidden()),
+    );
+    let (model, baked) = mesh_stages?;
+    let (tam_result, paper) = textures?;
     let mut bake = Bake {
         generator: GENERATOR.to_owned(),
         source: SourceInfo {

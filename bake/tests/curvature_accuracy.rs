@@ -204,3 +204,30 @@ fn real_meshes_give_unit_tangent_finite_deterministic_directions() {
         }
     }
 }
+
+#[test]
+fn the_confidence_weight_does_not_depend_on_the_resolution() {
+    // The same torus at 16× the vertex count: a weight that measured raw dihedral angles would
+    // fall by 4×; the bending rate keeps it where it was.
+    let median_weight = |s: &Analytic| {
+        let welded = sketch_bake::mesh::weld_surface(&s.positions, &s.triangles, 1e-6);
+        let graph = edge_graph(&welded.positions, &welded.triangles);
+        let c = sketch_bake::curvature::estimate(
+            &graph,
+            &welded.positions,
+            &welded.normals,
+            &welded.triangles,
+            &Default::default(),
+        );
+        median_p90(c.weights).0
+    };
+    let (coarse, fine) = (
+        median_weight(&torus(48, 24)),
+        median_weight(&torus(192, 96)),
+    );
+    println!("median weight: coarse {coarse:.3}, fine {fine:.3}");
+    assert!(
+        coarse > 0.4 && (coarse - fine).abs() < 0.05,
+        "{coarse} vs {fine}"
+    );
+}

@@ -24,9 +24,11 @@ fn prepare(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Prepared {
         &welded.triangles,
         2,
     );
+    let (min, max) = sketch_bake::mesh::bounds(&welded.positions);
+    let reference_radius = 0.25 * (max - min).length();
     let weights = frames
         .iter()
-        .map(|(p, beta)| confidence(p, *beta, 0.05))
+        .map(|(p, bending)| confidence(p, *bending, reference_radius))
         .collect();
     Prepared {
         principal: frames.into_iter().map(|(p, _)| p).collect(),
@@ -48,7 +50,7 @@ fn fields(p: &Prepared) -> (Frames, Vec<C3>) {
         &p.welded.triangles,
         &raw,
         &p.weights,
-        1.0,
+        &FieldParams::default(),
     )
     .unwrap();
     (frames, vec![raw, thesis, global])
@@ -144,5 +146,68 @@ fn singularities_of_the_real_meshes() {
                 assert_eq!(*sum, 4, "{name} {field}: index sum");
             }
         }
+    }
+}
+
+#[test]
+fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
+    // The default iterative solver must give the field the Cholesky factorisation gives: the same
+    // directions where the data holds them, and no more singularities anywhere.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    for name in [
+        "bunny.obj",
+        "fandisk.glb",
+        "dragon_res4.ply",
+        "bunny_38k.glb",
+        "suzanne_seams.glb",
+    ] {
+        let model = sketch_bake::mesh::load_model(&dir.join(name), 1e-6).unwrap();
+        let mesh = &model.meshes[0];
+        let p = prepare(&mesh.positions, &mesh.triangles);
+        let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
+        let raw = doubled_angles(&frames, &p.principal);
+        let system = global_system(
+            &p.graph,
+            &frames,
+            &p.welded.positions,
+            &p.welded.triangles,
+            &raw,
+            &p.weights,
+            1.0,
+        );
+        let exact = solve::cholesky(&system).unwrap();
+        let defaults = FieldParams::default();
+        let (iterative, convergence) =
+            solve::conjugate_gradient(&system, &raw, defaults.tolerance, defaults.max_iterations);
+        let (a, b) = (
+            directions(&frames, &exact, &raw),
+            directions(&frames, &iterative, &raw),
+        );
+        let mut errors: Vec<f32> = a
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| line_angle_degrees(*a, *b))
+            .collect();
+        let (median, p90) = median_p90(errors.clone());
+        errors.sort_by(f32::total_cmp);
+        let worst = errors[errors.len() - 1];
+        let singular_exact = index_sum(&p, &frames, &exact).1;
+        let singular_iterative = index_sum(&p, &frames, &iterative).1;
+        println!(
+            "{name:<26} {} iterations (residual {:.1e}): median {median:.4}°, p90 {p90:.4}°, worst {worst:.2}°; singular faces {singular_exact} exact, {singular_iterative} iterative",
+            convergence.iterations, convergence.relative_residual
+        );
+        assert!(
+            convergence.relative_residual <= defaults.tolerance,
+            "{name}: did not converge"
+        );
+        assert!(
+            median < 0.05 && p90 < 0.5,
+            "{name}: median {median}°, p90 {p90}°"
+        );
+        assert!(
+            singular_iterative <= singular_exact + singular_exact / 10 + 2,
+            "{name}: {singular_iterative} singular faces against {singular_exact}"
+        );
     }
 }

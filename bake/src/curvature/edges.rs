@@ -1,6 +1,7 @@
 //! The edge graph of a welded triangle mesh, with each edge's signed dihedral angle β(e).
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// No second face (a boundary edge).
 pub const NONE: u32 = u32::MAX;
@@ -48,7 +49,7 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
             half.push((a.min(b), a.max(b), f as u32));
         }
     }
-    half.sort_unstable();
+    half.par_sort_unstable();
     let face_normal = |f: u32| {
         let t = triangles[f as usize].map(|i| positions[i as usize]);
         (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero()
@@ -60,27 +61,34 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
         offsets: Vec::new(),
         vertex_edges: Vec::new(),
     };
-    for run in half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
-        let (a, b) = (run[0].0, run[0].1);
-        let faces = [run[0].2, run.get(1).map_or(NONE, |h| h.2)];
-        let beta = if run.len() == 2 {
-            let (n1, n2) = (face_normal(faces[0]), face_normal(faces[1]));
-            let angle = n1.dot(n2).clamp(-1.0, 1.0).acos();
-            // Convex when the second face's far vertex lies below the first face's plane.
-            let far = triangles[faces[1] as usize]
-                .into_iter()
-                .find(|&v| v != a && v != b)
-                .unwrap_or(a);
-            let below = n1.dot(positions[far as usize] - positions[a as usize]) < 0.0;
-            if below {
-                angle
+    let runs: Vec<&[(u32, u32, u32)]> = half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)).collect();
+    let edges: Vec<([u32; 2], [u32; 2], f32)> = runs
+        .par_iter()
+        .map(|run| {
+            let (a, b) = (run[0].0, run[0].1);
+            let faces = [run[0].2, run.get(1).map_or(NONE, |h| h.2)];
+            let beta = if run.len() == 2 {
+                let (n1, n2) = (face_normal(faces[0]), face_normal(faces[1]));
+                let angle = n1.dot(n2).clamp(-1.0, 1.0).acos();
+                // Convex when the second face's far vertex lies below the first face's plane.
+                let far = triangles[faces[1] as usize]
+                    .into_iter()
+                    .find(|&v| v != a && v != b)
+                    .unwrap_or(a);
+                let below = n1.dot(positions[far as usize] - positions[a as usize]) < 0.0;
+                if below {
+                    angle
+                } else {
+                    -angle
+                }
             } else {
-                -angle
-            }
-        } else {
-            0.0
-        };
-        graph.ends.push([a, b]);
+                0.0
+            };
+            ([a, b], faces, beta)
+        })
+        .collect();
+    for (ends, faces, beta) in edges {
+        graph.ends.push(ends);
         graph.faces.push(faces);
         graph.dihedral.push(beta);
     }

@@ -147,11 +147,14 @@ pub fn jet(
         .map_init(Vec::new, |ring, v| {
             let normal = normals[v as usize];
             let edges = graph.edges_of(v);
-            let beta = edges
-                .iter()
-                .map(|&e| graph.dihedral[e as usize].abs())
-                .sum::<f32>()
-                / edges.len().max(1) as f32;
+            let (beta_sum, length_sum) = edges.iter().fold((0.0f32, 0.0f32), |(b, l), &e| {
+                let [p, q] = graph.ends[e as usize];
+                (
+                    b + graph.dihedral[e as usize].abs(),
+                    l + positions[p as usize].distance(positions[q as usize]),
+                )
+            });
+            let bending = beta_sum / length_sum.max(1e-30);
             neighbourhood(graph, v, rings, 2 * TERMS, ring);
             let points: Vec<DVec3> = ring
                 .iter()
@@ -174,7 +177,7 @@ pub fn jet(
                 t2.as_vec3(),
                 normal,
             );
-            (frame, beta)
+            (frame, bending)
         })
         .collect()
 }

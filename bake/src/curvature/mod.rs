@@ -39,8 +39,10 @@ pub struct CurvatureParams {
     pub sphere_radius: f32,
     /// `rings`: number of edge steps.
     pub rings: u32,
-    /// Confidence: the dihedral angle (radians) at which a vertex counts as clearly curved.
-    pub flatness_angle: f32,
+    /// Confidence: a surface counts as clearly curved once its radius of curvature is below
+    /// this fraction of the bounding-box diagonal (so the weight does not depend on the mesh's
+    /// resolution or scale).
+    pub flat_radius: f32,
 }
 
 impl Default for CurvatureParams {
@@ -50,7 +52,7 @@ impl Default for CurvatureParams {
             jet_rings: 2,
             sphere_radius: 2.0,
             rings: 2,
-            flatness_angle: 0.05,
+            flat_radius: 0.25,
         }
     }
 }
@@ -61,9 +63,9 @@ impl CurvatureParams {
             return Err("curvature.jet_rings and curvature.rings must lie in 1..=6".to_owned());
         }
         let radius_ok = self.sphere_radius > 0.0 && self.sphere_radius <= 20.0;
-        if !(radius_ok && self.flatness_angle > 0.0) {
+        if !(radius_ok && self.flat_radius > 0.0 && self.flat_radius.is_finite()) {
             return Err(
-                "curvature.sphere_radius must lie in (0, 20] and curvature.flatness_angle be > 0"
+                "curvature.sphere_radius must lie in (0, 20] and curvature.flat_radius be > 0"
                     .to_owned(),
             );
         }
@@ -93,9 +95,11 @@ pub fn estimate(
         }
         Estimator::Rings => normal_cycle::rings(graph, positions, normals, triangles, params.rings),
     };
+    let (min, max) = crate::mesh::bounds(positions);
+    let reference_radius = params.flat_radius * (max - min).length();
     let weights = frames
         .iter()
-        .map(|(p, beta)| confidence(p, *beta, params.flatness_angle))
+        .map(|(p, bending)| confidence(p, *bending, reference_radius))
         .collect();
     Curvature {
         principal: frames.into_iter().map(|(p, _)| p).collect(),
@@ -119,14 +123,17 @@ pub fn mean_edge_length(graph: &EdgeGraph, positions: &[Vec3]) -> f32 {
 /// Confidence of a vertex's direction in [0, 1] (thesis 2.3.3, extended):
 ///
 /// w = flatness · anisotropy, with
-/// - flatness = 1 − exp(−mean|β| / β₀): the thesis's measure, the mean absolute dihedral angle of
-///   the edges that built the tensor; 0 on a plane, → 1 where edges bend by much more than β₀;
+/// - flatness = 1 − exp(−b · R): the thesis's measure, the absolute dihedral angles of the edges
+///   that built the tensor, taken per unit length (b = Σ|β| / Σ|e|, roughly a curvature) so that
+///   refining the mesh does not make it look flatter; R is the reference radius
+///   (`flat_radius` × the bounding-box diagonal). 0 on a plane, → 1 where the surface bends
+///   with radii well below R;
 /// - anisotropy = |k1 − k2| / (|k1| + |k2|): 0 at an umbilic (sphere-like point, no preferred
 ///   direction), 1 where one curvature vanishes (cylinder) or they have opposite signs (saddle).
 ///
 /// Non-finite inputs give 0.
-pub fn confidence(principal: &Principal, mean_abs_dihedral: f32, beta0: f32) -> f32 {
-    let flatness = 1.0 - (-mean_abs_dihedral / beta0.max(1e-12)).exp();
+pub fn confidence(principal: &Principal, bending: f32, reference_radius: f32) -> f32 {
+    let flatness = 1.0 - (-bending * reference_radius).exp();
     let sum = principal.k1.abs() + principal.k2.abs();
     let anisotropy = if sum > 0.0 {
         (principal.k1 - principal.k2).abs() / sum
@@ -153,10 +160,10 @@ mod tests {
             k2,
             d2: Vec3::Y,
         };
-        assert_eq!(confidence(&frame(0.0, 0.0), 0.0, 0.05), 0.0, "plane");
-        assert!(confidence(&frame(1.0, 1.0), 0.3, 0.05) < 1e-6, "umbilic");
-        assert!(confidence(&frame(1.0, 0.0), 0.3, 0.05) > 0.99, "cylinder");
-        assert!(confidence(&frame(1.0, -1.0), 0.3, 0.05) > 0.99, "saddle");
-        assert_eq!(confidence(&frame(f32::NAN, 0.0), 0.3, 0.05), 0.0);
+        assert_eq!(confidence(&frame(0.0, 0.0), 0.0, 1.0), 0.0, "plane");
+        assert!(confidence(&frame(1.0, 1.0), 6.0, 1.0) < 1e-6, "umbilic");
+        assert!(confidence(&frame(1.0, 0.0), 6.0, 1.0) > 0.99, "cylinder");
+        assert!(confidence(&frame(1.0, -1.0), 6.0, 1.0) > 0.99, "saddle");
+        assert_eq!(confidence(&frame(f32::NAN, 0.0), 6.0, 1.0), 0.0);
     }
 }

@@ -16,10 +16,10 @@ use super::principal::{from_normal_cycle, Principal};
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
-/// Tensor and the mean |β| of the edges that built it.
+/// Tensor and the bending Σ|β| / Σ|e| of the edges that built it (radians per unit length).
 pub struct Gathered {
     pub tensor: Mat3,
-    pub mean_abs_dihedral: f32,
+    pub bending: f32,
 }
 
 fn edge_tensor(graph: &EdgeGraph, positions: &[Vec3], edge: u32, length_inside: f32) -> Mat3 {
@@ -58,7 +58,7 @@ pub fn sphere_tensor(
 ) -> Gathered {
     let centre = positions[vertex as usize];
     let mut tensor = Mat3::ZERO;
-    let (mut beta_sum, mut beta_count) = (0.0f32, 0usize);
+    let (mut beta_sum, mut length_sum) = (0.0f32, 0.0f32);
     // Walk vertices inside the ball; every edge touching one of them may cross the ball.
     let mut queue = vec![vertex];
     seen.clear();
@@ -76,7 +76,7 @@ pub fn sphere_tensor(
             if inside > 0.0 {
                 tensor += edge_tensor(graph, positions, e, inside);
                 beta_sum += graph.dihedral[e as usize].abs();
-                beta_count += 1;
+                length_sum += positions[a as usize].distance(positions[b as usize]);
             }
             let other = graph.other_end(e, v);
             if !seen.contains(&other) && positions[other as usize].distance(centre) < radius {
@@ -88,7 +88,7 @@ pub fn sphere_tensor(
     let area = std::f32::consts::PI * radius * radius;
     Gathered {
         tensor: tensor * (1.0 / area),
-        mean_abs_dihedral: beta_sum / beta_count.max(1) as f32,
+        bending: beta_sum / length_sum.max(1e-30),
     }
 }
 
@@ -120,16 +120,13 @@ pub fn rings_tensor(
         frontier = next;
     }
     let mut tensor = Mat3::ZERO;
-    let mut beta_sum = 0.0;
+    let (mut beta_sum, mut length_sum) = (0.0, 0.0);
     for &e in &edges {
         let [a, b] = graph.ends[e as usize];
-        tensor += edge_tensor(
-            graph,
-            positions,
-            e,
-            positions[a as usize].distance(positions[b as usize]),
-        );
+        let length = positions[a as usize].distance(positions[b as usize]);
+        tensor += edge_tensor(graph, positions, e, length);
         beta_sum += graph.dihedral[e as usize].abs();
+        length_sum += length;
     }
     let area: f32 = ring.iter().map(|&v| vertex_area[v as usize]).sum();
     Gathered {
@@ -138,7 +135,7 @@ pub fn rings_tensor(
         } else {
             Mat3::ZERO
         },
-        mean_abs_dihedral: beta_sum / edges.len().max(1) as f32,
+        bending: beta_sum / length_sum.max(1e-30),
     }
 }
 
@@ -166,10 +163,7 @@ pub fn sphere(
         .into_par_iter()
         .map_init(Vec::new, |seen, v| {
             let g = sphere_tensor(graph, positions, v, radius, seen);
-            (
-                from_normal_cycle(&g.tensor, normals[v as usize]),
-                g.mean_abs_dihedral,
-            )
+            (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
         })
         .collect()
 }
@@ -187,10 +181,7 @@ pub fn rings(
         .into_par_iter()
         .map(|v| {
             let g = rings_tensor(graph, positions, &areas, v, steps);
-            (
-                from_normal_cycle(&g.tensor, normals[v as usize]),
-                g.mean_abs_dihedral,
-            )
+            (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
         })
         .collect()
 }

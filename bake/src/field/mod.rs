@@ -15,12 +15,13 @@
 //! [`singularities`] counts the faces around which the field turns (index ±1/2).
 
 use crate::curvature::{EdgeGraph, Principal};
-use faer::prelude::*;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{c64, Side};
 use glam::Vec3;
 pub use num_complex_lite::C as Complex;
 use num_complex_lite::C;
+use rayon::prelude::*;
+pub use solve::{Convergence, System};
+
+pub mod solve;
 use serde::{Deserialize, Serialize};
 
 /// Minimal complex numbers (two f64), enough for the field.
@@ -78,6 +79,21 @@ pub struct FieldParams {
     pub alignment: f64,
     /// Thesis smoothing: number of iterations.
     pub iterations: u32,
+    /// Global solve: the linear solver.
+    pub solver: Solver,
+    /// Conjugate gradients: stop when ‖b − Az‖ / ‖b‖ falls below this.
+    pub tolerance: f64,
+    /// Conjugate gradients: stop after this many iterations anyway.
+    pub max_iterations: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// Preconditioned conjugate gradients: linear cost, the default.
+    ConjugateGradient,
+    /// Sparse Cholesky: exact, but its cost grows faster than the mesh.
+    Cholesky,
 }
 
 impl Default for FieldParams {
@@ -86,6 +102,9 @@ impl Default for FieldParams {
             smoothing: Smoothing::Global,
             alignment: 1.0,
             iterations: 30,
+            solver: Solver::ConjugateGradient,
+            tolerance: 1e-6,
+            max_iterations: 2000,
         }
     }
 }
@@ -102,7 +121,7 @@ pub fn frames(graph: &EdgeGraph, positions: &[Vec3], normals: &[Vec3]) -> Frames
     let (t1, t2): (Vec<Vec3>, Vec<Vec3>) = normals.iter().map(|n| n.any_orthonormal_pair()).unzip();
     let transport = graph
         .ends
-        .iter()
+        .par_iter()
         .map(|&[a, b]| {
             let e = positions[b as usize] - positions[a as usize];
             let angle_in =
@@ -142,7 +161,7 @@ pub fn directions(frames: &Frames, field: &[C], fallback: &[C]) -> Vec<Vec3> {
 fn cotan_weights(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
     graph
         .ends
-        .iter()
+        .par_iter()
         .zip(&graph.faces)
         .map(|(&[a, b], faces)| {
             let mut w = 0.0f64;
@@ -180,6 +199,7 @@ pub fn thesis_smoothing(
     let mut z = raw.to_vec();
     for _ in 0..iterations {
         z = (0..raw.len())
+            .into_par_iter()
             .map(|v| {
                 let edges = graph.edges_of(v as u32);
                 if edges.is_empty() {
@@ -214,7 +234,7 @@ pub fn thesis_smoothing(
 
 /// The global solve: minimise Σ_edges w_e |z_a − r_e z_b|² + λ Σ_v A_v w_v |z_v − u_v|², with
 /// λ = alignment / (mean edge length)² so the balance does not depend on the mesh's scale.
-pub fn global_smoothing(
+pub fn global_system(
     graph: &EdgeGraph,
     frames: &Frames,
     positions: &[Vec3],
@@ -222,40 +242,74 @@ pub fn global_smoothing(
     raw: &[C],
     weights: &[f32],
     alignment: f64,
-) -> Result<Vec<C>, String> {
+) -> System {
     let n = raw.len();
     let cot = cotan_weights(graph, positions, triangles);
     let area = crate::curvature::normal_cycle::vertex_areas(positions, triangles);
     let h = crate::curvature::mean_edge_length(graph, positions) as f64;
     let lambda = alignment / (h * h).max(1e-30);
-    let mut diagonal = vec![0.0f64; n];
-    // The Hermitian system in complex form: half the unknowns of its real 2n×2n embedding.
-    let mut triplets: Vec<Triplet<usize, usize, c64>> =
-        Vec::with_capacity(graph.ends.len() * 2 + n);
-    for (e, &[a, b]) in graph.ends.iter().enumerate() {
-        let w = cot[e];
-        diagonal[a as usize] += w;
-        diagonal[b as usize] += w;
-        // −w r at (a, b) and its conjugate at (b, a).
-        let C(re, im) = frames.transport[e].scale(-w);
-        triplets.push(Triplet::new(a as usize, b as usize, c64::new(re, im)));
-        triplets.push(Triplet::new(b as usize, a as usize, c64::new(re, -im)));
-    }
-    let mut rhs = Mat::<c64>::zeros(n, 1);
+    let mut diagonal = Vec::with_capacity(n);
+    let mut rhs = Vec::with_capacity(n);
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut entries = Vec::with_capacity(graph.vertex_edges.len());
+    offsets.push(0u32);
     for v in 0..n {
+        let mut laplacian = 0.0;
+        for &e in graph.edges_of(v as u32) {
+            let [a, b] = graph.ends[e as usize];
+            let w = cot[e as usize];
+            laplacian += w;
+            // Row a holds −w r at column b; row b holds its conjugate at column a.
+            let t = frames.transport[e as usize];
+            let (column, r) = if a as usize == v {
+                (b, t)
+            } else {
+                (a, t.conj())
+            };
+            entries.push((column, r.scale(-w)));
+        }
+        offsets.push(entries.len() as u32);
         let data = lambda * area[v] as f64 * weights[v] as f64;
         // A small mass term keeps the system definite where no vertex is confident.
-        let d = diagonal[v] + data + 1e-8 * lambda * area[v] as f64 + 1e-12;
-        triplets.push(Triplet::new(v, v, c64::new(d, 0.0)));
-        rhs[(v, 0)] = c64::new(data * raw[v].0, data * raw[v].1);
+        diagonal.push(laplacian + data + 1e-8 * lambda * area[v] as f64 + 1e-12);
+        rhs.push(raw[v].scale(data));
     }
-    let matrix = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, &triplets)
-        .map_err(|e| format!("field: cannot build the sparse system: {e:?}"))?;
-    let llt = matrix
-        .sp_cholesky(Side::Lower)
-        .map_err(|e| format!("field: sparse Cholesky failed: {e:?}"))?;
-    llt.solve_in_place(rhs.as_mut());
-    Ok((0..n).map(|v| C(rhs[(v, 0)].re, rhs[(v, 0)].im)).collect())
+    System {
+        diagonal,
+        offsets,
+        entries,
+        rhs,
+    }
+}
+
+/// The global smoothing with the chosen solver.
+#[allow(clippy::too_many_arguments)]
+pub fn global_smoothing(
+    graph: &EdgeGraph,
+    frames: &Frames,
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    raw: &[C],
+    weights: &[f32],
+    params: &FieldParams,
+) -> Result<Vec<C>, String> {
+    let system = global_system(
+        graph,
+        frames,
+        positions,
+        triangles,
+        raw,
+        weights,
+        params.alignment,
+    );
+    match params.solver {
+        Solver::Cholesky => solve::cholesky(&system),
+        Solver::ConjugateGradient => {
+            let (z, _) =
+                solve::conjugate_gradient(&system, raw, params.tolerance, params.max_iterations);
+            Ok(z)
+        }
+    }
 }
 
 /// Index of the field around each face, in half-turns (a line field's singularities are ±1/2,
@@ -284,7 +338,7 @@ pub fn face_indices(
     };
     let curvature_share = face_curvature(graph, positions, triangles);
     triangles
-        .iter()
+        .par_iter()
         .zip(&curvature_share)
         .map(|(t, k)| {
             let mut turning = 0.0;
@@ -331,7 +385,7 @@ fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]])
         }
     }
     triangles
-        .iter()
+        .par_iter()
         .map(|t| {
             (0..3)
                 .filter(|&k| !boundary[t[k] as usize] && total[t[k] as usize] > 0.0)
@@ -365,15 +419,9 @@ pub fn line_field(
     let field = match params.smoothing {
         Smoothing::None => raw.clone(),
         Smoothing::Thesis => thesis_smoothing(graph, &frames, &raw, weights, params.iterations),
-        Smoothing::Global => global_smoothing(
-            graph,
-            &frames,
-            positions,
-            triangles,
-            &raw,
-            weights,
-            params.alignment,
-        )?,
+        Smoothing::Global => {
+            global_smoothing(graph, &frames, positions, triangles, &raw, weights, params)?
+        }
     };
     let singular = singularities(&face_indices(graph, &frames, positions, triangles, &field));
     let mut dirs = directions(&frames, &field, &raw);

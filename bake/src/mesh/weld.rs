@@ -40,22 +40,36 @@ pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
         }
         return out;
     }
-    let cell_of = |p: Vec3| ((p - min) / tolerance).floor().as_ivec3();
-    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
+    // Cells twice the tolerance wide: a point is within reach of at most one neighbouring cell
+    // per axis, so at most 8 cells are searched, not 27.
+    let cell_size = 2.0 * tolerance;
+    let cell_of = |p: Vec3| ((p - min) / cell_size).floor().as_ivec3();
+    // Representatives per cell as chains: `heads` maps a cell to its latest representative,
+    // `next` links each representative to the previous one in the same cell.
+    let mut heads: HashMap<u64, u32, BuildCellHasher> = HashMap::default();
+    let mut next: Vec<u32> = Vec::new();
     let tolerance_sq = tolerance * tolerance;
     for p in positions {
         let cell = cell_of(*p);
+        let offset = (*p - min) / cell_size - cell.as_vec3();
+        let side = |f: f32| -> [i32; 2] {
+            if f < 0.5 {
+                [0, -1]
+            } else {
+                [0, 1]
+            }
+        };
         let mut found: Option<u32> = None;
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let Some(reps) = grid.get(&(cell + glam::IVec3::new(dx, dy, dz))) else {
-                        continue;
-                    };
-                    for &r in reps {
+        for dz in side(offset.z) {
+            for dy in side(offset.y) {
+                for dx in side(offset.x) {
+                    let key = cell_key(cell + glam::IVec3::new(dx, dy, dz));
+                    let mut r = heads.get(&key).copied().unwrap_or(NONE);
+                    while r != NONE {
                         if out.positions[r as usize].distance_squared(*p) <= tolerance_sq {
                             found = Some(found.map_or(r, |f| f.min(r)));
                         }
+                        r = next[r as usize];
                     }
                 }
             }
@@ -63,13 +77,44 @@ pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
         let id = found.unwrap_or_else(|| {
             out.positions.push(*p);
             let id = (out.positions.len() - 1) as u32;
-            grid.entry(cell).or_default().push(id);
+            next.push(heads.insert(cell_key(cell), id).unwrap_or(NONE));
             id
         });
         out.remap.push(id);
     }
     out
 }
+
+const NONE: u32 = u32::MAX;
+
+/// Packs a cell's coordinates (21 bits each, ample for 1e-6 of the diagonal) into one key.
+fn cell_key(c: glam::IVec3) -> u64 {
+    let bits = |v: i32| (v as u64) & 0x1f_ffff;
+    bits(c.x) | bits(c.y) << 21 | bits(c.z) << 42
+}
+
+/// A multiplicative hash for the cell keys: the default SipHash costs more than the weld itself,
+/// and the keys are not attacker-chosen in a way that matters for an offline tool.
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, key: u64) {
+        self.0 = (self.0 ^ key)
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            .rotate_left(29);
+    }
+}
+
+type BuildCellHasher = std::hash::BuildHasherDefault<CellHasher>;
 
 /// A mesh after welding: the surface the curvature stage works on.
 #[derive(Debug, Clone)]

@@ -1,0 +1,144 @@
+//! The global smoothing's linear system and its two solvers.
+//!
+//! The system is Hermitian positive definite: a connection Laplacian (cotangent weights, the
+//! per-edge transport as off-diagonal phase) plus a diagonal data term. It is stored per vertex,
+//! as rows, so a matrix-vector product is one parallel pass over the vertices.
+//!
+//! - [`conjugate_gradient`] (default): Jacobi-preconditioned conjugate gradients started from the
+//!   principal directions. Where the weights are high the system is diagonally dominant and a
+//!   few dozen iterations converge; measured on a 1M-vertex torus (2-core VM) 0.4 s against
+//!   5.5 s for the factorisation below, with the same singularity counts on the real meshes.
+//! - [`cholesky`]: faer's sparse Cholesky, exact; its fill grows faster than linearly, which is
+//!   what the iterative solver avoids at a million vertices.
+
+use super::C;
+use faer::prelude::*;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{c64, Side};
+use rayon::prelude::*;
+
+/// Rows of the Hermitian matrix A and the right-hand side b of A z = b.
+pub struct System {
+    pub diagonal: Vec<f64>,
+    /// Off-diagonal entries of row v: `entries[offsets[v]..offsets[v + 1]]`, as (column, value).
+    pub offsets: Vec<u32>,
+    pub entries: Vec<(u32, C)>,
+    pub rhs: Vec<C>,
+}
+
+/// How far the iterative solve went.
+#[derive(Debug, Clone, Copy)]
+pub struct Convergence {
+    pub iterations: u32,
+    /// ‖b − A z‖ / ‖b‖ at the end.
+    pub relative_residual: f64,
+}
+
+impl System {
+    fn len(&self) -> usize {
+        self.diagonal.len()
+    }
+
+    fn row(&self, v: usize) -> &[(u32, C)] {
+        &self.entries[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
+
+    /// out = A x, in parallel over rows.
+    fn multiply(&self, x: &[C], out: &mut [C]) {
+        out.par_iter_mut().enumerate().for_each(|(v, o)| {
+            let mut sum = x[v].scale(self.diagonal[v]);
+            for &(column, value) in self.row(v) {
+                sum = sum + value * x[column as usize];
+            }
+            *o = sum;
+        });
+    }
+}
+
+/// Real part of the Hermitian inner product ⟨a, b⟩ (the imaginary part vanishes for the
+/// quantities CG needs, since A and the preconditioner are Hermitian).
+fn dot(a: &[C], b: &[C]) -> f64 {
+    a.par_iter()
+        .zip(b)
+        .map(|(x, y)| x.0 * y.0 + x.1 * y.1)
+        .sum()
+}
+
+/// Preconditioned conjugate gradients from `start`, until the relative residual is below
+/// `tolerance` or after `max_iterations`.
+pub fn conjugate_gradient(
+    system: &System,
+    start: &[C],
+    tolerance: f64,
+    max_iterations: u32,
+) -> (Vec<C>, Convergence) {
+    let n = system.len();
+    let inverse_diagonal: Vec<f64> = system.diagonal.iter().map(|d| 1.0 / d).collect();
+    let precondition = |r: &[C], z: &mut [C]| {
+        z.par_iter_mut()
+            .zip(r)
+            .zip(&inverse_diagonal)
+            .for_each(|((z, r), m)| *z = r.scale(*m));
+    };
+    let mut x = start.to_vec();
+    let mut r = vec![C::default(); n];
+    system.multiply(&x, &mut r);
+    r.par_iter_mut()
+        .zip(&system.rhs)
+        .for_each(|(r, b)| *r = *b + r.scale(-1.0));
+    let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
+    let mut z = vec![C::default(); n];
+    precondition(&r, &mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut ap = vec![C::default(); n];
+    let mut iterations = 0;
+    let mut residual = dot(&r, &r).sqrt() / b_norm;
+    while residual > tolerance && iterations < max_iterations {
+        system.multiply(&p, &mut ap);
+        let alpha = rz / dot(&p, &ap).max(1e-300);
+        x.par_iter_mut()
+            .zip(&p)
+            .for_each(|(x, p)| *x = *x + p.scale(alpha));
+        r.par_iter_mut()
+            .zip(&ap)
+            .for_each(|(r, ap)| *r = *r + ap.scale(-alpha));
+        precondition(&r, &mut z);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz.max(1e-300);
+        rz = rz_next;
+        p.par_iter_mut()
+            .zip(&z)
+            .for_each(|(p, z)| *p = *z + p.scale(beta));
+        iterations += 1;
+        residual = dot(&r, &r).sqrt() / b_norm;
+    }
+    (
+        x,
+        Convergence {
+            iterations,
+            relative_residual: residual,
+        },
+    )
+}
+
+/// The exact solution by sparse Cholesky.
+pub fn cholesky(system: &System) -> Result<Vec<C>, String> {
+    let n = system.len();
+    let mut triplets: Vec<Triplet<usize, usize, c64>> =
+        Vec::with_capacity(system.entries.len() + n);
+    for v in 0..n {
+        triplets.push(Triplet::new(v, v, c64::new(system.diagonal[v], 0.0)));
+        for &(column, C(re, im)) in system.row(v) {
+            triplets.push(Triplet::new(v, column as usize, c64::new(re, im)));
+        }
+    }
+    let matrix = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, &triplets)
+        .map_err(|e| format!("field: cannot build the sparse system: {e:?}"))?;
+    let llt = matrix
+        .sp_cholesky(Side::Lower)
+        .map_err(|e| format!("field: sparse Cholesky failed: {e:?}"))?;
+    let mut rhs = Mat::<c64>::from_fn(n, 1, |v, _| c64::new(system.rhs[v].0, system.rhs[v].1));
+    llt.solve_in_place(rhs.as_mut());
+    Ok((0..n).map(|v| C(rhs[(v, 0)].re, rhs[(v, 0)].im)).collect())
+}
