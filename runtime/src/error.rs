@@ -8,4 +8,17 @@ pub enum RuntimeError {
         path: std::path::PathBuf,
         message: String,
     },
+    /// A model or style the scene cannot draw.
+    #[error("scene: {0}")]
+    Scene(String),
+    #[error("render parameters: {0}")]
+    Params(String),
+    /// No adapter or device (headless rendering).
+    #[error("GPU: {0}")]
+    Gpu(String),
+    #[error("{path}: {message}")]
+    Output {
+        path: std::path::PathBuf,
+        message: String,
+    },
 }

@@ -1,14 +1,41 @@
-//! `sketch-runtime`: loads baked sketch assets and (from issue #5 on) draws them with wgpu.
+//! `sketch-runtime`: draws baked sketch assets with wgpu, as a library a host embeds.
 //!
-//! It never computes curvature or textures: everything comes from the asset, through
-//! `sketch-formats`. Today it holds the CPU side of loading ([`scene`]) and the mapping of the
-//! contract's texel formats onto wgpu's; the passes follow in the next issues.
+//! It never computes curvature or textures: everything comes from the baked asset, through
+//! `sketch-formats`. A frame is three passes ([`passes`]): the G-buffer (depth, normals, ids and
+//! the screen directions of the baked strokes), the interior strokes (tone n·l onto the TAM,
+//! rotated along the strokes), and the composite on paper.
+//!
+//! ```no_run
+//! # fn host(device: &wgpu::Device, queue: &wgpu::Queue, view: &wgpu::TextureView) -> Result<(), sketch_runtime::RuntimeError> {
+//! use sketch_runtime::{load_model, Camera, Scene, SketchRenderer};
+//! let mut renderer = SketchRenderer::new(device, wgpu::TextureFormat::Rgba8UnormSrgb, (800, 600));
+//! let mut scene = Scene::new();
+//! let model = load_model("bunny.glb".as_ref())?;
+//! scene.add(device, queue, &renderer, &model, glam::Mat4::IDENTITY)?;
+//! let camera = Camera::framing(scene.bounds().unwrap(), 0.5, 0.3, 0.8, 1.0);
+//! renderer.prepare(queue, &camera, &scene);
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! renderer.render(&mut encoder, view, &scene);
+//! queue.submit([encoder.finish()]);
+//! # Ok(()) }
+//! ```
 
+pub mod asset;
+pub mod camera;
 mod error;
+pub mod headless;
+pub mod params;
+pub mod passes;
+mod renderer;
 pub mod scene;
+pub mod targets;
 
+pub use asset::{load_model, MeshInstance, ModelData, PrimitiveData};
+pub use camera::Camera;
 pub use error::RuntimeError;
-pub use scene::{load_model, MeshInstance, ModelData, PrimitiveData};
+pub use params::RenderParams;
+pub use renderer::{object_uniform, SketchRenderer};
+pub use scene::{ModelId, Scene};
 
 use sketch_formats::TexelFormat;
 

@@ -1,140 +1,401 @@
-//! A baked asset on the CPU, flattened for drawing: each triangle primitive with its vertex
-//! streams, and the instances (node world transforms) that place its mesh in the scene.
+//! Models on the GPU: each primitive's vertices and indices in storage buffers, one draw per
+//! (node instance, primitive), and the style (TAM and paper textures) the passes sample.
+//!
+//! A scene holds several models, each with its own transform on top of its glTF node hierarchy.
+//! The style comes from the first model added (models baked with the same TAM parameters share
+//! it anyway); [`Scene::set_style`] picks another.
 
-use crate::RuntimeError;
-use glam::Mat4;
-use sketch_formats::{accessor, read_baked, BakedAsset, BakedTextures, DataError, Located};
-use std::path::Path;
+use crate::asset::ModelData;
+use crate::passes::{Layouts, ObjectUniform, MAX_TONES};
+use crate::{RuntimeError, SketchRenderer};
+use glam::{Mat4, Vec3};
+use sketch_formats::{BakedTextures, Ktx2Texture};
+use wgpu::util::DeviceExt;
 
-/// One triangle primitive, ready to upload: every stream has one entry per vertex.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PrimitiveData {
-    pub mesh: usize,
-    pub primitive: usize,
-    pub positions: Vec<[f32; 3]>,
-    pub normals: Vec<[f32; 3]>,
-    /// Baked stroke directions (model space, a line: sign carries no meaning).
-    pub directions: Vec<[f32; 3]>,
-    pub weights: Vec<f32>,
-    /// Triangle list (strips and fans converted).
-    pub indices: Vec<u32>,
+/// Names a model in its scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ModelId(usize);
+
+/// One draw: a primitive placed by one node instance.
+pub struct Draw {
+    /// Node world transform (mesh space → model space).
+    pub(crate) node_world: Mat4,
+    pub(crate) object: wgpu::Buffer,
+    pub(crate) bind_group: wgpu::BindGroup,
+    pub(crate) index_count: u32,
+    /// 1-based, unique in the scene (0 is the background in the id buffer).
+    pub(crate) id: u32,
+    /// Diagonal of the primitive's bounds (mesh space): the unit of the stroke-pattern cells.
+    pub(crate) size: f32,
 }
 
-/// A node that draws a mesh, with its transform from mesh space to scene space.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MeshInstance {
-    pub node: usize,
-    pub mesh: usize,
-    pub world: Mat4,
+struct SceneModel {
+    transform: Mat4,
+    draws: Vec<Draw>,
+    /// Bounds in model space (after the node transforms).
+    bounds: (Vec3, Vec3),
 }
 
-#[derive(Debug, Clone)]
-pub struct ModelData {
-    pub primitives: Vec<PrimitiveData>,
-    pub instances: Vec<MeshInstance>,
-    pub textures: BakedTextures,
+/// The TAM array and paper textures on the GPU, as the style bind group.
+pub struct Style {
+    pub(crate) bind_group: wgpu::BindGroup,
+    pub(crate) tones: Vec<f32>,
+    /// Width of the TAM's base level, texels.
+    pub(crate) tam_size: u32,
 }
 
-/// Loads a baked asset (and its sidecar TAM) and flattens it for drawing.
-pub fn load_model(path: &Path) -> Result<ModelData, RuntimeError> {
-    let asset = read_baked(path)?;
-    let primitives = asset
-        .primitives
-        .iter()
-        .map(|baked| primitive_data(&asset, baked))
-        .collect::<Result<Vec<_>, DataError>>()
-        .at(path)?;
-    Ok(ModelData {
-        instances: instances(&asset.gltf),
-        primitives,
-        textures: asset.textures,
-    })
+#[derive(Default)]
+pub struct Scene {
+    models: Vec<Option<SceneModel>>,
+    style: Option<Style>,
+    next_id: u32,
 }
 
-fn primitive_data(
-    asset: &BakedAsset,
-    baked: &sketch_formats::PrimitiveBake,
-) -> Result<PrimitiveData, DataError> {
-    let at = |e: DataError| {
-        DataError::new(format!(
-            "mesh {} primitive {}: {e}",
-            baked.mesh, baked.primitive
-        ))
-    };
-    let primitive = asset
-        .gltf
-        .meshes()
-        .nth(baked.mesh)
-        .and_then(|m| m.primitives().nth(baked.primitive))
-        .ok_or_else(|| at(DataError::new("does not exist")))?;
-    let bin = &asset.document.bin;
-    let read3 = |semantic: gltf::Semantic| -> Result<Vec<[f32; 3]>, DataError> {
-        let accessor = primitive
-            .get(&semantic)
-            .ok_or_else(|| DataError::new(format!("no {semantic:?} attribute")))?;
-        accessor::read_f32::<3>(&accessor, bin)
-    };
-    let positions = read3(gltf::Semantic::Positions).map_err(at)?;
-    let normals = read3(gltf::Semantic::Normals).map_err(at)?;
-    let raw_indices = match primitive.indices() {
-        Some(a) => accessor::read_indices(&a, bin).map_err(at)?,
-        None => (0..positions.len() as u32).collect(),
-    };
-    if let Some(bad) = raw_indices.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(at(DataError::new(format!(
-            "index {bad} out of range ({} vertices)",
-            positions.len()
-        ))));
+/// The vertex record of gbuffer.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuVertex {
+    position: [f32; 4],
+    normal: [f32; 4],
+    direction: [f32; 4],
+}
+
+impl Scene {
+    pub fn new() -> Scene {
+        Scene::default()
     }
-    let indices = accessor::triangle_list(primitive.mode(), &raw_indices)
-        .into_iter()
-        .flatten()
-        .collect();
-    Ok(PrimitiveData {
-        mesh: baked.mesh,
-        primitive: baked.primitive,
-        positions,
-        normals,
-        directions: baked.directions.clone(),
-        weights: baked.weights.clone(),
-        indices,
-    })
-}
 
-/// Every node of the default scene (or of all scenes' roots when none is marked default) that
-/// draws a mesh, with its world transform. Depth is bounded so a malformed cyclic hierarchy
-/// cannot loop forever.
-fn instances(gltf: &gltf::Document) -> Vec<MeshInstance> {
-    const MAX_DEPTH: usize = 256;
-    let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
-        Some(scene) => scene.nodes().collect(),
-        // No scene at all: every node that is nobody's child is a root.
-        None => {
-            let children: std::collections::HashSet<usize> = gltf
-                .nodes()
-                .flat_map(|n| n.children().map(|c| c.index()))
+    /// Uploads `model` placed by `transform`; the first model also sets the style.
+    pub fn add(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &SketchRenderer,
+        model: &ModelData,
+        transform: Mat4,
+    ) -> Result<ModelId, RuntimeError> {
+        if self.style.is_none() {
+            self.set_style(device, queue, renderer, &model.textures)?;
+        }
+        let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
+        self.models.push(Some(uploaded));
+        Ok(ModelId(self.models.len() - 1))
+    }
+
+    /// Replaces a model's data (a reloaded file), keeping its transform.
+    pub fn replace(
+        &mut self,
+        device: &wgpu::Device,
+        renderer: &SketchRenderer,
+        id: ModelId,
+        model: &ModelData,
+    ) -> Result<(), RuntimeError> {
+        let transform = self.model(id)?.transform;
+        let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
+        self.models[id.0] = Some(uploaded);
+        Ok(())
+    }
+
+    pub fn set_transform(&mut self, id: ModelId, transform: Mat4) -> Result<(), RuntimeError> {
+        self.models
+            .get_mut(id.0)
+            .and_then(Option::as_mut)
+            .ok_or_else(|| RuntimeError::Scene(format!("no model {}", id.0)))?
+            .transform = transform;
+        Ok(())
+    }
+
+    pub fn remove(&mut self, id: ModelId) {
+        if let Some(slot) = self.models.get_mut(id.0) {
+            *slot = None;
+        }
+    }
+
+    /// World-space bounds of everything in the scene.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut out: Option<(Vec3, Vec3)> = None;
+        for m in self.models.iter().flatten() {
+            let (lo, hi) = m.bounds;
+            for i in 0..8 {
+                let corner = Vec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                let p = m.transform.transform_point3(corner);
+                out = Some(out.map_or((p, p), |(a, b)| (a.min(p), b.max(p))));
+            }
+        }
+        out
+    }
+
+    /// Uses `textures` (a model's TAM and paper) for the whole scene.
+    pub fn set_style(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &SketchRenderer,
+        textures: &BakedTextures,
+    ) -> Result<(), RuntimeError> {
+        let layouts = renderer.layouts();
+        if textures.tam.layers as usize > MAX_TONES || textures.tam.layers < 2 {
+            return Err(RuntimeError::Scene(format!(
+                "the TAM has {} layers; the renderer draws 2 to {MAX_TONES}",
+                textures.tam.layers
+            )));
+        }
+        let tam = upload_texture(
+            device,
+            queue,
+            "sketch TAM pairs",
+            &tone_pairs(&textures.tam),
+        );
+        let albedo = upload_texture(device, queue, "sketch paper albedo", &textures.paper_albedo);
+        let relief = upload_texture(device, queue, "sketch paper relief", &textures.paper_relief);
+        let view = |t: &wgpu::Texture, dimension| {
+            t.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(dimension),
+                ..Default::default()
+            })
+        };
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("sketch repeat"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sketch style"),
+            layout: &layouts.style,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view(
+                        &tam,
+                        wgpu::TextureViewDimension::D2Array,
+                    )),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&view(
+                        &albedo,
+                        wgpu::TextureViewDimension::D2,
+                    )),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&view(
+                        &relief,
+                        wgpu::TextureViewDimension::D2,
+                    )),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&sampler),
+                },
+            ],
+        });
+        self.style = Some(Style {
+            bind_group,
+            tones: textures.tam_tones.clone(),
+            tam_size: textures.tam.width,
+        });
+        Ok(())
+    }
+
+    pub(crate) fn style(&self) -> Option<&Style> {
+        self.style.as_ref()
+    }
+
+    /// Every draw with its full transform (model transform × node world).
+    pub(crate) fn draws_with_transforms(&self) -> impl Iterator<Item = (&Draw, Mat4)> {
+        self.models
+            .iter()
+            .flatten()
+            .flat_map(|m| m.draws.iter().map(move |d| (d, m.transform * d.node_world)))
+    }
+
+    pub(crate) fn draws(&self) -> impl Iterator<Item = &Draw> {
+        self.models.iter().flatten().flat_map(|m| m.draws.iter())
+    }
+
+    fn model(&self, id: ModelId) -> Result<&SceneModel, RuntimeError> {
+        self.models
+            .get(id.0)
+            .and_then(Option::as_ref)
+            .ok_or_else(|| RuntimeError::Scene(format!("no model {}", id.0)))
+    }
+
+    fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        model: &ModelData,
+        transform: Mat4,
+    ) -> Result<SceneModel, RuntimeError> {
+        let mut draws = Vec::new();
+        let mut bounds: Option<(Vec3, Vec3)> = None;
+        for primitive in &model.primitives {
+            let n = primitive.positions.len();
+            if primitive.normals.len() != n
+                || primitive.directions.len() != n
+                || primitive.weights.len() != n
+            {
+                return Err(RuntimeError::Scene(format!(
+                    "mesh {} primitive {}: vertex streams of different lengths",
+                    primitive.mesh, primitive.primitive
+                )));
+            }
+            if primitive.indices.is_empty() {
+                continue;
+            }
+            let vertices: Vec<GpuVertex> = (0..n)
+                .map(|i| {
+                    let [px, py, pz] = primitive.positions[i];
+                    let [nx, ny, nz] = primitive.normals[i];
+                    let [dx, dy, dz] = primitive.directions[i];
+                    GpuVertex {
+                        position: [px, py, pz, 1.0],
+                        normal: [nx, ny, nz, 0.0],
+                        direction: [dx, dy, dz, primitive.weights[i]],
+                    }
+                })
                 .collect();
-            gltf.nodes()
-                .filter(|n| !children.contains(&n.index()))
-                .collect()
+            let storage = |label, contents: &[u8]| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+            };
+            let (lo, hi) = primitive.positions.iter().fold(
+                (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                |(a, b), p| (a.min(Vec3::from(*p)), b.max(Vec3::from(*p))),
+            );
+            let size = (hi - lo).length();
+            let vertex_buffer = storage("sketch vertices", bytemuck::cast_slice(&vertices));
+            let index_buffer = storage("sketch indices", bytemuck::cast_slice(&primitive.indices));
+            for instance in model.instances.iter().filter(|i| i.mesh == primitive.mesh) {
+                for p in &primitive.positions {
+                    let q = instance.world.transform_point3(Vec3::from(*p));
+                    bounds = Some(bounds.map_or((q, q), |(a, b)| (a.min(q), b.max(q))));
+                }
+                let object = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("sketch object"),
+                    size: std::mem::size_of::<ObjectUniform>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("sketch object"),
+                    layout: &layouts.object,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: object.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: vertex_buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: index_buffer.as_entire_binding(),
+                        },
+                    ],
+                });
+                self.next_id += 1;
+                draws.push(Draw {
+                    node_world: instance.world,
+                    object,
+                    bind_group,
+                    index_count: primitive.indices.len() as u32,
+                    id: self.next_id,
+                    size,
+                });
+            }
         }
-    };
-    let mut out = Vec::new();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-    while let Some((node, parent, depth)) = stack.pop() {
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if let Some(mesh) = node.mesh() {
-            out.push(MeshInstance {
-                node: node.index(),
-                mesh: mesh.index(),
-                world,
-            });
-        }
-        if depth < MAX_DEPTH {
-            stack.extend(node.children().map(|c| (c, world, depth + 1)));
-        }
+        Ok(SceneModel {
+            transform,
+            draws,
+            bounds: bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO)),
+        })
     }
-    out.sort_by_key(|i| i.node);
-    out
+}
+
+/// The TAM as RG pairs of neighbouring tones: layer i holds tone i in R and tone i + 1 in G, so
+/// the interior pass blends two tones with one fetch (half the texture reads; on a software
+/// rasteriser they are most of the pass). The last layer pairs the darkest tone with itself.
+fn tone_pairs(tam: &Ktx2Texture) -> Ktx2Texture {
+    let layers = tam.layers;
+    let levels = (0..tam.levels.len() as u32)
+        .map(|level| {
+            let mut out = Vec::with_capacity(2 * tam.level_len(level));
+            for layer in 0..layers {
+                let (a, b) = (
+                    tam.layer(level, layer),
+                    tam.layer(level, (layer + 1).min(layers - 1)),
+                );
+                for (x, y) in a.iter().zip(b) {
+                    out.extend([*x, *y]);
+                }
+            }
+            out
+        })
+        .collect();
+    Ktx2Texture {
+        format: sketch_formats::TexelFormat::Rg8Unorm,
+        levels,
+        key_values: Default::default(),
+        ..tam.clone()
+    }
+}
+
+/// A KTX2 texture of the contract as a wgpu 2D (array) texture with all its mip levels.
+fn upload_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    texture: &Ktx2Texture,
+) -> wgpu::Texture {
+    let gpu = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: texture.width,
+            height: texture.height,
+            depth_or_array_layers: texture.layers,
+        },
+        mip_level_count: texture.levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: crate::texture_format(texture.format),
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for (level, bytes) in texture.levels.iter().enumerate() {
+        let (w, h) = sketch_formats::ktx2::mip_size(texture.width, texture.height, level as u32);
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &gpu,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytes,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(w * texture.format.bytes_per_texel() as u32),
+                rows_per_image: Some(h),
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: texture.layers,
+            },
+        );
+    }
+    gpu
 }

@@ -1,0 +1,192 @@
+//! Frame time of the sketch at 1920×1080 on a 1M-triangle mesh, per pass and in total, beside a
+//! plain Lambert frame of the same mesh in the same run:
+//! `cargo bench --bench frame [-- TRIANGLES WIDTH HEIGHT]`. Runs on whatever adapter wgpu finds
+//! (lavapipe on the project's CI machine); the adapter is printed with the figures.
+
+use glam::Mat4;
+use sketch_runtime::headless::Headless;
+use sketch_runtime::passes::lambert::LambertPass;
+use sketch_runtime::{object_uniform, Camera, Scene};
+use std::f32::consts::TAU;
+use std::io::Write;
+use std::time::Instant;
+
+const FRAMES: usize = 12;
+
+/// A torus of about `triangles` triangles as a binary PLY.
+fn torus_ply(path: &std::path::Path, triangles: usize) {
+    let nv = ((triangles as f64 / 8.0).sqrt().round() as usize).max(3);
+    let nu = 4 * nv;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    write!(out, "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n", nu * nv, 2 * nu * nv).unwrap();
+    for j in 0..nv {
+        for i in 0..nu {
+            let (u, v) = (TAU * i as f32 / nu as f32, TAU * j as f32 / nv as f32);
+            let ring = 2.0 + 0.7 * v.cos();
+            for c in [ring * u.cos(), 0.7 * v.sin(), -ring * u.sin()] {
+                out.write_all(&c.to_le_bytes()).unwrap();
+            }
+        }
+    }
+    let id = |i: usize, j: usize| ((j % nv) * nu + i % nu) as u32;
+    for j in 0..nv {
+        for i in 0..nu {
+            for t in [
+                [id(i, j), id(i + 1, j), id(i + 1, j + 1)],
+                [id(i, j), id(i + 1, j + 1), id(i, j + 1)],
+            ] {
+                out.write_all(&[3]).unwrap();
+                for k in t {
+                    out.write_all(&k.to_le_bytes()).unwrap();
+                }
+            }
+        }
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let triangles = args.first().copied().unwrap_or(1_000_000);
+    let size = (
+        args.get(1).copied().unwrap_or(1920) as u32,
+        args.get(2).copied().unwrap_or(1080) as u32,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let (ply, glb) = (dir.path().join("torus.ply"), dir.path().join("torus.glb"));
+    torus_ply(&ply, triangles);
+    sketch_bake::bake(
+        &ply,
+        &glb,
+        &sketch_bake::Params::default(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
+    let model = sketch_runtime::load_model(&glb).unwrap();
+    let drawn: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
+
+    let gpu = Headless::new().unwrap();
+    let renderer = gpu.renderer(size);
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+        .unwrap();
+    let camera = Camera::framing(scene.bounds().unwrap(), 0.5, 0.6, 0.7, 1.0);
+    let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench target"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: renderer.target_format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    renderer.prepare(&gpu.queue, &camera, &scene);
+
+    // The reference: Lambert with indexed vertex buffers and its own depth buffer.
+    let lambert = LambertPass::new(&gpu.device, renderer.layouts(), renderer.target_format());
+    let meshes: Vec<_> = model
+        .primitives
+        .iter()
+        .map(|p| lambert.mesh(&gpu.device, p))
+        .collect();
+    for mesh in &meshes {
+        lambert.prepare(
+            &gpu.queue,
+            mesh,
+            &object_uniform(camera.view(), Mat4::IDENTITY, 1),
+        );
+    }
+    let depth = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench depth"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: sketch_runtime::targets::DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let depth_view = depth.create_view(&Default::default());
+
+    let time = |work: &dyn Fn() -> Vec<wgpu::CommandBuffer>| {
+        let start = Instant::now();
+        gpu.queue.submit(work());
+        gpu.wait().unwrap();
+        start.elapsed().as_secs_f64() * 1e3
+    };
+    let lambert_frame = || {
+        let mut e = gpu.device.create_command_encoder(&Default::default());
+        lambert.record(&mut e, &view, &depth_view, renderer.frame_group(), &meshes);
+        vec![e.finish()]
+    };
+    let sketch_frame = || {
+        let mut e = gpu.device.create_command_encoder(&Default::default());
+        renderer.render(&mut e, &view, &scene);
+        vec![e.finish()]
+    };
+    // Warm up (shader compilation, first-touch allocations).
+    time(&lambert_frame);
+    time(&sketch_frame);
+    let (mut lambert_ms, mut sketch_ms) = (Vec::new(), Vec::new());
+    let mut passes: Vec<(&str, Vec<f64>)> = Vec::new();
+    for _ in 0..FRAMES {
+        lambert_ms.push(time(&lambert_frame));
+        sketch_ms.push(time(&sketch_frame));
+        for (i, (name, buffer)) in renderer
+            .render_passes(&gpu.device, &view, &scene)
+            .into_iter()
+            .enumerate()
+        {
+            let start = Instant::now();
+            gpu.queue.submit([buffer]);
+            gpu.wait().unwrap();
+            if passes.len() <= i {
+                passes.push((name, Vec::new()));
+            }
+            passes[i].1.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let (l, s) = (median(lambert_ms), median(sketch_ms));
+    println!(
+        "adapter: {} ({:?}, {:?})",
+        gpu.adapter.name, gpu.adapter.backend, gpu.adapter.device_type
+    );
+    println!(
+        "mesh: torus, {drawn} triangles, {} vertices; frame {}x{}; median of {FRAMES} frames",
+        model
+            .primitives
+            .iter()
+            .map(|p| p.positions.len())
+            .sum::<usize>(),
+        size.0,
+        size.1
+    );
+    println!("{:<22} {:>9.1} ms", "lambert (reference)", l);
+    for (name, ms) in passes {
+        println!("{:<22} {:>9.1} ms", format!("  pass: {name}"), median(ms));
+    }
+    println!(
+        "{:<22} {:>9.1} ms  ({:.2}x lambert)",
+        "sketch frame",
+        s,
+        s / l
+    );
+}

@@ -1,0 +1,157 @@
+//! A baked asset on the CPU, flattened for drawing: each triangle primitive with its vertex
+//! streams, and the instances (node world transforms) that place its mesh in the scene.
+
+use crate::RuntimeError;
+use glam::Mat4;
+use sketch_formats::{accessor, read_baked, BakedAsset, BakedTextures, DataError, Located};
+use std::path::Path;
+
+/// One triangle primitive, ready to upload: every stream has one entry per vertex.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveData {
+    pub mesh: usize,
+    pub primitive: usize,
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    /// Baked stroke directions (model space, a line: sign carries no meaning).
+    pub directions: Vec<[f32; 3]>,
+    pub weights: Vec<f32>,
+    /// Triangle list (strips and fans converted).
+    pub indices: Vec<u32>,
+}
+
+/// A node that draws a mesh, with its transform from mesh space to scene space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshInstance {
+    pub node: usize,
+    pub mesh: usize,
+    pub world: Mat4,
+}
+
+#[derive(Debug, Clone)]
+pub struct ModelData {
+    pub primitives: Vec<PrimitiveData>,
+    pub instances: Vec<MeshInstance>,
+    pub textures: BakedTextures,
+}
+
+/// Loads a baked asset (and its sidecar TAM) and flattens it for drawing.
+pub fn load_model(path: &Path) -> Result<ModelData, RuntimeError> {
+    let asset = read_baked(path)?;
+    let primitives = asset
+        .primitives
+        .iter()
+        .map(|baked| primitive_data(&asset, baked))
+        .collect::<Result<Vec<_>, DataError>>()
+        .at(path)?;
+    Ok(ModelData {
+        instances: instances(&asset.gltf),
+        primitives,
+        textures: asset.textures,
+    })
+}
+
+fn primitive_data(
+    asset: &BakedAsset,
+    baked: &sketch_formats::PrimitiveBake,
+) -> Result<PrimitiveData, DataError> {
+    let at = |e: DataError| {
+        DataError::new(format!(
+            "mesh {} primitive {}: {e}",
+            baked.mesh, baked.primitive
+        ))
+    };
+    let primitive = asset
+        .gltf
+        .meshes()
+        .nth(baked.mesh)
+        .and_then(|m| m.primitives().nth(baked.primitive))
+        .ok_or_else(|| at(DataError::new("does not exist")))?;
+    let bin = &asset.document.bin;
+    let read3 = |semantic: gltf::Semantic| -> Result<Vec<[f32; 3]>, DataError> {
+        let accessor = primitive
+            .get(&semantic)
+            .ok_or_else(|| DataError::new(format!("no {semantic:?} attribute")))?;
+        accessor::read_f32::<3>(&accessor, bin)
+    };
+    let positions = read3(gltf::Semantic::Positions).map_err(at)?;
+    let normals = read3(gltf::Semantic::Normals).map_err(at)?;
+    let raw_indices = match primitive.indices() {
+        Some(a) => accessor::read_indices(&a, bin).map_err(at)?,
+        None => (0..positions.len() as u32).collect(),
+    };
+    if let Some(bad) = raw_indices.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(at(DataError::new(format!(
+            "index {bad} out of range ({} vertices)",
+            positions.len()
+        ))));
+    }
+    let indices = accessor::triangle_list(primitive.mode(), &raw_indices)
+        .into_iter()
+        .flatten()
+        .collect();
+    Ok(PrimitiveData {
+        mesh: baked.mesh,
+        primitive: baked.primitive,
+        positions,
+        normals,
+        directions: baked.directions.clone(),
+        weights: baked.weights.clone(),
+        indices,
+    })
+}
+
+/// Every node of the default scene (or of all scenes' roots when none is marked default) that
+/// draws a mesh, with its world transform. Depth is bounded so a malformed cyclic hierarchy
+/// cannot loop forever.
+fn instances(gltf: &gltf::Document) -> Vec<MeshInstance> {
+    const MAX_DEPTH: usize = 256;
+    let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
+        Some(scene) => scene.nodes().collect(),
+        // No scene at all: every node that is nobody's child is a root.
+        None => {
+            let children: std::collections::HashSet<usize> = gltf
+                .nodes()
+                .flat_map(|n| n.children().map(|c| c.index()))
+                .collect();
+            gltf.nodes()
+                .filter(|n| !children.contains(&n.index()))
+                .collect()
+        }
+    };
+    let mut out = Vec::new();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    while let Some((node, parent, depth)) = stack.pop() {
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(mesh) = node.mesh() {
+            out.push(MeshInstance {
+                node: node.index(),
+                mesh: mesh.index(),
+                world,
+            });
+        }
+        if depth < MAX_DEPTH {
+            stack.extend(node.children().map(|c| (c, world, depth + 1)));
+        }
+    }
+    out.sort_by_key(|i| i.node);
+    out
+}
+
+impl ModelData {
+    /// Bounds of every drawn vertex in model space (node transforms applied); `None` when the
+    /// model draws nothing.
+    pub fn bounds(&self) -> Option<(glam::Vec3, glam::Vec3)> {
+        let mut out: Option<(glam::Vec3, glam::Vec3)> = None;
+        for instance in &self.instances {
+            for primitive in self.primitives.iter().filter(|p| p.mesh == instance.mesh) {
+                for p in &primitive.positions {
+                    let q = instance.world.transform_point3(glam::Vec3::from(*p));
+                    out = Some(out.map_or((q, q), |(a, b)| (a.min(q), b.max(q))));
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,179 @@
+//! `sketch-render`: one frame of baked models to a PNG, headless (any adapter, the software
+//! Vulkan driver included), optionally with the intermediate images as layers of one EXR.
+
+use clap::Parser;
+use glam::{Mat4, Vec3};
+use sketch_runtime::headless::{Aovs, Headless};
+use sketch_runtime::{load_model, Camera, RenderParams, RuntimeError, Scene};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    version,
+    about = "Render baked sketch assets (sketch-bake output) to a PNG, without a window."
+)]
+struct Args {
+    /// Baked .glb / .gltf files; several are placed side by side along +X.
+    #[arg(required_unless_present = "print_default_params")]
+    models: Vec<PathBuf>,
+    /// The PNG to write.
+    #[arg(short, long, required_unless_present = "print_default_params")]
+    output: Option<PathBuf>,
+    #[arg(long, default_value_t = 1024)]
+    width: u32,
+    #[arg(long, default_value_t = 768)]
+    height: u32,
+    /// Camera turn about the vertical axis, degrees.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    yaw: f32,
+    /// Camera elevation, degrees.
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    pitch: f32,
+    /// Camera distance as a multiple of the distance that fits the scene in view.
+    #[arg(long, default_value_t = 1.0)]
+    distance: f32,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 40.0)]
+    fov: f32,
+    /// Direction towards the light, world space, as x,y,z (overrides the parameter file).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    light: Option<Vec3>,
+    /// Render parameters (TOML; see --print-default-params).
+    #[arg(short, long)]
+    params: Option<PathBuf>,
+    /// Also write depth, normal, tone and strokes as layers of this EXR file.
+    #[arg(long)]
+    aovs: Option<PathBuf>,
+    /// Print the render parameters with their defaults, as TOML, and exit.
+    #[arg(long)]
+    print_default_params: bool,
+}
+
+fn parse_vec3(text: &str) -> Result<Vec3, String> {
+    let parts: Vec<f32> = text
+        .split(',')
+        .map(|p| p.trim().parse::<f32>().map_err(|e| format!("{p:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match parts.as_slice() {
+        [x, y, z] => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err("expected x,y,z".to_owned()),
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if args.print_default_params {
+        print!(
+            "{}",
+            toml::to_string(&RenderParams::default()).unwrap_or_default()
+        );
+        return ExitCode::SUCCESS;
+    }
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), RuntimeError> {
+    let output = args.output.clone().unwrap_or_default();
+    if args.width == 0 || args.height == 0 || args.width > 16384 || args.height > 16384 {
+        return Err(RuntimeError::Params(
+            "width and height must lie in 1..=16384".to_owned(),
+        ));
+    }
+    let mut params = match &args.params {
+        Some(path) => read_params(path)?,
+        None => RenderParams::default(),
+    };
+    if let Some(light) = args.light {
+        params.light_direction = light.to_array();
+    }
+    // Every model loads (and fails) before a device is opened.
+    let models = args
+        .models
+        .iter()
+        .map(|path| load_model(path))
+        .collect::<Result<Vec<_>, _>>()?;
+    let gpu = Headless::new()?;
+    let mut renderer = gpu.renderer((args.width, args.height));
+    renderer.set_params(params)?;
+    let mut scene = Scene::new();
+    let mut offset = 0.0f32;
+    for model in &models {
+        // Side by side along +X, each model starting where the previous one ended.
+        let (lo, hi) = model.bounds().unwrap_or_default();
+        let shift = offset - lo.x;
+        let placed = Mat4::from_translation(Vec3::new(shift, 0.0, 0.0));
+        scene.add(&gpu.device, &gpu.queue, &renderer, model, placed)?;
+        offset = shift + hi.x + 0.1 * (hi - lo).length();
+    }
+    let bounds = scene
+        .bounds()
+        .ok_or_else(|| RuntimeError::Scene("nothing to draw".to_owned()))?;
+    let camera = Camera::framing(
+        bounds,
+        args.yaw.to_radians(),
+        args.pitch.to_radians(),
+        args.fov.to_radians(),
+        args.distance,
+    );
+    let frame = gpu.render(&renderer, &camera, &scene)?;
+    let mut png = Vec::new();
+    image::RgbaImage::from_raw(frame.width, frame.height, frame.rgba)
+        .ok_or_else(|| RuntimeError::Gpu("frame of the wrong size".to_owned()))?
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| output_error(&output, e))?;
+    sketch_formats::write_atomic(&output, &png).map_err(|e| output_error(&output, e))?;
+    if let Some(path) = &args.aovs {
+        write_aovs(path, &gpu.aovs(&renderer)?)?;
+    }
+    Ok(())
+}
+
+fn output_error(path: &Path, e: impl std::fmt::Display) -> RuntimeError {
+    RuntimeError::Output {
+        path: path.to_owned(),
+        message: e.to_string(),
+    }
+}
+
+fn read_params(path: &Path) -> Result<RenderParams, RuntimeError> {
+    let text = std::fs::read_to_string(path).map_err(|e| output_error(path, e))?;
+    let params: RenderParams = toml::from_str(&text).map_err(|e| output_error(path, e))?;
+    params.validate().map_err(|e| output_error(path, e))?;
+    Ok(params)
+}
+
+/// Depth, normal (X, Y, Z), tone and strokes as channel groups of one EXR (compositing tools
+/// read `normal.X` as channel X of layer `normal`).
+fn write_aovs(path: &Path, aovs: &Aovs) -> Result<(), RuntimeError> {
+    use exr::prelude::*;
+    let channel = |name: &str, values: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(values));
+    let normal = |k: usize| aovs.normal.iter().map(|n| n[k]).collect::<Vec<f32>>();
+    let channels = vec![
+        channel("depth.Z", aovs.depth.clone()),
+        channel("normal.X", normal(0)),
+        channel("normal.Y", normal(1)),
+        channel("normal.Z", normal(2)),
+        channel("tone.Y", aovs.tone.clone()),
+        channel("strokes.Y", aovs.strokes.clone()),
+        channel("coverage.A", aovs.coverage.clone()),
+    ];
+    let layer = Layer::new(
+        Vec2(aovs.width as usize, aovs.height as usize),
+        LayerAttributes::named("sketch"),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| output_error(path, e))?;
+    sketch_formats::write_atomic(path, bytes.get_ref()).map_err(|e| output_error(path, e))
+}

@@ -1,0 +1,90 @@
+//! Every render parameter in one serde struct with documented defaults: the viewer's parameter
+//! file and hot reload set it, hosts set it with `SketchRenderer::set_params`.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RenderParams {
+    /// Direction towards the light, in world space (normalised on use). The tone is the diffuse
+    /// term n·l (thesis 3.3).
+    pub light_direction: [f32; 3],
+    /// Diffuse light that reaches surfaces facing away from the light, 0..1.
+    pub ambient: f32,
+    /// Size on screen, in pixels, of one tile of the tonal art map: larger draws wider, longer
+    /// strokes.
+    pub stroke_scale: f32,
+    /// Strokes are continuous over patches of the model this big (a fraction of each mesh's
+    /// bounding-box diagonal): larger gives longer unbroken strokes, smaller lets them turn
+    /// more tightly with the curvature directions without moiré.
+    pub stroke_coherence: f32,
+    /// Brightness operator of thesis 2.4.1, y = x^exponent applied to the stroke image:
+    /// 0.5 is the thesis's square root, 1 leaves the strokes as drawn.
+    pub contrast_exponent: f32,
+    /// Paper effect of thesis 2.4.2: how much darker a stroke gets where it runs against the
+    /// slope of the paper's height map (0 = off).
+    pub paper_strength: f32,
+    /// Size on screen, in pixels, of one tile of the paper texture.
+    pub paper_scale: f32,
+}
+
+impl Default for RenderParams {
+    fn default() -> Self {
+        RenderParams {
+            light_direction: [-0.5, 0.8, 0.6],
+            ambient: 0.0,
+            stroke_scale: 384.0,
+            stroke_coherence: 0.1,
+            contrast_exponent: 0.5,
+            paper_strength: 0.6,
+            paper_scale: 512.0,
+        }
+    }
+}
+
+impl RenderParams {
+    /// Refuses values the shaders cannot use, naming the parameter.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = self.light_direction.iter().all(|c| c.is_finite());
+        if !finite || self.light_direction.iter().all(|&c| c == 0.0) {
+            return Err("light_direction must be a finite, non-zero vector".to_owned());
+        }
+        if !(0.0..=1.0).contains(&self.ambient) {
+            return Err("ambient must lie in 0..=1".to_owned());
+        }
+        for (name, value) in [
+            ("stroke_scale", self.stroke_scale),
+            ("paper_scale", self.paper_scale),
+            ("contrast_exponent", self.contrast_exponent),
+            ("stroke_coherence", self.stroke_coherence),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(format!("{name} must be > 0"));
+            }
+        }
+        if !(0.0..=4.0).contains(&self.paper_strength) {
+            return Err("paper_strength must lie in 0..=4".to_owned());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        assert_eq!(RenderParams::default().validate(), Ok(()));
+        let bad = RenderParams {
+            stroke_scale: 0.0,
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().contains("stroke_scale"));
+        let dark = RenderParams {
+            light_direction: [0.0; 3],
+            ..Default::default()
+        };
+        assert!(dark.validate().unwrap_err().contains("light_direction"));
+    }
+}

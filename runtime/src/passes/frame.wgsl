@@ -1,0 +1,24 @@
+// Per-frame values shared by every pass (see `FrameUniform` in passes/mod.rs).
+struct Frame {
+    view: mat4x4<f32>,
+    projection: mat4x4<f32>,
+    // width, height, 1 / width, 1 / height (pixels)
+    viewport: vec4<f32>,
+    // towards the light in view space; w = ambient
+    light: vec4<f32>,
+    // stroke scale (px per TAM tile), paper strength, contrast exponent, paper scale (px per tile)
+    stroke: vec4<f32>,
+    // TAM layer count, 1 when the output target is sRGB, TAM mip level for the stroke scale, unused
+    tam: vec4<f32>,
+    // mean brightness of each TAM layer, lightest first, four per vec4
+    tones: array<vec4<f32>, 4>,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+// A triangle that covers the screen, for the screen-space passes.
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
+    let corner = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u));
+    return vec4<f32>(corner * 2.0 - 1.0, 0.0, 1.0);
+}

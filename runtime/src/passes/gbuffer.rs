@@ -1,0 +1,98 @@
+//! The G-buffer pass: one draw per object, vertices pulled from storage buffers (see
+//! gbuffer.wgsl for why), writing depth, normals, ids, stroke angles and barycentrics.
+
+use super::Layouts;
+use crate::scene::Scene;
+use crate::targets::{self, Targets};
+
+pub struct GBufferPass {
+    pipeline: wgpu::RenderPipeline,
+}
+
+impl GBufferPass {
+    pub fn new(device: &wgpu::Device, layouts: &Layouts) -> GBufferPass {
+        let module = super::shader(device, "sketch gbuffer", include_str!("gbuffer.wgsl"));
+        let layout =
+            super::pipeline_layout(device, "sketch gbuffer", &[&layouts.frame, &layouts.object]);
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("sketch gbuffer"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            // No culling: open meshes show their inside.
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: targets::DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[
+                    Some(targets::NORMAL_FORMAT.into()),
+                    Some(targets::IDS_FORMAT.into()),
+                    Some(targets::STROKES_FORMAT.into()),
+                    Some(targets::STROKES_UV2_FORMAT.into()),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        GBufferPass { pipeline }
+    }
+
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        frame: &wgpu::BindGroup,
+        scene: &Scene,
+    ) {
+        let clear = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("sketch gbuffer"),
+            color_attachments: &[
+                clear(&targets.normal.view),
+                clear(&targets.ids.view),
+                clear(&targets.strokes.view),
+                clear(&targets.strokes_uv2.view),
+            ],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth.view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, frame, &[]);
+        for draw in scene.draws() {
+            pass.set_bind_group(1, &draw.bind_group, &[]);
+            pass.draw(0..draw.index_count, 0..1);
+        }
+    }
+}

@@ -1,0 +1,159 @@
+// G-buffer: depth, view-space normal, object id, and for the interior pass each
+// corner's stroke frame (screen direction of its baked stroke direction, texture coordinates)
+// with the fragment's barycentric coordinates.
+//
+// Vertices are pulled from storage buffers by vertex_index (a non-indexed draw of 3 × triangles),
+// so each invocation knows which corner of its triangle it is: wgpu has no geometry shader. Each
+// corner writes its values into its own slot, scaled by its barycentric weight; interpolation
+// then gives slot k = b_k · value_k at every fragment, from which value_k is recovered exactly
+// (normalising a direction, dividing by b_k otherwise). No flat varyings of other corners needed.
+
+struct Object {
+    model_view: mat4x4<f32>,
+    normal_view: mat4x4<f32>,
+    // x: object id (1-based; 0 is the background)
+    id: vec4<u32>,
+    // x: edge of the cells (model units) whose vertices share one stroke pattern
+    strokes: vec4<f32>,
+}
+
+struct Vertex {
+    position: vec4<f32>,
+    normal: vec4<f32>,
+    // xyz: baked stroke direction (model space), w: its confidence weight
+    direction: vec4<f32>,
+}
+
+@group(1) @binding(0) var<uniform> object: Object;
+@group(1) @binding(1) var<storage, read> vertices: array<Vertex>;
+@group(1) @binding(2) var<storage, read> indices: array<u32>;
+
+struct Varyings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+    @location(1) bary: vec3<f32>,
+    // Per corner k, scaled by its barycentric weight b_k (zero in the other corners' slots):
+    // xy = unit screen direction of the stroke, zw = the phase q_k of its texture coordinates.
+    @location(2) corner0: vec4<f32>,
+    @location(3) corner1: vec4<f32>,
+    @location(4) corner2: vec4<f32>,
+}
+
+// Unit direction, in pixels (y down), in which the projection of p moves along d.
+fn screen_direction(p_view: vec4<f32>, d_view: vec4<f32>) -> vec2<f32> {
+    let c = frame.projection * p_view;
+    let dc = frame.projection * d_view;
+    // d/dt of c.xy / c.w, up to the positive factor 1 / c.w².
+    let ndc = dc.xy * c.w - c.xy * dc.w;
+    let pixels = vec2<f32>(ndc.x * frame.viewport.x, -ndc.y * frame.viewport.y);
+    let len = length(pixels);
+    let size = (length(dc.xy) * abs(c.w) + length(c.xy) * abs(dc.w)) * (frame.viewport.x + frame.viewport.y);
+    if (len <= 1e-6 * size || len == 0.0) {
+        // Seen end-on: any direction will do.
+        return vec2<f32>(1.0, 0.0);
+    }
+    return pixels / len;
+}
+
+fn hash(x: u32) -> u32 {
+    var h = x * 747796405u + 2891336453u;
+    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    return (h >> 22u) ^ h;
+}
+
+// A fixed pseudo-random texture offset per cell, so neighbouring cells' patterns do not line up.
+fn cell_offset(cell: vec3<i32>) -> vec2<f32> {
+    let h = hash(u32(cell.x) ^ hash(u32(cell.y) ^ hash(u32(cell.z))));
+    return vec2<f32>(f32(h & 0xffffu), f32(h >> 16u)) / 65536.0;
+}
+
+fn to_screen(clip: vec4<f32>) -> vec2<f32> {
+    return (clip.xy / clip.w * vec2<f32>(0.5, -0.5) + 0.5) * frame.viewport.xy;
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) index: u32) -> Varyings {
+    let corner = index % 3u;
+    let vertex = indices[index];
+    let v = vertices[vertex];
+    let p_view = object.model_view * vec4<f32>(v.position.xyz, 1.0);
+    let d_view = object.model_view * vec4<f32>(v.direction.xyz, 0.0);
+    let clip = frame.projection * p_view;
+    let dir = screen_direction(p_view, d_view);
+    // The vertex's texture is the TAM turned onto `dir` about a pivot: uv = R·(pixel) / scale − q.
+    // Pivots are the projected centres of model-space cells, shared by the vertices in a cell:
+    // within a cell the three patterns of a triangle nearly coincide, so strokes run on across
+    // triangles, yet they never drift far from their pivot, where slightly different rotations
+    // would beat (moiré). Being fixed on the model, pivots move with it: no sliding, no popping.
+    let cell_size = object.strokes.x;
+    let cell = vec3<i32>(floor(v.position.xyz / cell_size));
+    let centre = object.model_view * vec4<f32>((vec3<f32>(cell) + 0.5) * cell_size, 1.0);
+    let centre_clip = frame.projection * centre;
+    var pivot = to_screen(clip);
+    if (centre_clip.w > 1e-6 * abs(clip.w)) {
+        pivot = to_screen(centre_clip);
+    }
+    let scale = 1.0 / frame.stroke.x;
+    let q = vec2<f32>(dot(pivot, dir), dot(pivot, vec2<f32>(-dir.y, dir.x))) * scale - cell_offset(cell);
+    var bary = vec3<f32>(0.0);
+    bary[corner] = 1.0;
+    let slot = vec4<f32>(dir, q);
+    var out: Varyings;
+    out.clip = clip;
+    out.normal = (object.normal_view * vec4<f32>(v.normal.xyz, 0.0)).xyz;
+    out.bary = bary;
+    out.corner0 = slot * bary.x;
+    out.corner1 = slot * bary.y;
+    out.corner2 = slot * bary.z;
+    return out;
+}
+
+struct Targets {
+    // view-space normal facing the camera, as n * 0.5 + 0.5; a = 1 where there is a surface
+    @location(0) normal: vec4<f32>,
+    // object id (the next issue's contours separate objects with it)
+    @location(1) id: u32,
+    // x: the three corners' stroke angles mod π, 10 bits each; y: barycentrics b0, b1 (unorm16);
+    // z, w: texture coordinates (fractional, unorm16 pairs) of corners 0 and 1
+    @location(2) strokes: vec4<u32>,
+    // texture coordinates of corner 2
+    @location(3) strokes_uv2: u32,
+}
+
+fn packed_angle(d: vec2<f32>) -> u32 {
+    let a = atan2(d.y, d.x);
+    let line = a - 3.14159265 * floor(a / 3.14159265);
+    return min(u32(round(line / 3.14159265 * 1023.0)), 1023u);
+}
+
+// Corner k's texture coordinates at this pixel, wrapped into the tile.
+fn corner_uv(slot: vec4<f32>, b: f32, pixel: vec2<f32>) -> vec2<f32> {
+    if (b < 1e-5) {
+        return vec2<f32>(0.0);
+    }
+    let dir = normalize(slot.xy);
+    let q = slot.zw / b;
+    let uv = vec2<f32>(dot(pixel, dir), dot(pixel, vec2<f32>(-dir.y, dir.x))) / frame.stroke.x - q;
+    return fract(uv);
+}
+
+@fragment
+fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
+    var n = normalize(in.normal);
+    // Open meshes show their inside: light it as the side that faces the camera.
+    if (!front) {
+        n = -n;
+    }
+    let pixel = in.clip.xy;
+    var out: Targets;
+    out.normal = vec4<f32>(n * 0.5 + 0.5, 1.0);
+    out.id = object.id.x;
+    out.strokes = vec4<u32>(
+        packed_angle(in.corner0.xy) | (packed_angle(in.corner1.xy) << 10u) | (packed_angle(in.corner2.xy) << 20u),
+        pack2x16unorm(in.bary.xy),
+        pack2x16unorm(corner_uv(in.corner0, in.bary.x, pixel)),
+        pack2x16unorm(corner_uv(in.corner1, in.bary.y, pixel)),
+    );
+    out.strokes_uv2 = pack2x16unorm(corner_uv(in.corner2, in.bary.z, pixel));
+    return out;
+}

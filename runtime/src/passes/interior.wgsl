@@ -1,0 +1,86 @@
+// Interior strokes (thesis 2.2.3–2.2.4, 3.3, 2.4.2), in screen space over the G-buffer: the tone
+// n·l picks two neighbouring TAM layers; each corner's stroke direction rotates the TAM's +u onto
+// it; the three rotated lookups are blended by the barycentric coordinates. Strokes darken where
+// they run up the paper's slope.
+
+@group(1) @binding(0) var normal_map: texture_2d<f32>;
+@group(1) @binding(1) var stroke_map: texture_2d<u32>;
+@group(1) @binding(2) var stroke_uv2_map: texture_2d<u32>;
+
+@group(2) @binding(0) var tam: texture_2d_array<f32>;
+@group(2) @binding(1) var paper_albedo: texture_2d<f32>;
+@group(2) @binding(2) var paper_relief: texture_2d<f32>;
+@group(2) @binding(3) var repeat_sampler: sampler;
+
+fn tone(i: u32) -> f32 {
+    return frame.tones[i / 4u][i % 4u];
+}
+
+// Fractional TAM layer whose mean brightness is the wanted one: shade 1 is the lightest layer,
+// shade 0 the darkest, linear in brightness between.
+fn tone_layer(shade: f32) -> f32 {
+    let count = u32(frame.tam.x);
+    let lightest = tone(0u);
+    let wanted = tone(count - 1u) + shade * (lightest - tone(count - 1u));
+    for (var i = 1u; i < count; i++) {
+        let lighter = tone(i - 1u);
+        let darker = tone(i);
+        if (wanted >= darker) {
+            return f32(i - 1u) + clamp((lighter - wanted) / max(lighter - darker, 1e-6), 0.0, 1.0);
+        }
+    }
+    return f32(count - 1u);
+}
+
+// Brightness of the TAM at texture coordinates `uv` of a corner whose strokes run at `angle`
+// on screen, with the paper effect.
+fn stroke_sample(uv: vec2<f32>, angle: f32, layer: f32, paper_normal: vec2<f32>) -> f32 {
+    var dir = vec2<f32>(cos(angle), sin(angle));
+    // A stroke is a line; draw it left to right, as a hand would, so the paper effect has a side.
+    if (dir.x < 0.0) {
+        dir = -dir;
+    }
+    // uv changes by a rotation of (dx, dy) / scale per pixel: the same footprint in every
+    // direction, so one mip level (frame.tam.z, set from the TAM's size and the stroke scale)
+    // serves every pixel and every corner.
+    let lod = frame.tam.z;
+    // Layer i of the TAM texture holds tones i and i + 1 (see scene.rs, tone_pairs).
+    let lower = floor(layer);
+    let pair = textureSampleLevel(tam, repeat_sampler, uv, i32(lower), lod).rg;
+    let value = mix(pair.r, pair.g, layer - lower);
+    // The paper normal points downhill: a stroke against it climbs and leaves more graphite.
+    let against = -dot(paper_normal, dir);
+    let darkness = (1.0 - value) * clamp(1.0 + frame.stroke.y * against, 0.0, 2.0);
+    return clamp(1.0 - darkness, 0.0, 1.0);
+}
+
+// r: stroke brightness (1 = bare paper), g: shade n·l, b: coverage (1 on the model).
+@fragment
+fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let pixel = vec2<i32>(position.xy);
+    let normal = textureLoad(normal_map, pixel, 0);
+    if (normal.w == 0.0) {
+        return vec4<f32>(1.0, 1.0, 0.0, 0.0);
+    }
+    let n = normalize(normal.xyz * 2.0 - 1.0);
+    let ambient = frame.light.w;
+    let diffuse = max(dot(n, frame.light.xyz), 0.0);
+    let shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0);
+    let layer = tone_layer(shade);
+    let packed = textureLoad(stroke_map, pixel, 0);
+    let b = unpack2x16unorm(packed.y);
+    let bary = vec3<f32>(b, max(1.0 - b.x - b.y, 0.0));
+    let uvs = array<vec2<f32>, 3>(
+        unpack2x16unorm(packed.z),
+        unpack2x16unorm(packed.w),
+        unpack2x16unorm(textureLoad(stroke_uv2_map, pixel, 0).x),
+    );
+    let relief = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0);
+    let paper_normal = relief.xy * 2.0 - 1.0;
+    var brightness = 0.0;
+    for (var k = 0u; k < 3u; k++) {
+        let angle = f32((packed.x >> (10u * k)) & 1023u) / 1023.0 * 3.14159265;
+        brightness += bary[k] * stroke_sample(uvs[k], angle, layer, paper_normal);
+    }
+    return vec4<f32>(brightness / max(bary.x + bary.y + bary.z, 1e-6), shade, 1.0, 0.0);
+}

@@ -1,0 +1,229 @@
+//! The passes, in frame order: [`gbuffer`] → [`interior`] → [`composite`]. Each owns its pipeline
+//! and shader; the textures they share live in [`crate::targets`]. [`lambert`] is the plain
+//! reference frame of the benchmark.
+//!
+//! Bind groups: 0 = the frame uniform (every pass), 1 = the pass's own inputs, 2 = the style
+//! (TAM, paper) where a pass samples it.
+
+pub mod composite;
+pub mod gbuffer;
+pub mod interior;
+pub mod lambert;
+
+use bytemuck::{Pod, Zeroable};
+
+/// WGSL shared by every pass: the frame uniform and the full-screen triangle.
+pub const FRAME_WGSL: &str = include_str!("frame.wgsl");
+
+/// Most TAM layers the frame uniform can describe.
+pub const MAX_TONES: usize = 16;
+
+/// The `Frame` struct of frame.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct FrameUniform {
+    pub view: [[f32; 4]; 4],
+    pub projection: [[f32; 4]; 4],
+    pub viewport: [f32; 4],
+    pub light: [f32; 4],
+    pub stroke: [f32; 4],
+    pub tam: [f32; 4],
+    pub tones: [f32; MAX_TONES],
+}
+
+/// The `Object` struct of gbuffer.wgsl and lambert.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ObjectUniform {
+    pub model_view: [[f32; 4]; 4],
+    pub normal_view: [[f32; 4]; 4],
+    pub id: [u32; 4],
+    /// x: edge of the stroke-pattern cells, model units.
+    pub strokes: [f32; 4],
+}
+
+/// Bind-group layouts that scenes and passes share; created once per renderer.
+pub struct Layouts {
+    pub frame: wgpu::BindGroupLayout,
+    /// An object's uniform and its vertex and index storage buffers (G-buffer pass).
+    pub object: wgpu::BindGroupLayout,
+    /// TAM array, paper albedo, paper relief, repeating sampler.
+    pub style: wgpu::BindGroupLayout,
+}
+
+impl Layouts {
+    pub fn new(device: &wgpu::Device) -> Layouts {
+        use wgpu::ShaderStages as S;
+        let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch frame"),
+            entries: &[uniform_entry(0, S::VERTEX | S::FRAGMENT)],
+        });
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: S::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let object = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch object"),
+            entries: &[
+                uniform_entry(0, S::VERTEX | S::FRAGMENT),
+                storage(1),
+                storage(2),
+            ],
+        });
+        let style = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch style"),
+            entries: &[
+                texture_entry(0, wgpu::TextureViewDimension::D2Array, true),
+                texture_entry(1, wgpu::TextureViewDimension::D2, true),
+                texture_entry(2, wgpu::TextureViewDimension::D2, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: S::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        Layouts {
+            frame,
+            object,
+            style,
+        }
+    }
+}
+
+pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// A fragment-stage texture binding; `filterable` false for textures read with `textureLoad`
+/// only (float formats that some adapters cannot filter).
+pub fn texture_entry(
+    binding: u32,
+    dimension: wgpu::TextureViewDimension,
+    filterable: bool,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable },
+            view_dimension: dimension,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A fragment-stage unsigned-integer texture read with `textureLoad`.
+pub fn uint_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Uint,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A shader module of the frame prelude followed by a pass's own WGSL.
+pub fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(format!("{FRAME_WGSL}\n{source}").into()),
+    })
+}
+
+/// A render pipeline layout from bind-group layouts in group order.
+pub fn pipeline_layout(
+    device: &wgpu::Device,
+    label: &str,
+    groups: &[&wgpu::BindGroupLayout],
+) -> wgpu::PipelineLayout {
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = groups.iter().map(|g| Some(*g)).collect();
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &groups,
+        immediate_size: 0,
+    })
+}
+
+/// A pipeline that draws the full-screen triangle into one colour target.
+pub fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Records one full-screen pass into `target`.
+pub fn draw_fullscreen(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    target: &wgpu::TextureView,
+    pipeline: &wgpu::RenderPipeline,
+    groups: &[&wgpu::BindGroup],
+) {
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(pipeline);
+    for (i, group) in groups.iter().enumerate() {
+        pass.set_bind_group(i as u32, *group, &[]);
+    }
+    pass.draw(0..3, 0..1);
+}

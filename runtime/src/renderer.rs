@@ -1,0 +1,253 @@
+//! [`SketchRenderer`]: the embeddable renderer, after wgpu's middleware guidance. The host owns
+//! the instance, device, queue, surface and event loop; the renderer owns its pipelines and its
+//! intermediate textures, and records its passes into the host's encoder.
+
+use crate::camera::Camera;
+use crate::passes::{
+    composite::CompositePass, gbuffer::GBufferPass, interior::InteriorPass, FrameUniform, Layouts,
+    ObjectUniform, MAX_TONES,
+};
+use crate::scene::Scene;
+use crate::targets::Targets;
+use crate::{RenderParams, RuntimeError};
+use glam::{Mat4, Vec3};
+
+pub struct SketchRenderer {
+    layouts: Layouts,
+    gbuffer: GBufferPass,
+    interior: InteriorPass,
+    composite: CompositePass,
+    targets: Targets,
+    interior_inputs: wgpu::BindGroup,
+    composite_inputs: wgpu::BindGroup,
+    frame: wgpu::Buffer,
+    frame_group: wgpu::BindGroup,
+    params: RenderParams,
+    target_format: wgpu::TextureFormat,
+}
+
+impl SketchRenderer {
+    /// Pipelines for drawing into targets of `target_format`, and intermediate textures of
+    /// `size` (width, height) pixels.
+    pub fn new(
+        device: &wgpu::Device,
+        target_format: wgpu::TextureFormat,
+        size: (u32, u32),
+    ) -> SketchRenderer {
+        let layouts = Layouts::new(device);
+        let gbuffer = GBufferPass::new(device, &layouts);
+        let interior = InteriorPass::new(device, &layouts);
+        let composite = CompositePass::new(device, &layouts, target_format);
+        let targets = Targets::new(device, size);
+        let frame = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sketch frame"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sketch frame"),
+            layout: &layouts.frame,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame.as_entire_binding(),
+            }],
+        });
+        SketchRenderer {
+            interior_inputs: interior.inputs(device, &targets),
+            composite_inputs: composite.inputs(device, &targets),
+            layouts,
+            gbuffer,
+            interior,
+            composite,
+            targets,
+            frame,
+            frame_group,
+            params: RenderParams::default(),
+            target_format,
+        }
+    }
+
+    /// New intermediate textures for a new target size.
+    pub fn resize(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+        if size == self.targets.size {
+            return;
+        }
+        self.targets = Targets::new(device, size);
+        self.interior_inputs = self.interior.inputs(device, &self.targets);
+        self.composite_inputs = self.composite.inputs(device, &self.targets);
+    }
+
+    /// Takes new render parameters from the next `prepare` on; refuses invalid ones and keeps
+    /// the current parameters.
+    pub fn set_params(&mut self, params: RenderParams) -> Result<(), RuntimeError> {
+        params.validate().map_err(RuntimeError::Params)?;
+        self.params = params;
+        Ok(())
+    }
+
+    pub fn params(&self) -> &RenderParams {
+        &self.params
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        self.targets.size
+    }
+
+    /// Uploads the frame's camera, light and parameters and every object's transform.
+    pub fn prepare(&self, queue: &wgpu::Queue, camera: &Camera, scene: &Scene) {
+        let (width, height) = self.targets.size;
+        let view = camera.view();
+        let projection = camera.projection(width as f32 / height as f32);
+        let light = view
+            .transform_vector3(Vec3::from(self.params.light_direction))
+            .normalize_or(Vec3::Z);
+        let mut tones = [0.0f32; MAX_TONES];
+        let style_tones = scene
+            .style()
+            .map(|s| s.tones.as_slice())
+            .unwrap_or(&[1.0, 0.0]);
+        for (t, v) in tones.iter_mut().zip(style_tones) {
+            *t = *v;
+        }
+        let p = &self.params;
+        let frame = FrameUniform {
+            view: view.to_cols_array_2d(),
+            projection: projection.to_cols_array_2d(),
+            viewport: [
+                width as f32,
+                height as f32,
+                1.0 / width as f32,
+                1.0 / height as f32,
+            ],
+            light: [light.x, light.y, light.z, p.ambient],
+            stroke: [
+                p.stroke_scale,
+                p.paper_strength,
+                p.contrast_exponent,
+                p.paper_scale,
+            ],
+            tam: [
+                style_tones.len().min(MAX_TONES) as f32,
+                if self.target_format.is_srgb() {
+                    1.0
+                } else {
+                    0.0
+                },
+                // TAM texels per screen pixel, as a mip level.
+                scene.style().map_or(0.0, |s| {
+                    (s.tam_size as f32 / p.stroke_scale).log2().max(0.0)
+                }),
+                0.0,
+            ],
+            tones,
+        };
+        queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
+        for (draw, transform) in scene.draws_with_transforms() {
+            let mut object = object_uniform(view, transform, draw.id);
+            object.strokes[0] = (draw.size * p.stroke_coherence).max(1e-12);
+            queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
+        }
+    }
+
+    /// Records the passes: the sketch of `scene` fills `target` (a view of a texture of the
+    /// size given to `new` / `resize` and of the format given to `new`). A scene without a
+    /// model draws bare paper once it has a style, and nothing otherwise.
+    pub fn render(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+    ) {
+        let Some(style) = scene.style() else {
+            return;
+        };
+        self.gbuffer
+            .record(encoder, &self.targets, &self.frame_group, scene);
+        self.interior.record(
+            encoder,
+            &self.targets,
+            &self.frame_group,
+            &self.interior_inputs,
+            &style.bind_group,
+        );
+        self.composite.record(
+            encoder,
+            target,
+            &self.frame_group,
+            &self.composite_inputs,
+            &style.bind_group,
+        );
+    }
+
+    /// Records the passes one at a time, each in its own encoder: for per-pass timing.
+    pub fn render_passes(
+        &self,
+        device: &wgpu::Device,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+    ) -> Vec<(&'static str, wgpu::CommandBuffer)> {
+        let Some(style) = scene.style() else {
+            return Vec::new();
+        };
+        let encoder = || {
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sketch pass"),
+            })
+        };
+        let mut g = encoder();
+        self.gbuffer
+            .record(&mut g, &self.targets, &self.frame_group, scene);
+        let mut i = encoder();
+        self.interior.record(
+            &mut i,
+            &self.targets,
+            &self.frame_group,
+            &self.interior_inputs,
+            &style.bind_group,
+        );
+        let mut c = encoder();
+        self.composite.record(
+            &mut c,
+            target,
+            &self.frame_group,
+            &self.composite_inputs,
+            &style.bind_group,
+        );
+        vec![
+            ("gbuffer", g.finish()),
+            ("interior", i.finish()),
+            ("composite", c.finish()),
+        ]
+    }
+
+    /// The intermediate textures, for AOVs and tests.
+    pub fn targets(&self) -> &Targets {
+        &self.targets
+    }
+
+    pub fn target_format(&self) -> wgpu::TextureFormat {
+        self.target_format
+    }
+
+    /// Layouts scenes and extra passes build their bind groups with.
+    pub fn layouts(&self) -> &Layouts {
+        &self.layouts
+    }
+
+    /// The frame uniform's bind group (group 0 of every pass).
+    pub fn frame_group(&self) -> &wgpu::BindGroup {
+        &self.frame_group
+    }
+}
+
+/// An object's transforms into view space.
+pub fn object_uniform(view: Mat4, transform: Mat4, id: u32) -> ObjectUniform {
+    let model_view = view * transform;
+    ObjectUniform {
+        model_view: model_view.to_cols_array_2d(),
+        normal_view: model_view.inverse().transpose().to_cols_array_2d(),
+        id: [id, 0, 0, 0],
+        strokes: [1.0, 0.0, 0.0, 0.0],
+    }
+}

@@ -1,0 +1,76 @@
+//! The textures the passes hand each other, sized with the frame. Every one can be copied out,
+//! for the headless renderer's AOVs and the tests.
+
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+// The G-buffer's colour targets cost 8 + 4 + 16 + 4 = 32 bytes a pixel, the most wgpu's default
+// limits allow (a host's device may have no more).
+pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgb10a2Unorm;
+pub const IDS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+pub const STROKES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+pub const STROKES_UV2_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+pub const INTERIOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// A texture with its default view.
+pub struct Target {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+}
+
+impl Target {
+    fn new(
+        device: &wgpu::Device,
+        label: &str,
+        (width, height): (u32, u32),
+        format: wgpu::TextureFormat,
+    ) -> Target {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        Target { texture, view }
+    }
+}
+
+/// The G-buffer and the interior pass's output.
+pub struct Targets {
+    pub size: (u32, u32),
+    pub depth: Target,
+    /// View-space normal as n · 0.5 + 0.5, a = coverage.
+    pub normal: Target,
+    /// Object id (1-based; 0 = background).
+    pub ids: Target,
+    /// The corners' stroke angles, barycentrics and texture coordinates, packed (gbuffer.wgsl).
+    pub strokes: Target,
+    /// Corner 2's texture coordinates.
+    pub strokes_uv2: Target,
+    /// Stroke brightness, shade, coverage.
+    pub interior: Target,
+}
+
+impl Targets {
+    pub fn new(device: &wgpu::Device, size: (u32, u32)) -> Targets {
+        let size = (size.0.max(1), size.1.max(1));
+        Targets {
+            size,
+            depth: Target::new(device, "sketch depth", size, DEPTH_FORMAT),
+            normal: Target::new(device, "sketch normal", size, NORMAL_FORMAT),
+            ids: Target::new(device, "sketch ids", size, IDS_FORMAT),
+            strokes: Target::new(device, "sketch stroke frames", size, STROKES_FORMAT),
+            strokes_uv2: Target::new(device, "sketch stroke uv2", size, STROKES_UV2_FORMAT),
+            interior: Target::new(device, "sketch interior", size, INTERIOR_FORMAT),
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! `sketch-render` as a user meets it: a frame and its AOVs from a baked file, and one-line
+//! errors with a non-zero exit (and no output) for everything it cannot draw.
+
+use sketch_formats::extension::SourceInfo;
+use sketch_formats::ktx2::{full_mip_count, mip_size};
+use sketch_formats::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn texture(
+    format: TexelFormat,
+    size: u32,
+    layers: u32,
+    value: impl Fn(u32, u32) -> u8,
+) -> Ktx2Texture {
+    let levels = (0..full_mip_count(size, size))
+        .map(|level| {
+            let (w, h) = mip_size(size, size, level);
+            let texel = format.bytes_per_texel() as u32;
+            (0..layers * w * h * texel)
+                .map(|i| value(i / (w * h * texel), level))
+                .collect()
+        })
+        .collect();
+    Ktx2Texture {
+        format,
+        width: size,
+        height: size,
+        layers,
+        levels,
+        key_values: BTreeMap::new(),
+    }
+}
+
+/// A baked square facing +Z (a stand-in for the bake's output: the runtime never needs the bake).
+fn baked_square(dir: &Path) -> PathBuf {
+    let positions = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let normals = [[0.0, 0.0, 1.0]; 4];
+    let doc = GltfDocument::single_mesh(
+        "test",
+        "square",
+        &positions,
+        &normals,
+        None,
+        &[0, 1, 2, 0, 2, 3],
+    );
+    let bake = Bake {
+        generator: "sketch-runtime tests".to_owned(),
+        source: SourceInfo {
+            name: "square".to_owned(),
+            blake3: "0".repeat(64),
+        },
+        parameters: serde_json::json!({}),
+        principal_direction: PrincipalDirection::Maximum,
+        primitives: vec![PrimitiveBake {
+            mesh: 0,
+            primitive: 0,
+            directions: vec![[1.0, 0.0, 0.0]; 4],
+            curvatures: vec![[0.0, 0.0]; 4],
+            weights: vec![0.0; 4],
+        }],
+        added_normals: Vec::new(),
+        textures: BakedTextures {
+            tam: texture(TexelFormat::R8Unorm, 16, 4, |layer, _| {
+                255 - 40 * layer as u8
+            }),
+            tam_tones: vec![1.0, 0.84, 0.69, 0.53],
+            paper_albedo: texture(TexelFormat::Rgba8Srgb, 16, 1, |_, _| 240),
+            paper_relief: texture(TexelFormat::Rgba8Unorm, 16, 1, |_, _| 128),
+        },
+    };
+    let path = dir.join("square.glb");
+    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    path
+}
+
+fn render(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sketch-render"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_baked_file_renders_to_a_png_and_its_aovs_to_an_exr() {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = baked_square(dir.path());
+    let (png, exr) = (dir.path().join("out.png"), dir.path().join("aovs.exr"));
+    let out = render(&[
+        glb.as_os_str(),
+        "-o".as_ref(),
+        png.as_os_str(),
+        "--width".as_ref(),
+        "64".as_ref(),
+        "--height".as_ref(),
+        "48".as_ref(),
+        "--yaw".as_ref(),
+        "0".as_ref(),
+        "--pitch".as_ref(),
+        "0".as_ref(),
+        "--aovs".as_ref(),
+        exr.as_os_str(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frame = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(frame.dimensions(), (64, 48));
+    let image = exr::prelude::read_all_flat_layers_from_file(&exr).unwrap();
+    let names: Vec<String> = image.layer_data[0]
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    for want in [
+        "depth.Z",
+        "normal.X",
+        "normal.Y",
+        "normal.Z",
+        "tone.Y",
+        "strokes.Y",
+        "coverage.A",
+    ] {
+        assert!(
+            names.iter().any(|n| n == want),
+            "{want} missing from {names:?}"
+        );
+    }
+    // The square faces the camera: the centre is covered, its normal is +Z in view space.
+    let channel = |name: &str| match &image.layer_data[0]
+        .channel_data
+        .list
+        .iter()
+        .find(|c| c.name.to_string() == name)
+        .unwrap()
+        .sample_data
+    {
+        exr::prelude::FlatSamples::F32(v) => v.clone(),
+        _ => panic!("{name} is not f32"),
+    };
+    let centre = 24 * 64 + 32;
+    assert_eq!(channel("coverage.A")[centre], 1.0);
+    assert!(channel("normal.Z")[centre] > 0.99);
+    assert!(channel("depth.Z")[centre] < 1.0);
+}
+
+#[test]
+fn bad_inputs_fail_with_the_file_named_and_nothing_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let missing = dir.path().join("missing.glb");
+    let garbage = dir.path().join("garbage.glb");
+    std::fs::write(&garbage, b"glTF not really").unwrap();
+    let unbaked = dir.path().join("plain.glb");
+    GltfDocument::single_mesh(
+        "test",
+        "t",
+        &[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        &[[0.0, 0.0, 1.0]; 3],
+        None,
+        &[0, 1, 2],
+    )
+    .write(&unbaked, Container::Glb)
+    .unwrap();
+    for input in [&missing, &garbage, &unbaked] {
+        let out = render(&[input.as_os_str(), "-o".as_ref(), png.as_os_str()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        let name = input.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            stderr
+                .lines()
+                .any(|l| l.starts_with("error: ") && l.contains(&name)),
+            "{stderr}"
+        );
+        assert!(!png.exists());
+    }
+    // A parameter file with a bad value names the file and the parameter.
+    let params = dir.path().join("render.toml");
+    std::fs::write(&params, "stroke_scale = -1\n").unwrap();
+    let glb = baked_square(dir.path());
+    let out = render(&[
+        glb.as_os_str(),
+        "-o".as_ref(),
+        png.as_os_str(),
+        "-p".as_ref(),
+        params.as_os_str(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr.contains("render.toml") && stderr.contains("stroke_scale"),
+        "{stderr}"
+    );
+    assert!(!png.exists());
+}
+
+#[test]
+fn the_default_parameters_print_as_a_file_that_reads_back() {
+    let out = render(&["--print-default-params".as_ref()]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let params: sketch_runtime::RenderParams = toml::from_str(&text).unwrap();
+    assert_eq!(params, sketch_runtime::RenderParams::default());
+}

@@ -1,0 +1,233 @@
+//! Shared by the rendering tests: analytic meshes baked for real, one headless device, and CPU
+//! references (projection, rasterised coverage, structure-tensor orientation).
+#![allow(dead_code)]
+
+use glam::{Mat4, Vec3, Vec4Swizzles};
+use sketch_runtime::headless::{Aovs, Frame, Headless};
+use sketch_runtime::{Camera, ModelData, RenderParams, Scene};
+use std::f32::consts::{PI, TAU};
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// One device for every test in the binary (lavapipe in CI).
+pub fn gpu() -> &'static Headless {
+    static GPU: OnceLock<Headless> = OnceLock::new();
+    GPU.get_or_init(|| Headless::new().expect("a wgpu adapter (scripts/setup installs lavapipe)"))
+}
+
+/// A triangle mesh written as OBJ.
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    pub fn write_obj(&self, path: &Path) {
+        let mut text = String::new();
+        for p in &self.positions {
+            text += &format!("v {} {} {}\n", p.x, p.y, p.z);
+        }
+        for t in &self.triangles {
+            text += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        std::fs::write(path, text).unwrap();
+    }
+}
+
+/// A (u, v) grid mapped by `f`; `wrap_u` / `wrap_v` join the last row or column to the first.
+fn grid(nu: usize, nv: usize, wrap_u: bool, wrap_v: bool, f: impl Fn(f32, f32) -> Vec3) -> Mesh {
+    let cols = if wrap_u { nu } else { nu + 1 };
+    let rows = if wrap_v { nv } else { nv + 1 };
+    let mut positions = Vec::new();
+    for j in 0..rows {
+        for i in 0..cols {
+            positions.push(f(i as f32 / nu as f32, j as f32 / nv as f32));
+        }
+    }
+    let id = |i: usize, j: usize| ((j % rows) * cols + (i % cols)) as u32;
+    let mut triangles = Vec::new();
+    for j in 0..nv {
+        for i in 0..nu {
+            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
+/// Unit sphere (UV; pole rows collapse and the bake welds them).
+pub fn sphere(nu: usize, nv: usize) -> Mesh {
+    grid(nu, nv, true, false, |u, v| {
+        let (theta, phi) = (TAU * u, PI * v);
+        Vec3::new(phi.sin() * theta.cos(), phi.cos(), -phi.sin() * theta.sin())
+    })
+}
+
+/// Open cylinder of radius 1 about +Y, height 3.
+pub fn cylinder(nu: usize, nv: usize) -> Mesh {
+    grid(nu, nv, true, false, |u, v| {
+        let theta = TAU * u;
+        Vec3::new(theta.cos(), 3.0 * v - 1.5, -theta.sin())
+    })
+}
+
+/// Torus R = 2, r = 0.7 about +Y.
+pub fn torus(nu: usize, nv: usize) -> Mesh {
+    grid(nu, nv, true, true, |u, v| {
+        let (a, b) = (TAU * u, TAU * v);
+        let ring = 2.0 + 0.7 * b.cos();
+        Vec3::new(ring * a.cos(), 0.7 * b.sin(), -ring * a.sin())
+    })
+}
+
+/// Bakes `mesh` with the real bake (small TAM, to keep tests quick) and loads it for drawing.
+pub fn bake(mesh: &Mesh, name: &str) -> ModelData {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join(format!("{name}.obj"));
+    mesh.write_obj(&obj);
+    let mut params = sketch_bake::Params::default();
+    params.tam.size = 256;
+    let glb = dir.path().join(format!("{name}.glb"));
+    sketch_bake::bake(&obj, &glb, &params, sketch_bake::Progress::hidden()).unwrap();
+    sketch_runtime::load_model(&glb).unwrap()
+}
+
+/// A frame and its intermediate images.
+pub struct Rendered {
+    pub frame: Frame,
+    pub aovs: Aovs,
+    pub camera: Camera,
+    pub size: (u32, u32),
+}
+
+pub fn render(
+    model: &ModelData,
+    size: (u32, u32),
+    camera: Camera,
+    params: RenderParams,
+) -> Rendered {
+    let gpu = gpu();
+    let mut renderer = gpu.renderer(size);
+    renderer.set_params(params).unwrap();
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, model, Mat4::IDENTITY)
+        .unwrap();
+    let frame = gpu.render(&renderer, &camera, &scene).unwrap();
+    let aovs = gpu.aovs(&renderer).unwrap();
+    Rendered {
+        frame,
+        aovs,
+        camera,
+        size,
+    }
+}
+
+/// Screen position (pixels, y down) and depth-buffer value of a world point.
+pub fn project(camera: &Camera, size: (u32, u32), p: Vec3) -> Option<(glam::Vec2, f32)> {
+    let clip = camera.projection(size.0 as f32 / size.1 as f32) * camera.view() * p.extend(1.0);
+    if clip.w <= 0.0 {
+        return None;
+    }
+    let ndc = clip.xyz() / clip.w;
+    Some((
+        glam::Vec2::new(
+            (ndc.x + 1.0) * 0.5 * size.0 as f32,
+            (1.0 - ndc.y) * 0.5 * size.1 as f32,
+        ),
+        ndc.z,
+    ))
+}
+
+/// Pixels whose centre a triangle of the model covers, rasterised on the CPU.
+pub fn cpu_coverage(model: &ModelData, camera: &Camera, size: (u32, u32)) -> Vec<bool> {
+    let mut mask = vec![false; (size.0 * size.1) as usize];
+    for instance in &model.instances {
+        for primitive in model.primitives.iter().filter(|p| p.mesh == instance.mesh) {
+            let screen: Vec<Option<glam::Vec2>> = primitive
+                .positions
+                .iter()
+                .map(|p| {
+                    project(
+                        camera,
+                        size,
+                        instance.world.transform_point3(Vec3::from(*p)),
+                    )
+                    .map(|s| s.0)
+                })
+                .collect();
+            for t in primitive.indices.chunks_exact(3) {
+                let (Some(a), Some(b), Some(c)) = (
+                    screen[t[0] as usize],
+                    screen[t[1] as usize],
+                    screen[t[2] as usize],
+                ) else {
+                    continue;
+                };
+                let area = (b - a).perp_dot(c - a);
+                if area == 0.0 {
+                    continue;
+                }
+                let lo = a.min(b).min(c).floor().max(glam::Vec2::ZERO);
+                let hi = a
+                    .max(b)
+                    .max(c)
+                    .ceil()
+                    .min(glam::Vec2::new(size.0 as f32, size.1 as f32));
+                for y in lo.y as u32..hi.y as u32 {
+                    for x in lo.x as u32..hi.x as u32 {
+                        let p = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                        let w = [
+                            (c - b).perp_dot(p - b),
+                            (a - c).perp_dot(p - c),
+                            (b - a).perp_dot(p - a),
+                        ];
+                        if w.iter().all(|&w| w * area.signum() >= 0.0) {
+                            mask[(y * size.0 + x) as usize] = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    mask
+}
+
+/// Luminance of a frame's pixel, 0..1 (sRGB-encoded values, as seen).
+pub fn grey(frame: &Frame, i: usize) -> f32 {
+    let p = &frame.rgba[4 * i..4 * i + 3];
+    (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) / 255.0
+}
+
+/// Dominant line orientation (radians mod π, y down) of `image` in the window at (x0, y0) of
+/// `size` pixels, from the structure tensor of its gradients, and the window's coherence (0 for
+/// no preferred orientation, 1 for parallel lines).
+pub fn orientation(image: &[f32], width: u32, x0: u32, y0: u32, size: u32) -> (f32, f32) {
+    let at = |x: u32, y: u32| image[(y * width + x) as usize];
+    let (mut jxx, mut jxy, mut jyy) = (0.0f64, 0.0f64, 0.0f64);
+    for y in y0 + 1..y0 + size - 1 {
+        for x in x0 + 1..x0 + size - 1 {
+            let gx = (at(x + 1, y) - at(x - 1, y)) as f64 * 0.5;
+            let gy = (at(x, y + 1) - at(x, y - 1)) as f64 * 0.5;
+            jxx += gx * gx;
+            jxy += gx * gy;
+            jyy += gy * gy;
+        }
+    }
+    let gradient = 0.5 * (2.0 * jxy).atan2(jxx - jyy);
+    let coherence = ((jxx - jyy).powi(2) + 4.0 * jxy * jxy).sqrt() / (jxx + jyy).max(1e-12);
+    // Lines run across the gradient.
+    (
+        ((gradient + std::f64::consts::FRAC_PI_2) as f32).rem_euclid(PI),
+        coherence as f32,
+    )
+}
+
+/// Angle between two line orientations, degrees in [0, 90].
+pub fn line_difference_degrees(a: f32, b: f32) -> f32 {
+    let d = (a - b).rem_euclid(PI);
+    d.min(PI - d).to_degrees()
+}
