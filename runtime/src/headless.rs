@@ -36,6 +36,8 @@ pub struct Aovs {
     pub strokes: Vec<f32>,
     /// 1 where the model covers the pixel.
     pub coverage: Vec<f32>,
+    /// Contour strength, 0..1.
+    pub contours: Vec<f32>,
     /// Screen angle (radians mod π, y down) of the stroke direction of the pixel's nearest corner.
     pub stroke_angle: Vec<f32>,
 }
@@ -157,9 +159,15 @@ impl Headless {
                 ((w[0] >> (10 * k)) & 1023) as f32 / 1023.0 * std::f32::consts::PI
             })
             .collect();
+        let contours = self
+            .read_texture(&t.contours.texture, wgpu::TextureAspect::All)?
+            .into_iter()
+            .map(|v| v as f32 / 255.0)
+            .collect();
         Ok(Aovs {
             width,
             height,
+            contours,
             depth,
             normal,
             strokes: interior.chunks_exact(4).map(|c| c[0]).collect(),

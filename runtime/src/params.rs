@@ -26,6 +26,19 @@ pub struct RenderParams {
     pub paper_strength: f32,
     /// Size on screen, in pixels, of one tile of the paper texture.
     pub paper_scale: f32,
+    /// Contours: half-width of the detected lines in pixels (the same at every camera distance).
+    pub contour_width: f32,
+    /// Contours: a depth discontinuity is an edge where the depth leaves the plane of its
+    /// neighbours by more than this fraction of the depth itself (scale-free).
+    pub contour_depth_threshold: f32,
+    /// Contours: a crease is an edge where the normal turns by more than this across the line
+    /// (Sobel magnitude of the unit normal; about the sine of the crease angle).
+    pub contour_normal_threshold: f32,
+    /// Contours: darkness of the outline, 0 (none) to 1.
+    pub contour_darkness: f32,
+    /// Contours: the outline is drawn three times, each copy displaced by a sine wave of this
+    /// amplitude in pixels (thesis 3.2), so it reads as overlapping pencil lines.
+    pub contour_wobble: f32,
 }
 
 impl Default for RenderParams {
@@ -38,6 +51,11 @@ impl Default for RenderParams {
             contrast_exponent: 0.5,
             paper_strength: 0.6,
             paper_scale: 512.0,
+            contour_width: 1.0,
+            contour_depth_threshold: 0.02,
+            contour_normal_threshold: 0.6,
+            contour_darkness: 0.85,
+            contour_wobble: 1.2,
         }
     }
 }
@@ -61,6 +79,20 @@ impl RenderParams {
             if !(value > 0.0 && value.is_finite()) {
                 return Err(format!("{name} must be > 0"));
             }
+        }
+        if !(self.contour_width >= 0.5 && self.contour_width <= 8.0) {
+            return Err("contour_width must lie in 0.5..=8 pixels".to_owned());
+        }
+        for (name, value) in [
+            ("contour_depth_threshold", self.contour_depth_threshold),
+            ("contour_normal_threshold", self.contour_normal_threshold),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(format!("{name} must be > 0"));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.contour_darkness) || !(0.0..=8.0).contains(&self.contour_wobble) {
+            return Err("contour_darkness must lie in 0..=1 and contour_wobble in 0..=8".to_owned());
         }
         if !(0.0..=4.0).contains(&self.paper_strength) {
             return Err("paper_strength must lie in 0..=4".to_owned());

@@ -4,7 +4,7 @@
 
 use crate::camera::Camera;
 use crate::passes::{
-    composite::CompositePass, gbuffer::GBufferPass, interior::InteriorPass, FrameUniform, Layouts,
+    composite::CompositePass, contours::ContourPass, gbuffer::GBufferPass, interior::InteriorPass, FrameUniform, Layouts,
     ObjectUniform, MAX_TONES,
 };
 use crate::scene::Scene;
@@ -15,9 +15,11 @@ use glam::{Mat4, Vec3};
 pub struct SketchRenderer {
     layouts: Layouts,
     gbuffer: GBufferPass,
+    contours: ContourPass,
     interior: InteriorPass,
     composite: CompositePass,
     targets: Targets,
+    contour_inputs: wgpu::BindGroup,
     interior_inputs: wgpu::BindGroup,
     composite_inputs: wgpu::BindGroup,
     frame: wgpu::Buffer,
@@ -36,6 +38,7 @@ impl SketchRenderer {
     ) -> SketchRenderer {
         let layouts = Layouts::new(device);
         let gbuffer = GBufferPass::new(device, &layouts);
+        let contours = ContourPass::new(device, &layouts);
         let interior = InteriorPass::new(device, &layouts);
         let composite = CompositePass::new(device, &layouts, target_format);
         let targets = Targets::new(device, size);
@@ -54,10 +57,12 @@ impl SketchRenderer {
             }],
         });
         SketchRenderer {
+            contour_inputs: contours.inputs(device, &targets),
             interior_inputs: interior.inputs(device, &targets),
             composite_inputs: composite.inputs(device, &targets),
             layouts,
             gbuffer,
+            contours,
             interior,
             composite,
             targets,
@@ -74,6 +79,7 @@ impl SketchRenderer {
             return;
         }
         self.targets = Targets::new(device, size);
+        self.contour_inputs = self.contours.inputs(device, &self.targets);
         self.interior_inputs = self.interior.inputs(device, &self.targets);
         self.composite_inputs = self.composite.inputs(device, &self.targets);
     }
@@ -140,6 +146,13 @@ impl SketchRenderer {
                 }),
                 0.0,
             ],
+            contour: [
+                p.contour_width,
+                p.contour_depth_threshold,
+                p.contour_normal_threshold,
+                p.contour_darkness,
+            ],
+            clip: [camera.near, camera.far, p.contour_wobble, 40.0],
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
@@ -152,73 +165,43 @@ impl SketchRenderer {
 
     /// Records the passes: the sketch of `scene` fills `target` (a view of a texture of the
     /// size given to `new` / `resize` and of the format given to `new`). A scene without a
-    /// model draws bare paper once it has a style, and nothing otherwise.
-    pub fn render(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        scene: &Scene,
-    ) {
-        let Some(style) = scene.style() else {
-            return;
-        };
-        self.gbuffer
-            .record(encoder, &self.targets, &self.frame_group, scene);
-        self.interior.record(
-            encoder,
-            &self.targets,
-            &self.frame_group,
-            &self.interior_inputs,
-            &style.bind_group,
-        );
-        self.composite.record(
-            encoder,
-            target,
-            &self.frame_group,
-            &self.composite_inputs,
-            &style.bind_group,
-        );
+    /// model draws nothing.
+    pub fn render(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, scene: &Scene) {
+        for pass in PASSES {
+            self.record(pass, encoder, target, scene);
+        }
     }
 
-    /// Records the passes one at a time, each in its own encoder: for per-pass timing.
+    /// The passes one at a time, each in its own command buffer: for per-pass timing.
     pub fn render_passes(
         &self,
         device: &wgpu::Device,
         target: &wgpu::TextureView,
         scene: &Scene,
     ) -> Vec<(&'static str, wgpu::CommandBuffer)> {
-        let Some(style) = scene.style() else {
-            return Vec::new();
-        };
-        let encoder = || {
-            device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("sketch pass"),
+        PASSES
+            .into_iter()
+            .map(|pass| {
+                let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some(pass.name()),
+                });
+                self.record(pass, &mut encoder, target, scene);
+                (pass.name(), encoder.finish())
             })
+            .collect()
+    }
+
+    fn record(&self, pass: Pass, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, scene: &Scene) {
+        let Some(style) = scene.style() else {
+            return;
         };
-        let mut g = encoder();
-        self.gbuffer
-            .record(&mut g, &self.targets, &self.frame_group, scene);
-        let mut i = encoder();
-        self.interior.record(
-            &mut i,
-            &self.targets,
-            &self.frame_group,
-            &self.interior_inputs,
-            &style.bind_group,
-        );
-        let mut c = encoder();
-        self.composite.record(
-            &mut c,
-            target,
-            &self.frame_group,
-            &self.composite_inputs,
-            &style.bind_group,
-        );
-        vec![
-            ("gbuffer", g.finish()),
-            ("interior", i.finish()),
-            ("composite", c.finish()),
-        ]
+        let (t, frame) = (&self.targets, &self.frame_group);
+        match pass {
+            Pass::GBuffer => self.gbuffer.record(encoder, t, frame, scene),
+            Pass::Contours => self.contours.record(encoder, t, frame, &self.contour_inputs),
+            Pass::Interior => self.interior.record(encoder, t, frame, &self.interior_inputs, &style.bind_group),
+            Pass::Composite => self.composite.record(encoder, target, frame, &self.composite_inputs, &style.bind_group),
+        }
     }
 
     /// The intermediate textures, for AOVs and tests.
@@ -249,5 +232,27 @@ pub fn object_uniform(view: Mat4, transform: Mat4, id: u32) -> ObjectUniform {
         normal_view: model_view.inverse().transpose().to_cols_array_2d(),
         id: [id, 0, 0, 0],
         strokes: [1.0, 0.0, 0.0, 0.0],
+    }
+}
+
+/// The passes of a frame, in order.
+#[derive(Debug, Clone, Copy)]
+enum Pass {
+    GBuffer,
+    Contours,
+    Interior,
+    Composite,
+}
+
+const PASSES: [Pass; 4] = [Pass::GBuffer, Pass::Contours, Pass::Interior, Pass::Composite];
+
+impl Pass {
+    fn name(self) -> &'static str {
+        match self {
+            Pass::GBuffer => "gbuffer",
+            Pass::Contours => "contours",
+            Pass::Interior => "interior",
+            Pass::Composite => "composite",
+        }
     }
 }

@@ -9,6 +9,7 @@ pub const IDS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const STROKES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const STROKES_UV2_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const INTERIOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const CONTOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 /// A texture with its default view.
 pub struct Target {
@@ -50,7 +51,7 @@ pub struct Targets {
     pub depth: Target,
     /// View-space normal as n · 0.5 + 0.5, a = coverage.
     pub normal: Target,
-    /// Object id (1-based; 0 = background).
+    /// Object id (low 16 bits, 1-based; 0 = background) and facet normal (high 16 bits).
     pub ids: Target,
     /// The corners' stroke angles, barycentrics and texture coordinates, packed (gbuffer.wgsl).
     pub strokes: Target,
@@ -58,6 +59,8 @@ pub struct Targets {
     pub strokes_uv2: Target,
     /// Stroke brightness, shade, coverage.
     pub interior: Target,
+    /// Contour strength, 0..1.
+    pub contours: Target,
 }
 
 impl Targets {
@@ -71,6 +74,7 @@ impl Targets {
             strokes: Target::new(device, "sketch stroke frames", size, STROKES_FORMAT),
             strokes_uv2: Target::new(device, "sketch stroke uv2", size, STROKES_UV2_FORMAT),
             interior: Target::new(device, "sketch interior", size, INTERIOR_FORMAT),
+            contours: Target::new(device, "sketch contours", size, CONTOUR_FORMAT),
         }
     }
 }

@@ -149,7 +149,7 @@ fn read_params(path: &Path) -> Result<RenderParams, RuntimeError> {
     Ok(params)
 }
 
-/// Depth, normal (X, Y, Z), tone and strokes as channel groups of one EXR (compositing tools
+/// Depth, normal (X, Y, Z), tone, strokes, coverage and contours as channel groups of one EXR (compositing tools
 /// read `normal.X` as channel X of layer `normal`).
 fn write_aovs(path: &Path, aovs: &Aovs) -> Result<(), RuntimeError> {
     use exr::prelude::*;
@@ -163,6 +163,7 @@ fn write_aovs(path: &Path, aovs: &Aovs) -> Result<(), RuntimeError> {
         channel("tone.Y", aovs.tone.clone()),
         channel("strokes.Y", aovs.strokes.clone()),
         channel("coverage.A", aovs.coverage.clone()),
+        channel("contours.Y", aovs.contours.clone()),
     ];
     let layer = Layer::new(
         Vec2(aovs.width as usize, aovs.height as usize),

@@ -1,5 +1,5 @@
 //! The composite pass: paper, then the strokes through the brightness operator, into the host's
-//! target (composite.wgsl). The next issue's contour and occlusion images join here.
+//! target (composite.wgsl), with the contours drawn as graphite lines on top.
 
 use super::Layouts;
 use crate::targets::Targets;
@@ -7,6 +7,7 @@ use crate::targets::Targets;
 pub struct CompositePass {
     pipeline: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
+    clamp: wgpu::Sampler,
 }
 
 impl CompositePass {
@@ -17,11 +18,16 @@ impl CompositePass {
     ) -> CompositePass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch composite inputs"),
-            entries: &[super::texture_entry(
-                0,
-                wgpu::TextureViewDimension::D2,
-                false,
-            )],
+            entries: &[
+                super::texture_entry(0, wgpu::TextureViewDimension::D2, false),
+                super::texture_entry(1, wgpu::TextureViewDimension::D2, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
         });
         let module = super::shader(device, "sketch composite", include_str!("composite.wgsl"));
         let layout = super::pipeline_layout(
@@ -31,9 +37,16 @@ impl CompositePass {
         );
         let pipeline =
             super::fullscreen_pipeline(device, "sketch composite", &module, &layout, target_format);
+        let clamp = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("sketch composite clamp"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
         CompositePass {
             pipeline,
             inputs_layout,
+            clamp,
         }
     }
 
@@ -41,10 +54,20 @@ impl CompositePass {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sketch composite inputs"),
             layout: &self.inputs_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&targets.interior.view),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&targets.interior.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&targets.contours.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.clamp),
+                },
+            ],
         })
     }
 

@@ -1,7 +1,29 @@
 // Composite (thesis 2.5): the paper albedo everywhere, the strokes on it after the brightness
-// operator of 2.4.1 (x^exponent, the square root by default). Contours and occlusion join here.
+// operator of 2.4.1 (x^exponent, the square root by default), and the contours as graphite:
+// three copies of the contour image, each displaced by its own sine wave and drawn in its own
+// grey (thesis 3.2), overlapping like short pencil lines; the paper's tooth shows through them.
 
 @group(1) @binding(0) var interior_map: texture_2d<f32>;
+@group(1) @binding(1) var contour_map: texture_2d<f32>;
+@group(1) @binding(2) var clamp_sampler: sampler;
+
+// Darkness of the graphite outline at `pixel`.
+fn outline(pixel: vec2<f32>) -> f32 {
+    let amplitude = frame.clip.z;
+    let k = 6.2831853 / frame.clip.w;
+    let greys = vec3<f32>(1.0, 0.7, 0.45);
+    var light = 1.0;
+    for (var i = 0; i < 3; i++) {
+        let f = f32(i);
+        let shift = amplitude * vec2<f32>(
+            sin(pixel.y * k * (0.7 + 0.35 * f) + 1.7 * f),
+            sin(pixel.x * k * (0.9 - 0.25 * f) + 2.9 * f + 0.5),
+        );
+        let edge = textureSampleLevel(contour_map, clamp_sampler, (pixel + shift) * frame.viewport.zw, 0.0).r;
+        light *= 1.0 - greys[i] * edge;
+    }
+    return (1.0 - light) * frame.contour.w;
+}
 
 @group(2) @binding(0) var tam: texture_2d_array<f32>;
 @group(2) @binding(1) var paper_albedo: texture_2d<f32>;
@@ -19,6 +41,9 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     if (interior.b > 0.0) {
         strokes = clamp(interior.r, 0.0, 1.0);
     }
+    // Graphite sits on the paper's peaks: the outline is lighter in its valleys.
+    let height = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0).a;
+    strokes *= 1.0 - outline(position.xy) * (0.6 + 0.8 * height);
     if (frame.tam.y > 0.5) {
         return vec4<f32>(paper * pow(strokes, 2.2 * frame.stroke.z), 1.0);
     }

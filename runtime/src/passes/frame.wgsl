@@ -10,6 +10,10 @@ struct Frame {
     stroke: vec4<f32>,
     // TAM layer count, 1 when the output target is sRGB, TAM mip level for the stroke scale, unused
     tam: vec4<f32>,
+    // contour width (px), depth threshold (relative), normal threshold, contour darkness
+    contour: vec4<f32>,
+    // near and far clip distances, contour wobble amplitude (px), wobble wavelength (px)
+    clip: vec4<f32>,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }

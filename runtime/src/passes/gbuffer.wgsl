@@ -111,13 +111,43 @@ fn vs_main(@builtin(vertex_index) index: u32) -> Varyings {
 struct Targets {
     // view-space normal facing the camera, as n * 0.5 + 0.5; a = 1 where there is a surface
     @location(0) normal: vec4<f32>,
-    // object id (the next issue's contours separate objects with it)
+    // low 16 bits: object id; high 16 bits: the facet's own normal, octahedral, 8 + 8 bits
+    // (contours find creases with it even where the smooth shading normal hides them)
     @location(1) id: u32,
     // x: the three corners' stroke angles mod π, 10 bits each; y: barycentrics b0, b1 (unorm16);
     // z, w: texture coordinates (fractional, unorm16 pairs) of corners 0 and 1
     @location(2) strokes: vec4<u32>,
     // texture coordinates of corner 2
     @location(3) strokes_uv2: u32,
+}
+
+// View-space position of a fragment, from its window coordinates and depth.
+fn view_position(fragment: vec4<f32>) -> vec3<f32> {
+    let near = frame.clip.x;
+    let far = frame.clip.y;
+    let linear = near * far / (far - fragment.z * (far - near));
+    let ndc = vec2<f32>(fragment.x * frame.viewport.z * 2.0 - 1.0, 1.0 - fragment.y * frame.viewport.w * 2.0);
+    return vec3<f32>(ndc.x * linear / frame.projection[0][0], ndc.y * linear / frame.projection[1][1], -linear);
+}
+
+// The triangle's own normal, facing the camera.
+fn facet_normal(fragment: vec4<f32>) -> vec3<f32> {
+    let p = view_position(fragment);
+    var n = normalize(cross(dpdx(p), dpdy(p)));
+    if (dot(n, p) > 0.0) {
+        n = -n;
+    }
+    return n;
+}
+
+// A unit vector in 16 bits (octahedral map, 8 bits a coordinate).
+fn pack_octahedral(n: vec3<f32>) -> u32 {
+    var e = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    if (n.z < 0.0) {
+        e = (1.0 - abs(e.yx)) * select(vec2<f32>(-1.0), vec2<f32>(1.0), e >= vec2<f32>(0.0));
+    }
+    let q = vec2<u32>(round(clamp(e * 0.5 + 0.5, vec2<f32>(0.0), vec2<f32>(1.0)) * 255.0));
+    return q.x | (q.y << 8u);
 }
 
 fn packed_angle(d: vec2<f32>) -> u32 {
@@ -147,7 +177,7 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
     let pixel = in.clip.xy;
     var out: Targets;
     out.normal = vec4<f32>(n * 0.5 + 0.5, 1.0);
-    out.id = object.id.x;
+    out.id = (object.id.x & 0xffffu) | (pack_octahedral(facet_normal(in.clip)) << 16u);
     out.strokes = vec4<u32>(
         packed_angle(in.corner0.xy) | (packed_angle(in.corner1.xy) << 10u) | (packed_angle(in.corner2.xy) << 20u),
         pack2x16unorm(in.bary.xy),

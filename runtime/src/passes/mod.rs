@@ -1,4 +1,4 @@
-//! The passes, in frame order: [`gbuffer`] → [`interior`] → [`composite`]. Each owns its pipeline
+//! The passes, in frame order: [`gbuffer`] → [`contours`], [`interior`] → [`composite`]. Each owns its pipeline
 //! and shader; the textures they share live in [`crate::targets`]. [`lambert`] is the plain
 //! reference frame of the benchmark.
 //!
@@ -6,6 +6,7 @@
 //! (TAM, paper) where a pass samples it.
 
 pub mod composite;
+pub mod contours;
 pub mod gbuffer;
 pub mod interior;
 pub mod lambert;
@@ -28,6 +29,8 @@ pub struct FrameUniform {
     pub light: [f32; 4],
     pub stroke: [f32; 4],
     pub tam: [f32; 4],
+    pub contour: [f32; 4],
+    pub clip: [f32; 4],
     pub tones: [f32; MAX_TONES],
 }
 

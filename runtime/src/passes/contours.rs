@@ -1,0 +1,61 @@
+//! The contour pass: edge strength from the G-buffer's depth, facet normals and ids
+//! (contours.wgsl).
+//! The composite draws the graphite lines from it.
+
+use super::Layouts;
+use crate::targets::{self, Targets};
+
+pub struct ContourPass {
+    pipeline: wgpu::RenderPipeline,
+    inputs_layout: wgpu::BindGroupLayout,
+}
+
+impl ContourPass {
+    pub fn new(device: &wgpu::Device, layouts: &Layouts) -> ContourPass {
+        let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch contour inputs"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                super::uint_texture_entry(1),
+            ],
+        });
+        let module = super::shader(device, "sketch contours", include_str!("contours.wgsl"));
+        let layout = super::pipeline_layout(device, "sketch contours", &[&layouts.frame, &inputs_layout]);
+        let pipeline = super::fullscreen_pipeline(device, "sketch contours", &module, &layout, targets::CONTOUR_FORMAT);
+        ContourPass {
+            pipeline,
+            inputs_layout,
+        }
+    }
+
+    pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> wgpu::BindGroup {
+        let view = |v| wgpu::BindingResource::TextureView(v);
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sketch contour inputs"),
+            layout: &self.inputs_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: view(&targets.depth.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: view(&targets.ids.view),
+                },
+            ],
+        })
+    }
+
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, targets: &Targets, frame: &wgpu::BindGroup, inputs: &wgpu::BindGroup) {
+        super::draw_fullscreen(encoder, "sketch contours", &targets.contours.view, &self.pipeline, &[frame, inputs]);
+    }
+}

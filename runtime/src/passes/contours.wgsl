@@ -1,0 +1,80 @@
+// Contours (thesis 2.1.2, 3.2) from the G-buffer: where the depth leaves the plane of its
+// neighbours (silhouettes, depth jumps), where the facet normal turns (creases, overlaps at equal
+// depth), and where the object id changes (touching objects). Output: edge strength 0..1.
+//
+// The depth test is scale-free: 1 / linear depth is affine in screen space on any plane, so its
+// deviation from the plane through the centre pixel's neighbours, relative to its own value,
+// is zero on planes and slopes of every steepness, and the same at every camera distance for
+// the same shape (the thesis's detector on raw depth fails near and far, its chapter 4).
+
+@group(1) @binding(0) var depth_map: texture_depth_2d;
+@group(1) @binding(1) var id_map: texture_2d<u32>;
+
+// 1 / linear depth from a depth-buffer value (perspective, wgpu's 0..1 range).
+fn inverse_depth(d: f32) -> f32 {
+    let near = frame.clip.x;
+    let far = frame.clip.y;
+    return (far - d * (far - near)) / (far * near);
+}
+
+fn load_w(p: vec2<i32>) -> f32 {
+    let size = vec2<i32>(frame.viewport.xy);
+    return inverse_depth(textureLoad(depth_map, clamp(p, vec2<i32>(0), size - 1), 0));
+}
+
+fn unpack_octahedral(bits: u32) -> vec3<f32> {
+    let e = vec2<f32>(f32(bits & 255u), f32((bits >> 8u) & 255u)) / 255.0 * 2.0 - 1.0;
+    var n = vec3<f32>(e, 1.0 - abs(e.x) - abs(e.y));
+    if (n.z < 0.0) {
+        n = vec3<f32>((1.0 - abs(e.yx)) * select(vec2<f32>(-1.0), vec2<f32>(1.0), e >= vec2<f32>(0.0)), n.z);
+    }
+    return normalize(n);
+}
+
+// Object id and facet normal (the background: id 0, facing the camera).
+fn load_surface(p: vec2<i32>) -> vec4<f32> {
+    let size = vec2<i32>(frame.viewport.xy);
+    let bits = textureLoad(id_map, clamp(p, vec2<i32>(0), size - 1), 0).x;
+    let id = f32(bits & 0xffffu);
+    if (id == 0.0) {
+        return vec4<f32>(0.0, 0.0, 1.0, 0.0);
+    }
+    return vec4<f32>(unpack_octahedral(bits >> 16u), id);
+}
+
+@fragment
+fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let c = vec2<i32>(position.xy);
+    let r = max(i32(round(frame.contour.x)), 1);
+    // Samples of the 3×3 Sobel stencil, spread by the line width.
+    var w: array<f32, 9>;
+    var n: array<vec3<f32>, 9>;
+    var id_edge = 0.0;
+    let centre_id = load_surface(c).w;
+    for (var j = 0; j < 3; j++) {
+        for (var i = 0; i < 3; i++) {
+            let p = c + vec2<i32>(i - 1, j - 1) * r;
+            let surface = load_surface(p);
+            w[j * 3 + i] = load_w(p);
+            n[j * 3 + i] = surface.xyz;
+            if (surface.w != centre_id) {
+                id_edge = 1.0;
+            }
+        }
+    }
+    // Depth: the plane through the opposite neighbours predicts the centre; each pair's miss,
+    // relative to the centre's own 1 / depth.
+    let wc = w[4];
+    var miss = 0.0;
+    miss = max(miss, abs(w[3] + w[5] - 2.0 * wc));
+    miss = max(miss, abs(w[1] + w[7] - 2.0 * wc));
+    miss = max(miss, abs(w[0] + w[8] - 2.0 * wc));
+    miss = max(miss, abs(w[2] + w[6] - 2.0 * wc));
+    let depth_edge = smoothstep(1.0, 2.0, miss / max(wc, 1e-12) / frame.contour.y);
+    // Facet normals: Sobel on each component (creases, and overlaps at equal depth).
+    let gx = (n[2] + 2.0 * n[5] + n[8]) - (n[0] + 2.0 * n[3] + n[6]);
+    let gy = (n[6] + 2.0 * n[7] + n[8]) - (n[0] + 2.0 * n[1] + n[2]);
+    let turn = sqrt(dot(gx, gx) + dot(gy, gy)) / 4.0;
+    let normal_edge = smoothstep(1.0, 1.5, turn / frame.contour.z);
+    return vec4<f32>(max(max(depth_edge, normal_edge), id_edge), 0.0, 0.0, 1.0);
+}
