@@ -13,7 +13,12 @@ const SIZE: (u32, u32) = (384, 384);
 /// Screen samples (every half pixel) of the visible silhouette and crease edges: edges between
 /// a front- and a back-facing triangle, boundary edges, and edges whose faces meet at more than
 /// `crease_degrees`. Visible: not farther than the depth buffer around it (within 10 %).
-fn feature_pixels(model: &ModelData, camera: &Camera, aovs: &sketch_runtime::headless::Aovs, crease_degrees: f32) -> Vec<(u32, u32)> {
+fn feature_pixels(
+    model: &ModelData,
+    camera: &Camera,
+    aovs: &sketch_runtime::headless::Aovs,
+    crease_degrees: f32,
+) -> Vec<(u32, u32)> {
     let linear = |d: f32| camera.near * camera.far / (camera.far - d * (camera.far - camera.near));
     let mut out = Vec::new();
     for p in &model.primitives {
@@ -28,7 +33,11 @@ fn feature_pixels(model: &ModelData, camera: &Camera, aovs: &sketch_runtime::hea
             })
             .collect();
         let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
-        let tris: Vec<[u32; 3]> = p.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let tris: Vec<[u32; 3]> = p
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
         for (f, t) in tris.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (welded[t[k] as usize], welded[t[(k + 1) % 3] as usize]);
@@ -36,27 +45,44 @@ fn feature_pixels(model: &ModelData, camera: &Camera, aovs: &sketch_runtime::hea
             }
         }
         let corner = |f: usize, k: usize| Vec3::from(p.positions[tris[f][k] as usize]);
-        let normal = |f: usize| (corner(f, 1) - corner(f, 0)).cross(corner(f, 2) - corner(f, 0)).normalize_or_zero();
+        let normal = |f: usize| {
+            (corner(f, 1) - corner(f, 0))
+                .cross(corner(f, 2) - corner(f, 0))
+                .normalize_or_zero()
+        };
         let facing = |f: usize| normal(f).dot(camera.eye - corner(f, 0)) > 0.0;
-        let position_of: HashMap<u32, Vec3> = p.positions.iter().zip(&welded).map(|(q, w)| (*w, Vec3::from(*q))).collect();
+        let position_of: HashMap<u32, Vec3> = p
+            .positions
+            .iter()
+            .zip(&welded)
+            .map(|(q, w)| (*w, Vec3::from(*q)))
+            .collect();
         for ((a, b), faces) in &edges {
             let feature = match faces.as_slice() {
                 [f] => facing(*f),
-                [f, g] => facing(*f) != facing(*g) || normal(*f).dot(normal(*g)) < crease_degrees.to_radians().cos() && (facing(*f) || facing(*g)),
+                [f, g] => {
+                    facing(*f) != facing(*g)
+                        || normal(*f).dot(normal(*g)) < crease_degrees.to_radians().cos()
+                            && (facing(*f) || facing(*g))
+                }
                 _ => false,
             };
             if !feature {
                 continue;
             }
             let (pa, pb) = (position_of[a], position_of[b]);
-            let (Some((sa, _)), Some((sb, _))) = (project(camera, SIZE, pa), project(camera, SIZE, pb)) else {
+            let (Some((sa, _)), Some((sb, _))) =
+                (project(camera, SIZE, pa), project(camera, SIZE, pb))
+            else {
                 continue;
             };
             let steps = ((sb - sa).length() * 2.0).ceil().max(1.0) as usize;
             for i in 0..=steps {
                 let t = i as f32 / steps as f32;
                 let q = pa.lerp(pb, t);
-                let Some((s, _)) = project(camera, SIZE, q) else { continue };
+                let Some((s, _)) = project(camera, SIZE, q) else {
+                    continue;
+                };
                 let (x, y) = (s.x.floor() as i64, s.y.floor() as i64);
                 if x < 1 || y < 1 || x >= SIZE.0 as i64 - 1 || y >= SIZE.1 as i64 - 1 {
                     continue;
@@ -65,7 +91,10 @@ fn feature_pixels(model: &ModelData, camera: &Camera, aovs: &sketch_runtime::hea
                 let mut nearest = f32::MAX;
                 for dy in -2..=2 {
                     for dx in -2..=2 {
-                        let (x, y) = ((x + dx).clamp(0, SIZE.0 as i64 - 1), (y + dy).clamp(0, SIZE.1 as i64 - 1));
+                        let (x, y) = (
+                            (x + dx).clamp(0, SIZE.0 as i64 - 1),
+                            (y + dy).clamp(0, SIZE.1 as i64 - 1),
+                        );
                         let pixel = (y as u32 * SIZE.0 + x as u32) as usize;
                         nearest = nearest.min(linear(aovs.depth[pixel]));
                     }
@@ -94,7 +123,11 @@ fn near_fraction(from: &[(u32, u32)], to: &[(u32, u32)], radius: i64) -> f64 {
             (-radius..=radius).any(|dy| {
                 (-radius..=radius).any(|dx| {
                     let (u, v) = (x as i64 + dx, y as i64 + dy);
-                    u >= 0 && v >= 0 && u < SIZE.0 as i64 && v < SIZE.1 as i64 && grid[(v as u32 * SIZE.0 + u as u32) as usize]
+                    u >= 0
+                        && v >= 0
+                        && u < SIZE.0 as i64
+                        && v < SIZE.1 as i64
+                        && grid[(v as u32 * SIZE.0 + u as u32) as usize]
                 })
             })
         })
@@ -113,7 +146,13 @@ fn contour_pixels(aovs: &sketch_runtime::headless::Aovs) -> Vec<(u32, u32)> {
 fn contours_find_the_silhouette_near_and_far() {
     let torus = bake(&torus(160, 64), "torus");
     for factor in [1.0f32, 0.25, 4.0] {
-        let camera = Camera::framing(torus.bounds().unwrap(), 20f32.to_radians(), 60f32.to_radians(), 0.7, factor);
+        let camera = Camera::framing(
+            torus.bounds().unwrap(),
+            20f32.to_radians(),
+            60f32.to_radians(),
+            0.7,
+            factor,
+        );
         let r = render(&torus, SIZE, camera, RenderParams::default());
         let silhouette = feature_pixels(&torus, &camera, &r.aovs, 180.0);
         let drawn = contour_pixels(&r.aovs);
@@ -122,7 +161,10 @@ fn contours_find_the_silhouette_near_and_far() {
         println!("distance {factor}x: {} silhouette pixels, {} contour pixels: recall {recall:.3}, precision {precision:.3}", silhouette.len(), drawn.len());
         assert!(silhouette.len() > 200, "the silhouette is on screen");
         assert!(recall >= 0.95, "distance {factor}x: recall {recall}");
-        assert!(precision >= 0.80, "distance {factor}x: precision {precision}");
+        assert!(
+            precision >= 0.80,
+            "distance {factor}x: precision {precision}"
+        );
     }
 }
 
@@ -133,11 +175,18 @@ fn the_creases_of_a_cad_part_are_drawn_and_its_flat_faces_are_clean() {
         let glb = dir.path().join("fandisk.glb");
         let mut params = sketch_bake::Params::default();
         params.tam.size = 256;
-        let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes/fandisk.glb");
+        let source =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes/fandisk.glb");
         sketch_bake::bake(&source, &glb, &params, sketch_bake::Progress::hidden()).unwrap();
         sketch_runtime::load_model(&glb).unwrap()
     };
-    let camera = Camera::framing(model.bounds().unwrap(), 35f32.to_radians(), 30f32.to_radians(), 0.7, 1.0);
+    let camera = Camera::framing(
+        model.bounds().unwrap(),
+        35f32.to_radians(),
+        30f32.to_radians(),
+        0.7,
+        1.0,
+    );
     let r = render(&model, SIZE, camera, RenderParams::default());
     let features = feature_pixels(&model, &camera, &r.aovs, 40.0);
     let drawn = contour_pixels(&r.aovs);
@@ -146,5 +195,8 @@ fn the_creases_of_a_cad_part_are_drawn_and_its_flat_faces_are_clean() {
     println!("fandisk: {} crease + silhouette pixels, {} contour pixels: recall {recall:.3}, precision {precision:.3}", features.len(), drawn.len());
     assert!(recall >= 0.90, "creases drawn: recall {recall}");
     // Contour pixels away from every crease and silhouette are noise on the flat faces.
-    assert!(precision >= 0.90, "flat faces carry contour noise: precision {precision}");
+    assert!(
+        precision >= 0.90,
+        "flat faces carry contour noise: precision {precision}"
+    );
 }

@@ -38,6 +38,8 @@ pub struct Aovs {
     pub coverage: Vec<f32>,
     /// Contour strength, 0..1.
     pub contours: Vec<f32>,
+    /// Ambient occlusion at half resolution, (width + 1) / 2 × (height + 1) / 2, 1 = open.
+    pub occlusion: Vec<f32>,
     /// Screen angle (radians mod π, y down) of the stroke direction of the pixel's nearest corner.
     pub stroke_angle: Vec<f32>,
 }
@@ -164,10 +166,16 @@ impl Headless {
             .into_iter()
             .map(|v| v as f32 / 255.0)
             .collect();
+        let occlusion = self
+            .read_texture(&t.occlusion.texture, wgpu::TextureAspect::All)?
+            .into_iter()
+            .map(|v| v as f32 / 255.0)
+            .collect();
         Ok(Aovs {
             width,
             height,
             contours,
+            occlusion,
             depth,
             normal,
             strokes: interior.chunks_exact(4).map(|c| c[0]).collect(),

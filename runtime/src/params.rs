@@ -39,6 +39,22 @@ pub struct RenderParams {
     /// Contours: the outline is drawn three times, each copy displaced by a sine wave of this
     /// amplitude in pixels (thesis 3.2), so it reads as overlapping pencil lines.
     pub contour_wobble: f32,
+    /// Ambient occlusion: how much it darkens the tone (0 = off, 1 = fully).
+    pub occlusion_strength: f32,
+    /// Ambient occlusion: radius of the sampling kernel, as a fraction of the scene's
+    /// bounding-box diagonal.
+    pub occlusion_radius: f32,
+    /// Ambient occlusion kernel: "hemisphere" around the normal, or Crytek's "sphere".
+    pub occlusion_kernel: OcclusionKernel,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OcclusionKernel {
+    /// Normal-oriented hemisphere: flat surfaces stay unoccluded.
+    Hemisphere,
+    /// Crytek's sphere (2007), for comparison: flat surfaces come out half occluded.
+    Sphere,
 }
 
 impl Default for RenderParams {
@@ -56,6 +72,9 @@ impl Default for RenderParams {
             contour_normal_threshold: 0.6,
             contour_darkness: 0.85,
             contour_wobble: 1.2,
+            occlusion_strength: 0.8,
+            occlusion_radius: 0.08,
+            occlusion_kernel: OcclusionKernel::Hemisphere,
         }
     }
 }
@@ -91,8 +110,18 @@ impl RenderParams {
                 return Err(format!("{name} must be > 0"));
             }
         }
-        if !(0.0..=1.0).contains(&self.contour_darkness) || !(0.0..=8.0).contains(&self.contour_wobble) {
-            return Err("contour_darkness must lie in 0..=1 and contour_wobble in 0..=8".to_owned());
+        if !(0.0..=1.0).contains(&self.contour_darkness)
+            || !(0.0..=8.0).contains(&self.contour_wobble)
+        {
+            return Err(
+                "contour_darkness must lie in 0..=1 and contour_wobble in 0..=8".to_owned(),
+            );
+        }
+        let radius_ok = self.occlusion_radius > 0.0 && self.occlusion_radius <= 1.0;
+        if !((0.0..=1.0).contains(&self.occlusion_strength) && radius_ok) {
+            return Err(
+                "occlusion_strength must lie in 0..=1 and occlusion_radius in (0, 1]".to_owned(),
+            );
         }
         if !(0.0..=4.0).contains(&self.paper_strength) {
             return Err("paper_strength must lie in 0..=4".to_owned());

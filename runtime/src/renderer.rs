@@ -3,9 +3,10 @@
 //! intermediate textures, and records its passes into the host's encoder.
 
 use crate::camera::Camera;
+use crate::params::OcclusionKernel;
 use crate::passes::{
-    composite::CompositePass, contours::ContourPass, gbuffer::GBufferPass, interior::InteriorPass, FrameUniform, Layouts,
-    ObjectUniform, MAX_TONES,
+    composite::CompositePass, contours::ContourPass, gbuffer::GBufferPass, interior::InteriorPass,
+    ssao::SsaoPass, FrameUniform, Layouts, ObjectUniform, MAX_TONES,
 };
 use crate::scene::Scene;
 use crate::targets::Targets;
@@ -16,10 +17,12 @@ pub struct SketchRenderer {
     layouts: Layouts,
     gbuffer: GBufferPass,
     contours: ContourPass,
+    ssao: SsaoPass,
     interior: InteriorPass,
     composite: CompositePass,
     targets: Targets,
     contour_inputs: wgpu::BindGroup,
+    ssao_inputs: [wgpu::BindGroup; 2],
     interior_inputs: wgpu::BindGroup,
     composite_inputs: wgpu::BindGroup,
     frame: wgpu::Buffer,
@@ -39,6 +42,7 @@ impl SketchRenderer {
         let layouts = Layouts::new(device);
         let gbuffer = GBufferPass::new(device, &layouts);
         let contours = ContourPass::new(device, &layouts);
+        let ssao = SsaoPass::new(device, &layouts);
         let interior = InteriorPass::new(device, &layouts);
         let composite = CompositePass::new(device, &layouts, target_format);
         let targets = Targets::new(device, size);
@@ -58,11 +62,13 @@ impl SketchRenderer {
         });
         SketchRenderer {
             contour_inputs: contours.inputs(device, &targets),
+            ssao_inputs: ssao.inputs(device, &targets),
             interior_inputs: interior.inputs(device, &targets),
             composite_inputs: composite.inputs(device, &targets),
             layouts,
             gbuffer,
             contours,
+            ssao,
             interior,
             composite,
             targets,
@@ -80,6 +86,7 @@ impl SketchRenderer {
         }
         self.targets = Targets::new(device, size);
         self.contour_inputs = self.contours.inputs(device, &self.targets);
+        self.ssao_inputs = self.ssao.inputs(device, &self.targets);
         self.interior_inputs = self.interior.inputs(device, &self.targets);
         self.composite_inputs = self.composite.inputs(device, &self.targets);
     }
@@ -153,6 +160,16 @@ impl SketchRenderer {
                 p.contour_darkness,
             ],
             clip: [camera.near, camera.far, p.contour_wobble, 40.0],
+            ao: [
+                scene.bounds().map_or(1.0, |(lo, hi)| (hi - lo).length()) * p.occlusion_radius,
+                p.occlusion_strength,
+                0.0,
+                if p.occlusion_kernel == OcclusionKernel::Sphere {
+                    1.0
+                } else {
+                    0.0
+                },
+            ],
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
@@ -166,7 +183,12 @@ impl SketchRenderer {
     /// Records the passes: the sketch of `scene` fills `target` (a view of a texture of the
     /// size given to `new` / `resize` and of the format given to `new`). A scene without a
     /// model draws nothing.
-    pub fn render(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, scene: &Scene) {
+    pub fn render(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+    ) {
         for pass in PASSES {
             self.record(pass, encoder, target, scene);
         }
@@ -191,16 +213,34 @@ impl SketchRenderer {
             .collect()
     }
 
-    fn record(&self, pass: Pass, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, scene: &Scene) {
+    fn record(
+        &self,
+        pass: Pass,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+    ) {
         let Some(style) = scene.style() else {
             return;
         };
         let (t, frame) = (&self.targets, &self.frame_group);
         match pass {
             Pass::GBuffer => self.gbuffer.record(encoder, t, frame, scene),
-            Pass::Contours => self.contours.record(encoder, t, frame, &self.contour_inputs),
-            Pass::Interior => self.interior.record(encoder, t, frame, &self.interior_inputs, &style.bind_group),
-            Pass::Composite => self.composite.record(encoder, target, frame, &self.composite_inputs, &style.bind_group),
+            Pass::Contours => self
+                .contours
+                .record(encoder, t, frame, &self.contour_inputs),
+            Pass::Occlusion => self.ssao.record(encoder, t, frame, &self.ssao_inputs),
+            Pass::Interior => {
+                self.interior
+                    .record(encoder, t, frame, &self.interior_inputs, &style.bind_group)
+            }
+            Pass::Composite => self.composite.record(
+                encoder,
+                target,
+                frame,
+                &self.composite_inputs,
+                &style.bind_group,
+            ),
         }
     }
 
@@ -240,17 +280,25 @@ pub fn object_uniform(view: Mat4, transform: Mat4, id: u32) -> ObjectUniform {
 enum Pass {
     GBuffer,
     Contours,
+    Occlusion,
     Interior,
     Composite,
 }
 
-const PASSES: [Pass; 4] = [Pass::GBuffer, Pass::Contours, Pass::Interior, Pass::Composite];
+const PASSES: [Pass; 5] = [
+    Pass::GBuffer,
+    Pass::Contours,
+    Pass::Occlusion,
+    Pass::Interior,
+    Pass::Composite,
+];
 
 impl Pass {
     fn name(self) -> &'static str {
         match self {
             Pass::GBuffer => "gbuffer",
             Pass::Contours => "contours",
+            Pass::Occlusion => "ssao",
             Pass::Interior => "interior",
             Pass::Composite => "composite",
         }

@@ -10,6 +10,7 @@ pub const STROKES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const STROKES_UV2_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const INTERIOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const CONTOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+pub const OCCLUSION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 /// A texture with its default view.
 pub struct Target {
@@ -61,11 +62,15 @@ pub struct Targets {
     pub interior: Target,
     /// Contour strength, 0..1.
     pub contours: Target,
+    /// Ambient occlusion at half resolution (1 = open), before and after the blur.
+    pub occlusion_raw: Target,
+    pub occlusion: Target,
 }
 
 impl Targets {
     pub fn new(device: &wgpu::Device, size: (u32, u32)) -> Targets {
         let size = (size.0.max(1), size.1.max(1));
+        let half = (size.0.div_ceil(2), size.1.div_ceil(2));
         Targets {
             size,
             depth: Target::new(device, "sketch depth", size, DEPTH_FORMAT),
@@ -75,6 +80,8 @@ impl Targets {
             strokes_uv2: Target::new(device, "sketch stroke uv2", size, STROKES_UV2_FORMAT),
             interior: Target::new(device, "sketch interior", size, INTERIOR_FORMAT),
             contours: Target::new(device, "sketch contours", size, CONTOUR_FORMAT),
+            occlusion_raw: Target::new(device, "sketch occlusion (raw)", half, OCCLUSION_FORMAT),
+            occlusion: Target::new(device, "sketch occlusion", half, OCCLUSION_FORMAT),
         }
     }
 }

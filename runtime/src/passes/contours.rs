@@ -29,8 +29,15 @@ impl ContourPass {
             ],
         });
         let module = super::shader(device, "sketch contours", include_str!("contours.wgsl"));
-        let layout = super::pipeline_layout(device, "sketch contours", &[&layouts.frame, &inputs_layout]);
-        let pipeline = super::fullscreen_pipeline(device, "sketch contours", &module, &layout, targets::CONTOUR_FORMAT);
+        let layout =
+            super::pipeline_layout(device, "sketch contours", &[&layouts.frame, &inputs_layout]);
+        let pipeline = super::fullscreen_pipeline(
+            device,
+            "sketch contours",
+            &module,
+            &layout,
+            targets::CONTOUR_FORMAT,
+        );
         ContourPass {
             pipeline,
             inputs_layout,
@@ -55,7 +62,19 @@ impl ContourPass {
         })
     }
 
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, targets: &Targets, frame: &wgpu::BindGroup, inputs: &wgpu::BindGroup) {
-        super::draw_fullscreen(encoder, "sketch contours", &targets.contours.view, &self.pipeline, &[frame, inputs]);
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+    ) {
+        super::draw_fullscreen(
+            encoder,
+            "sketch contours",
+            &targets.contours.view,
+            &self.pipeline,
+            &[frame, inputs],
+        );
     }
 }

@@ -20,6 +20,7 @@ impl InteriorPass {
                 super::texture_entry(0, d2, false),
                 super::uint_texture_entry(1),
                 super::uint_texture_entry(2),
+                super::texture_entry(3, d2, false),
             ],
         });
         let module = super::shader(device, "sketch interior", include_str!("interior.wgsl"));
@@ -58,6 +59,10 @@ impl InteriorPass {
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: wgpu::BindingResource::TextureView(&targets.strokes_uv2.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&targets.occlusion.view),
                 },
             ],
         })

@@ -6,6 +6,7 @@
 @group(1) @binding(0) var normal_map: texture_2d<f32>;
 @group(1) @binding(1) var stroke_map: texture_2d<u32>;
 @group(1) @binding(2) var stroke_uv2_map: texture_2d<u32>;
+@group(1) @binding(3) var occlusion_map: texture_2d<f32>;
 
 @group(2) @binding(0) var tam: texture_2d_array<f32>;
 @group(2) @binding(1) var paper_albedo: texture_2d<f32>;
@@ -65,7 +66,9 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let n = normalize(normal.xyz * 2.0 - 1.0);
     let ambient = frame.light.w;
     let diffuse = max(dot(n, frame.light.xyz), 0.0);
-    let shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0);
+    // Occlusion (half resolution) darkens the tone: more strokes in creases.
+    let occlusion = textureLoad(occlusion_map, pixel / 2, 0).r;
+    let shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0) * mix(1.0, occlusion, frame.ao.y);
     let layer = tone_layer(shade);
     let packed = textureLoad(stroke_map, pixel, 0);
     let b = unpack2x16unorm(packed.y);

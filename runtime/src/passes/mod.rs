@@ -1,4 +1,5 @@
-//! The passes, in frame order: [`gbuffer`] → [`contours`], [`interior`] → [`composite`]. Each owns its pipeline
+//! The passes, in frame order: [`gbuffer`] → [`contours`], [`ssao`] → [`interior`] →
+//! [`composite`]. Each owns its pipeline
 //! and shader; the textures they share live in [`crate::targets`]. [`lambert`] is the plain
 //! reference frame of the benchmark.
 //!
@@ -10,6 +11,7 @@ pub mod contours;
 pub mod gbuffer;
 pub mod interior;
 pub mod lambert;
+pub mod ssao;
 
 use bytemuck::{Pod, Zeroable};
 
@@ -31,6 +33,7 @@ pub struct FrameUniform {
     pub tam: [f32; 4],
     pub contour: [f32; 4],
     pub clip: [f32; 4],
+    pub ao: [f32; 4],
     pub tones: [f32; MAX_TONES],
 }
 

@@ -1,0 +1,119 @@
+//! The ambient-occlusion pass (ssao.wgsl): occlusion at half resolution, then a blur. The
+//! interior pass darkens the tone with it, so creases get more strokes.
+
+use super::Layouts;
+use crate::targets::{self, Targets};
+
+pub struct SsaoPass {
+    occlusion: wgpu::RenderPipeline,
+    blur: wgpu::RenderPipeline,
+    inputs_layout: wgpu::BindGroupLayout,
+}
+
+impl SsaoPass {
+    pub fn new(device: &wgpu::Device, layouts: &Layouts) -> SsaoPass {
+        let d2 = wgpu::TextureViewDimension::D2;
+        let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch ssao inputs"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: d2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                super::texture_entry(1, d2, false),
+                super::texture_entry(2, d2, false),
+            ],
+        });
+        let module = super::shader(device, "sketch ssao", include_str!("ssao.wgsl"));
+        let layout =
+            super::pipeline_layout(device, "sketch ssao", &[&layouts.frame, &inputs_layout]);
+        let pipeline = |entry: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: &[Some(targets::OCCLUSION_FORMAT.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        SsaoPass {
+            occlusion: pipeline("fs_occlusion"),
+            blur: pipeline("fs_blur"),
+            inputs_layout,
+        }
+    }
+
+    /// Bind groups for the two steps: the occlusion step reads the raw image's sibling targets,
+    /// the blur reads the raw occlusion.
+    pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> [wgpu::BindGroup; 2] {
+        let group = |third: &wgpu::TextureView| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sketch ssao inputs"),
+                layout: &self.inputs_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&targets.depth.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&targets.normal.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(third),
+                    },
+                ],
+            })
+        };
+        // The occlusion step never reads binding 2; it gets the blurred image, which it is not
+        // writing, so no texture is read and written in one pass.
+        [
+            group(&targets.occlusion.view),
+            group(&targets.occlusion_raw.view),
+        ]
+    }
+
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        frame: &wgpu::BindGroup,
+        inputs: &[wgpu::BindGroup; 2],
+    ) {
+        super::draw_fullscreen(
+            encoder,
+            "sketch ssao",
+            &targets.occlusion_raw.view,
+            &self.occlusion,
+            &[frame, &inputs[0]],
+        );
+        super::draw_fullscreen(
+            encoder,
+            "sketch ssao blur",
+            &targets.occlusion.view,
+            &self.blur,
+            &[frame, &inputs[1]],
+        );
+    }
+}
