@@ -191,63 +191,7 @@ impl Headless {
         texture: &wgpu::Texture,
         aspect: wgpu::TextureAspect,
     ) -> Result<Vec<u8>, RuntimeError> {
-        let (width, height) = (texture.width(), texture.height());
-        let texel = texture
-            .format()
-            .block_copy_size(Some(aspect))
-            .ok_or_else(|| RuntimeError::Gpu(format!("cannot copy {:?} out", texture.format())))?;
-        let row = width * texel;
-        let padded =
-            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sketch read-back"),
-            size: padded as u64 * height as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(height),
-                },
-            },
-            wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.queue.submit([encoder.finish()]);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        buffer.map_async(wgpu::MapMode::Read, .., move |result| {
-            let _ = sender.send(result);
-        });
-        self.wait()?;
-        receiver
-            .recv()
-            .map_err(|_| RuntimeError::Gpu("read-back was dropped".to_owned()))?
-            .map_err(|e| RuntimeError::Gpu(format!("read-back failed: {e}")))?;
-        let mapped = buffer
-            .get_mapped_range(..)
-            .map_err(|e| RuntimeError::Gpu(format!("read-back failed: {e}")))?;
-        let mut out = Vec::with_capacity((row * height) as usize);
-        for y in 0..height as usize {
-            let start = y * padded as usize;
-            out.extend_from_slice(&mapped[start..start + row as usize]);
-        }
-        drop(mapped);
-        buffer.unmap();
-        Ok(out)
+        read_texture(&self.device, &self.queue, texture, aspect)
     }
 
     /// Blocks until the GPU has finished everything submitted.
@@ -260,6 +204,77 @@ impl Headless {
             .map(|_| ())
             .map_err(|e| RuntimeError::Gpu(format!("device lost: {e}")))
     }
+}
+
+/// Copies a 2D texture's first level out, rows tightly packed (the texture needs COPY_SRC).
+pub fn read_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    aspect: wgpu::TextureAspect,
+) -> Result<Vec<u8>, RuntimeError> {
+    let (width, height) = (texture.width(), texture.height());
+    let texel = texture
+        .format()
+        .block_copy_size(Some(aspect))
+        .ok_or_else(|| RuntimeError::Gpu(format!("cannot copy {:?} out", texture.format())))?;
+    let row = width * texel;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("sketch read-back"),
+        size: padded as u64 * height as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    queue.submit([encoder.finish()]);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |result| {
+        let _ = sender.send(result);
+    });
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .map_err(|e| RuntimeError::Gpu(format!("device lost: {e}")))?;
+    receiver
+        .recv()
+        .map_err(|_| RuntimeError::Gpu("read-back was dropped".to_owned()))?
+        .map_err(|e| RuntimeError::Gpu(format!("read-back failed: {e}")))?;
+    let mapped = buffer
+        .get_mapped_range(..)
+        .map_err(|e| RuntimeError::Gpu(format!("read-back failed: {e}")))?;
+    let mut out = Vec::with_capacity((row * height) as usize);
+    for y in 0..height as usize {
+        let start = y * padded as usize;
+        out.extend_from_slice(&mapped[start..start + row as usize]);
+    }
+    drop(mapped);
+    buffer.unmap();
+    Ok(out)
 }
 
 /// IEEE half → single precision (the G-buffer's 16-bit float channels).

@@ -33,7 +33,7 @@ pub mod targets;
 pub use asset::{load_model, MeshInstance, ModelData, PrimitiveData};
 pub use camera::Camera;
 pub use error::RuntimeError;
-pub use params::{OcclusionKernel, RenderParams};
+pub use params::{OcclusionKernel, RenderParams, Show};
 pub use renderer::{object_uniform, SketchRenderer};
 pub use scene::{ModelId, Scene};
 

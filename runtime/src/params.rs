@@ -46,6 +46,33 @@ pub struct RenderParams {
     pub occlusion_radius: f32,
     /// Ambient occlusion kernel: "hemisphere" around the normal, or Crytek's "sphere".
     pub occlusion_kernel: OcclusionKernel,
+    /// What the composite shows: the "final" sketch, or one intermediate image alone
+    /// ("contours", "strokes", "occlusion", "tone") for tuning.
+    pub show: Show,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Show {
+    #[default]
+    Final,
+    Contours,
+    Strokes,
+    Occlusion,
+    Tone,
+}
+
+impl Show {
+    /// The code composite.wgsl switches on.
+    pub fn code(self) -> f32 {
+        match self {
+            Show::Final => 0.0,
+            Show::Contours => 1.0,
+            Show::Strokes => 2.0,
+            Show::Occlusion => 3.0,
+            Show::Tone => 4.0,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -75,6 +102,7 @@ impl Default for RenderParams {
             occlusion_strength: 0.8,
             occlusion_radius: 0.08,
             occlusion_kernel: OcclusionKernel::Hemisphere,
+            show: Show::Final,
         }
     }
 }

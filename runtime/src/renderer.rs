@@ -163,7 +163,7 @@ impl SketchRenderer {
             ao: [
                 scene.bounds().map_or(1.0, |(lo, hi)| (hi - lo).length()) * p.occlusion_radius,
                 p.occlusion_strength,
-                0.0,
+                p.show.code(),
                 if p.occlusion_kernel == OcclusionKernel::Sphere {
                     1.0
                 } else {

@@ -212,3 +212,39 @@ fn the_default_parameters_print_as_a_file_that_reads_back() {
     let params: sketch_runtime::RenderParams = toml::from_str(&text).unwrap();
     assert_eq!(params, sketch_runtime::RenderParams::default());
 }
+
+#[test]
+fn the_viewer_under_xvfb_shows_the_model() {
+    // scripts/setup installs Xvfb; the viewer opens a real window on it, with its own surface.
+    let dir = tempfile::tempdir().unwrap();
+    let glb = baked_square(dir.path());
+    let shot = dir.path().join("view.png");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 800x600x24"])
+        .arg(env!("CARGO_BIN_EXE_sketch-view"))
+        .arg(&glb)
+        .args(["--width", "320", "--height", "240", "--screenshot"])
+        .arg(&shot)
+        .output()
+        .expect("xvfb-run (scripts/setup installs it)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let image = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(image.dimensions(), (320, 240));
+    // The paper in a corner, the square (shaded darker than paper, outlined) in the middle.
+    let grey = |x: u32, y: u32| {
+        image.get_pixel(x, y).0[..3]
+            .iter()
+            .map(|&c| c as u32)
+            .sum::<u32>()
+            / 3
+    };
+    let corner = grey(5, 5);
+    let centre = grey(160, 120);
+    println!("viewer screenshot: corner {corner}, centre {centre}");
+    assert!(corner > 200, "paper in the corner");
+    assert!(centre + 20 < corner, "the model in the middle");
+}

@@ -27,6 +27,7 @@ impl CompositePass {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                super::texture_entry(3, wgpu::TextureViewDimension::D2, false),
             ],
         });
         let module = super::shader(device, "sketch composite", include_str!("composite.wgsl"));
@@ -66,6 +67,10 @@ impl CompositePass {
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: wgpu::BindingResource::Sampler(&self.clamp),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&targets.occlusion.view),
                 },
             ],
         })

@@ -14,7 +14,8 @@ struct Frame {
     contour: vec4<f32>,
     // near and far clip distances, contour wobble amplitude (px), wobble wavelength (px)
     clip: vec4<f32>,
-    // occlusion radius (view units), strength, unused, 1 for Crytek's sphere kernel
+    // occlusion radius (view units), strength, what the composite shows (0 final, 1 contours,
+    // 2 strokes, 3 occlusion, 4 tone), 1 for Crytek's sphere kernel
     ao: vec4<f32>,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,

@@ -1,0 +1,513 @@
+//! `sketch-view`: baked models in a window, with the renderer embedded exactly as a host embeds
+//! it. Drag to orbit, right-drag or shift-drag to pan, wheel to zoom; keys 1–5 show the final
+//! sketch, contours, strokes, occlusion or tone alone; arrow keys move the light; R resets the
+//! camera. The title shows the frame time. A baked file or parameter file that changes on disk
+//! is reloaded (the camera stays); a bad one is reported and the last good one stays on screen.
+
+use clap::Parser;
+use glam::{Mat4, Vec3};
+use sketch_runtime::{load_model, Camera, RenderParams, RuntimeError, Scene, Show, SketchRenderer};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+#[derive(Parser)]
+#[command(
+    version,
+    about = "View baked sketch assets (sketch-bake output) in a window, reloading them when they change."
+)]
+struct Args {
+    /// Baked .glb / .gltf files; several are placed side by side along +X.
+    #[arg(required = true)]
+    models: Vec<PathBuf>,
+    /// Render parameters (TOML, see `sketch-render --print-default-params`); reloaded on change.
+    #[arg(short, long)]
+    params: Option<PathBuf>,
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    #[arg(long, default_value_t = 800)]
+    height: u32,
+    /// Render this many frames, write the last one to this PNG and exit (for tests and docs).
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot.
+    #[arg(long, default_value_t = 3)]
+    frames: u32,
+}
+
+/// Orbit camera state.
+#[derive(Clone, Copy)]
+struct Orbit {
+    target: Vec3,
+    distance: f32,
+    yaw: f32,
+    pitch: f32,
+}
+
+impl Orbit {
+    fn framing(bounds: (Vec3, Vec3)) -> Orbit {
+        let c = Camera::framing(bounds, 0.5, 0.35, 0.7, 1.0);
+        Orbit {
+            target: c.target,
+            distance: (c.eye - c.target).length(),
+            yaw: 0.5,
+            pitch: 0.35,
+        }
+    }
+
+    fn camera(&self) -> Camera {
+        Camera::orbit(self.target, self.distance, self.yaw, self.pitch, 0.7)
+    }
+}
+
+struct Gpu {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    renderer: SketchRenderer,
+    scene: Scene,
+}
+
+struct Watched {
+    path: PathBuf,
+    modified: Option<SystemTime>,
+}
+
+impl Watched {
+    fn new(path: &Path) -> Watched {
+        Watched {
+            path: path.to_owned(),
+            modified: modified(path),
+        }
+    }
+
+    /// True once after the file's modification time changes.
+    fn changed(&mut self) -> bool {
+        let now = modified(&self.path);
+        let changed = now.is_some() && now != self.modified;
+        self.modified = now;
+        changed
+    }
+}
+
+fn modified(path: &Path) -> Option<SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+struct Viewer {
+    args: Args,
+    params: RenderParams,
+    gpu: Option<Gpu>,
+    orbit: Option<Orbit>,
+    home: Option<Orbit>,
+    models: Vec<(Watched, sketch_runtime::ModelId)>,
+    params_file: Option<Watched>,
+    drag: Option<(MouseButton, (f64, f64))>,
+    cursor: (f64, f64),
+    shift: bool,
+    frames: u32,
+    frame_times: Vec<f32>,
+    last_poll: Instant,
+    status: String,
+    error: Option<RuntimeError>,
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Args::parse();
+    let params = match &args.params {
+        Some(path) => match read_params(path) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return std::process::ExitCode::FAILURE;
+            }
+        },
+        None => RenderParams::default(),
+    };
+    let event_loop = match EventLoop::new() {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: cannot open a window: {e}");
+            return std::process::ExitCode::FAILURE;
+        }
+    };
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let params_file = args.params.as_deref().map(Watched::new);
+    let mut viewer = Viewer {
+        args,
+        params,
+        gpu: None,
+        orbit: None,
+        home: None,
+        models: Vec::new(),
+        params_file,
+        drag: None,
+        cursor: (0.0, 0.0),
+        shift: false,
+        frames: 0,
+        frame_times: Vec::new(),
+        last_poll: Instant::now(),
+        status: String::new(),
+        error: None,
+    };
+    if let Err(e) = event_loop.run_app(&mut viewer) {
+        eprintln!("error: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
+    match viewer.error {
+        Some(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+        None => std::process::ExitCode::SUCCESS,
+    }
+}
+
+fn read_params(path: &Path) -> Result<RenderParams, RuntimeError> {
+    let fail = |message: String| RuntimeError::Asset {
+        path: path.to_owned(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+    let params: RenderParams = toml::from_str(&text).map_err(|e| fail(e.to_string()))?;
+    params.validate().map_err(fail)?;
+    Ok(params)
+}
+
+impl Viewer {
+    fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RuntimeError> {
+        let gpu_error = |e: &dyn std::fmt::Display| RuntimeError::Gpu(e.to_string());
+        let models = self
+            .args
+            .models
+            .iter()
+            .map(|p| load_model(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        let attributes = Window::default_attributes()
+            .with_title("sketch-view")
+            .with_inner_size(winit::dpi::PhysicalSize::new(
+                self.args.width,
+                self.args.height,
+            ));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| gpu_error(&e))?,
+        );
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| gpu_error(&e))?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            compatible_surface: Some(&surface),
+            ..Default::default()
+        }))
+        .map_err(|e| gpu_error(&e))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&Default::default()))
+            .map_err(|e| gpu_error(&e))?;
+        let size = window.inner_size();
+        let mut config = surface
+            .get_default_config(&adapter, size.width.max(1), size.height.max(1))
+            .ok_or_else(|| {
+                RuntimeError::Gpu("the window's surface is not supported by the adapter".to_owned())
+            })?;
+        // The sketch is composed for an sRGB target where the surface offers one.
+        let capabilities = surface.get_capabilities(&adapter);
+        if let Some(srgb) = capabilities.formats.iter().find(|f| f.is_srgb()) {
+            config.format = *srgb;
+        }
+        // Screenshots are copied out of the surface texture.
+        if self.args.screenshot.is_some() {
+            if !capabilities.usages.contains(wgpu::TextureUsages::COPY_SRC) {
+                return Err(RuntimeError::Gpu(
+                    "this surface cannot be copied from: no --screenshot here".to_owned(),
+                ));
+            }
+            config.usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        surface.configure(&device, &config);
+        let mut renderer =
+            SketchRenderer::new(&device, config.format, (config.width, config.height));
+        renderer.set_params(self.params.clone())?;
+        let mut scene = Scene::new();
+        let mut offset = 0.0f32;
+        for (path, model) in self.args.models.iter().zip(&models) {
+            let (lo, hi) = model.bounds().unwrap_or_default();
+            let shift = offset - lo.x;
+            let id = scene.add(
+                &device,
+                &queue,
+                &renderer,
+                model,
+                Mat4::from_translation(Vec3::new(shift, 0.0, 0.0)),
+            )?;
+            offset = shift + hi.x + 0.1 * (hi - lo).length();
+            self.models.push((Watched::new(path), id));
+        }
+        let home = Orbit::framing(scene.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::ONE)));
+        self.home = Some(home);
+        self.orbit = Some(home);
+        self.gpu = Some(Gpu {
+            window,
+            surface,
+            device,
+            queue,
+            config,
+            renderer,
+            scene,
+        });
+        Ok(())
+    }
+
+    /// Reloads what changed on disk; a bad file is reported and the last good one stays.
+    fn poll_files(&mut self) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        if let Some(watched) = self.params_file.as_mut() {
+            if watched.changed() {
+                match read_params(&watched.path).and_then(|p| {
+                    gpu.renderer.set_params(p.clone())?;
+                    Ok(p)
+                }) {
+                    Ok(p) => {
+                        self.params = p;
+                        self.status = format!("reloaded {}", watched.path.display());
+                    }
+                    Err(e) => self.status = format!("kept the last good parameters: {e}"),
+                }
+                eprintln!("{}", self.status);
+            }
+        }
+        for (watched, id) in &mut self.models {
+            if watched.changed() {
+                let result = load_model(&watched.path)
+                    .and_then(|model| gpu.scene.replace(&gpu.device, &gpu.renderer, *id, &model));
+                self.status = match result {
+                    Ok(()) => format!("reloaded {}", watched.path.display()),
+                    Err(e) => format!("kept the last good model: {e}"),
+                };
+                eprintln!("{}", self.status);
+            }
+        }
+    }
+
+    fn draw(&mut self, event_loop: &ActiveEventLoop) {
+        let (Some(gpu), Some(orbit)) = (self.gpu.as_mut(), self.orbit) else {
+            return;
+        };
+        let start = Instant::now();
+        let frame = match gpu.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            _ => {
+                gpu.surface.configure(&gpu.device, &gpu.config);
+                return;
+            }
+        };
+        let view = frame.texture.create_view(&Default::default());
+        gpu.renderer
+            .prepare(&gpu.queue, &orbit.camera(), &gpu.scene);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        gpu.renderer.render(&mut encoder, &view, &gpu.scene);
+        gpu.queue.submit([encoder.finish()]);
+        self.frames += 1;
+        if let Some(path) = self.args.screenshot.clone() {
+            if self.frames >= self.args.frames {
+                let result = sketch_runtime::headless::read_texture(
+                    &gpu.device,
+                    &gpu.queue,
+                    &frame.texture,
+                    wgpu::TextureAspect::All,
+                )
+                .and_then(|pixels| {
+                    write_png(
+                        &path,
+                        frame.texture.width(),
+                        frame.texture.height(),
+                        frame.texture.format(),
+                        pixels,
+                    )
+                });
+                if let Err(e) = result {
+                    self.error = Some(e);
+                }
+                gpu.queue.present(frame);
+                event_loop.exit();
+                return;
+            }
+        }
+        gpu.queue.present(frame);
+        let _ = gpu.device.poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: Some(Duration::from_secs(5)),
+        });
+        self.frame_times.push(start.elapsed().as_secs_f32() * 1e3);
+        if self.frame_times.len() >= 10 {
+            let ms = self.frame_times.iter().sum::<f32>() / self.frame_times.len() as f32;
+            self.frame_times.clear();
+            gpu.window.set_title(&format!(
+                "sketch-view — {ms:.1} ms ({:.0} fps) — {:?} — {}",
+                1e3 / ms.max(1e-3),
+                self.params.show,
+                self.status
+            ));
+        }
+        gpu.window.request_redraw();
+    }
+
+    fn key(&mut self, key: &Key) {
+        let show = |s| match s {
+            "1" => Some(Show::Final),
+            "2" => Some(Show::Contours),
+            "3" => Some(Show::Strokes),
+            "4" => Some(Show::Occlusion),
+            "5" => Some(Show::Tone),
+            _ => None,
+        };
+        let mut params = self.params.clone();
+        match key {
+            Key::Character(c) if show(c.as_str()).is_some() => {
+                params.show = show(c.as_str()).unwrap_or_default()
+            }
+            Key::Character(c) if c.as_str().eq_ignore_ascii_case("r") => self.orbit = self.home,
+            Key::Named(NamedKey::ArrowLeft) | Key::Named(NamedKey::ArrowRight) => {
+                let turn = if matches!(key, Key::Named(NamedKey::ArrowLeft)) {
+                    -0.15
+                } else {
+                    0.15
+                };
+                let l = Mat4::from_rotation_y(turn)
+                    .transform_vector3(Vec3::from(params.light_direction));
+                params.light_direction = l.to_array();
+            }
+            Key::Named(NamedKey::ArrowUp) | Key::Named(NamedKey::ArrowDown) => {
+                let l = Vec3::from(params.light_direction).normalize_or(Vec3::Y);
+                let up = if matches!(key, Key::Named(NamedKey::ArrowUp)) {
+                    0.1
+                } else {
+                    -0.1
+                };
+                params.light_direction = (l + Vec3::Y * up).normalize_or(Vec3::Y).to_array();
+            }
+            _ => return,
+        }
+        if let Some(gpu) = self.gpu.as_mut() {
+            if gpu.renderer.set_params(params.clone()).is_ok() {
+                self.params = params;
+            }
+        }
+    }
+}
+
+fn write_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    mut pixels: Vec<u8>,
+) -> Result<(), RuntimeError> {
+    if matches!(
+        format,
+        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+    ) {
+        for p in pixels.chunks_exact_mut(4) {
+            p.swap(0, 2);
+        }
+    }
+    let fail = |e: &dyn std::fmt::Display| RuntimeError::Output {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let image = image::RgbaImage::from_raw(width, height, pixels)
+        .ok_or_else(|| fail(&"frame of the wrong size"))?;
+    let mut png = Vec::new();
+    image
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| fail(&e))?;
+    sketch_formats::write_atomic(path, &png).map_err(|e| fail(&e))
+}
+
+impl ApplicationHandler for Viewer {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gpu.is_none() {
+            if let Err(e) = self.start(event_loop) {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => {
+                if let Some(gpu) = self.gpu.as_mut() {
+                    gpu.config.width = size.width.max(1);
+                    gpu.config.height = size.height.max(1);
+                    gpu.surface.configure(&gpu.device, &gpu.config);
+                    gpu.renderer
+                        .resize(&gpu.device, (gpu.config.width, gpu.config.height));
+                }
+            }
+            WindowEvent::RedrawRequested => self.draw(event_loop),
+            WindowEvent::ModifiersChanged(m) => self.shift = m.state().shift_key(),
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                if event.logical_key == Key::Named(NamedKey::Escape) {
+                    event_loop.exit();
+                } else {
+                    self.key(&event.logical_key);
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                self.drag = (state == ElementState::Pressed).then_some((button, self.cursor));
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                let (dx, dy) = (
+                    (position.x - self.cursor.0) as f32,
+                    (position.y - self.cursor.1) as f32,
+                );
+                self.cursor = (position.x, position.y);
+                if let (Some((button, _)), Some(orbit)) = (self.drag, self.orbit.as_mut()) {
+                    if button == MouseButton::Right || self.shift {
+                        // Pan in the view plane, in proportion to the distance.
+                        let camera = orbit.camera();
+                        let forward = (camera.target - camera.eye).normalize();
+                        let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+                        let up = right.cross(forward);
+                        let scale = orbit.distance * 0.002;
+                        orbit.target += (-right * dx + up * dy) * scale;
+                    } else {
+                        orbit.yaw -= dx * 0.01;
+                        orbit.pitch = (orbit.pitch + dy * 0.01).clamp(-1.5, 1.5);
+                    }
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                if let Some(orbit) = self.orbit.as_mut() {
+                    orbit.distance *= 0.9f32.powf(steps);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _: &ActiveEventLoop) {
+        if self.last_poll.elapsed() > Duration::from_millis(300) {
+            self.last_poll = Instant::now();
+            self.poll_files();
+        }
+        if let Some(gpu) = &self.gpu {
+            gpu.window.request_redraw();
+        }
+    }
+}
