@@ -45,20 +45,22 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     // Graphite sits on the paper's peaks: the outline is lighter in its valleys.
     let height = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0).a;
     strokes *= 1.0 - outline(position.xy) * (0.6 + 0.8 * height);
-    var display = pow(paper, vec3<f32>(1.0 / 2.2)) * pow(strokes, frame.stroke.z);
     // One intermediate image alone, as grey, for tuning (RenderParams::show).
     let show = u32(frame.ao.z);
-    if (show == 1u) {
-        display = vec3<f32>(1.0 - outline(position.xy));
-    } else if (show == 2u) {
-        display = vec3<f32>(pow(select(1.0, clamp(interior.r, 0.0, 1.0), interior.b > 0.0), frame.stroke.z));
-    } else if (show == 3u) {
-        display = vec3<f32>(textureLoad(occlusion_map, vec2<i32>(position.xy) / 2, 0).r);
-    } else if (show == 4u) {
-        display = vec3<f32>(interior.g);
+    if (show != 0u) {
+        var grey = interior.g;
+        if (show == 1u) {
+            grey = 1.0 - outline(position.xy);
+        } else if (show == 2u) {
+            grey = pow(select(1.0, clamp(interior.r, 0.0, 1.0), interior.b > 0.0), frame.stroke.z);
+        } else if (show == 3u) {
+            grey = textureLoad(occlusion_map, vec2<i32>(position.xy) / 2, 0).r;
+        }
+        return vec4<f32>(vec3<f32>(select(grey, pow(grey, 2.2), frame.tam.y > 0.5)), 1.0);
     }
+    // Display values multiply, so in linear space it is one power of the strokes.
     if (frame.tam.y > 0.5) {
-        return vec4<f32>(pow(display, vec3<f32>(2.2)), 1.0);
+        return vec4<f32>(paper * pow(strokes, 2.2 * frame.stroke.z), 1.0);
     }
-    return vec4<f32>(display, 1.0);
+    return vec4<f32>(pow(paper, vec3<f32>(1.0 / 2.2)) * pow(strokes, frame.stroke.z), 1.0);
 }
