@@ -185,6 +185,8 @@ fn a_bake_writes_an_asset_that_reads_back() {
 
 #[test]
 fn a_bake_is_byte_deterministic_across_runs_and_thread_counts() {
+    // Build systems and remote caches reuse outputs by their bytes. bunny_38k is large enough
+    // for the parallel stages (and the solver's reductions) to split across threads.
     let dir = tempfile::tempdir().unwrap();
     let config = small_config(dir.path(), "");
     let bytes = |threads: &str, name: &str| {
@@ -195,7 +197,7 @@ fn a_bake_is_byte_deterministic_across_runs_and_thread_counts() {
                 "-q",
                 "-c",
                 config.to_str().unwrap(),
-                meshes().join("suzanne_seams.glb").to_str().unwrap(),
+                meshes().join("bunny_38k.glb").to_str().unwrap(),
                 "-o",
                 output.to_str().unwrap(),
             ])
@@ -207,6 +209,7 @@ fn a_bake_is_byte_deterministic_across_runs_and_thread_counts() {
     let one = bytes("1", "a.glb");
     assert_eq!(one, bytes("2", "b.glb"));
     assert_eq!(one, bytes("2", "c.glb"));
+    assert_eq!(one, bytes("4", "d.glb"));
 }
 
 #[test]

@@ -57,11 +57,18 @@ impl System {
 
 /// Real part of the Hermitian inner product ⟨a, b⟩ (the imaginary part vanishes for the
 /// quantities CG needs, since A and the preconditioner are Hermitian).
+///
+/// Summed in fixed chunks, then the chunk sums in order: a parallel sum that splits as the
+/// threads happen to steal work would round differently from run to run and from one thread
+/// count to another, and the bake must be byte-deterministic.
 fn dot(a: &[C], b: &[C]) -> f64 {
-    a.par_iter()
-        .zip(b)
-        .map(|(x, y)| x.0 * y.0 + x.1 * y.1)
-        .sum()
+    const CHUNK: usize = 4096;
+    let partial: Vec<f64> = a
+        .par_chunks(CHUNK)
+        .zip(b.par_chunks(CHUNK))
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.0 * y.0 + x.1 * y.1).sum())
+        .collect();
+    partial.iter().sum()
 }
 
 /// Preconditioned conjugate gradients from `start`, until the relative residual is below
