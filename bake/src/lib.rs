@@ -17,7 +17,9 @@ pub mod tam;
 
 pub use error::BakeError;
 pub use params::Params;
-pub use pipeline::{bake, output_container, BakeReport, MeshSummary};
+pub use pipeline::{
+    bake, bake_batch, output_container, BakeReport, BatchJob, BatchReport, MeshSummary,
+};
 pub use progress::Progress;
 
 /// Written into every output as the glTF `asset.generator` and the extension's `generator`.

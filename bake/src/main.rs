@@ -10,6 +10,11 @@ use std::process::ExitCode;
 ///
 /// Inputs: .glb, .gltf, .obj, .ply (ASCII or binary). Output: .glb (default) or .gltf + .bin.
 ///
+/// Batch: several inputs, or directories (searched recursively for those extensions), bake in
+/// parallel into the output directory, mirroring each directory's tree; the TAM and paper are
+/// made once and, with `[output] tam = "sidecar"`, shared as one file at the output's root. A
+/// failing model is reported and does not stop the others.
+///
 /// Exit status: 0 on success, 1 when a file could not be read, checked or written (the message names
 /// the file and the problem), 2 on a usage error.
 ///
@@ -19,13 +24,18 @@ struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
 
-    /// Source mesh to bake.
+    /// Source meshes, or directories of them, to bake.
     #[arg(required_unless_present = "print_default_config")]
-    input: Option<PathBuf>,
+    inputs: Vec<PathBuf>,
 
-    /// Output file (.glb or .gltf); written to a temporary file and renamed, never half-written.
+    /// Output file (.glb or .gltf) for one input, or output directory for a batch. Files are
+    /// written to a temporary file and renamed, never half-written.
     #[arg(short, long, required_unless_present = "print_default_config")]
     output: Option<PathBuf>,
+
+    /// Container of batch outputs.
+    #[arg(long, value_enum, default_value = "glb")]
+    format: Format,
 
     /// Print a parameter file with every parameter, its default and its meaning, then exit.
     #[arg(long)]
@@ -33,6 +43,14 @@ struct Cli {
 
     #[command(flatten)]
     common: Common,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Format {
+    /// Binary glTF, one file.
+    Glb,
+    /// JSON glTF with a .bin beside it.
+    Gltf,
 }
 
 #[derive(Debug, clap::Args)]
@@ -159,27 +177,134 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             Ok(())
         }
         None => {
-            let (Some(input), Some(output)) = (cli.input, cli.output) else {
-                unreachable!("clap requires INPUT and --output");
+            let Some(output) = cli.output else {
+                unreachable!("clap requires --output");
             };
-            let report = sketch_bake::bake(&input, &output, &params, progress)?;
-            for m in &report.meshes {
-                outln!(
-                    "mesh {}: {} vertices ({} welded), {:.0}% with a clear direction, {} singular faces in the stroke field",
-                    m.mesh,
-                    m.vertices,
-                    m.welded_vertices,
-                    m.confident * 100.0,
-                    m.singular_faces
-                );
+            // One input file bakes to the output file, unless the output is a directory.
+            let single = cli.inputs.len() == 1 && !cli.inputs[0].is_dir() && !output.is_dir();
+            if single {
+                let report = sketch_bake::bake(&cli.inputs[0], &output, &params, progress)?;
+                print_report(&report);
+                return Ok(());
             }
-            if let Some(sidecar) = &report.sidecar {
-                outln!("wrote {}", sidecar.display());
+            if output_is_file(&output) {
+                return Err(BakeError::input(
+                    &output,
+                    "several inputs or a directory bake into an output directory, not one file",
+                ));
             }
-            outln!("wrote {}", report.output.display());
-            Ok(())
+            let extension = match cli.format {
+                Format::Glb => "glb",
+                Format::Gltf => "gltf",
+            };
+            let (jobs, not_started) = batch_jobs(&cli.inputs, &output, extension);
+            let mut failed = not_started;
+            let batch = sketch_bake::bake_batch(&jobs, &output, &params, progress)?;
+            if let Some(path) = batch.sidecar {
+                outln!("wrote {}", path.display());
+            }
+            for result in batch.results {
+                match result {
+                    Ok(report) => outln!("wrote {}", report.output.display()),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        failed += 1;
+                    }
+                }
+            }
+            let total = jobs.len() + not_started;
+            match failed {
+                0 => Ok(()),
+                n => Err(BakeError::Unfinished(format!(
+                    "{n} of {total} model(s) failed"
+                ))),
+            }
         }
     }
+}
+
+fn output_is_file(output: &Path) -> bool {
+    sketch_bake::output_container(output).is_ok()
+}
+
+fn print_report(report: &sketch_bake::BakeReport) {
+    for m in &report.meshes {
+        outln!(
+            "mesh {}: {} vertices ({} welded), {:.0}% with a clear direction, {} singular faces in the stroke field",
+            m.mesh,
+            m.vertices,
+            m.welded_vertices,
+            m.confident * 100.0,
+            m.singular_faces
+        );
+    }
+    if let Some(sidecar) = &report.sidecar {
+        outln!("wrote {}", sidecar.display());
+    }
+    outln!("wrote {}", report.output.display());
+}
+
+/// The batch's jobs in a stable order: each input file to `<stem>.<extension>` in `output`, each
+/// directory's supported files to the same relative path there. Inputs that cannot be read, and
+/// sources that would write the same output as an earlier one, are reported and counted.
+fn batch_jobs(
+    inputs: &[PathBuf],
+    output: &Path,
+    extension: &str,
+) -> (Vec<sketch_bake::BatchJob>, usize) {
+    let mut jobs: Vec<sketch_bake::BatchJob> = Vec::new();
+    let mut failed = 0;
+    let add = |input: PathBuf, relative: PathBuf, jobs: &mut Vec<sketch_bake::BatchJob>| {
+        let target = output.join(relative.with_extension(extension));
+        if let Some(earlier) = jobs.iter().find(|j| j.output == target) {
+            eprintln!(
+                "error: {}: would write {}, as {} does",
+                input.display(),
+                target.display(),
+                earlier.input.display()
+            );
+            return false;
+        }
+        jobs.push(sketch_bake::BatchJob {
+            input,
+            output: target,
+        });
+        true
+    };
+    for input in inputs {
+        if input.is_dir() {
+            let mut files = Vec::new();
+            if let Err(e) = walk(input, &mut files) {
+                eprintln!("error: {}: {e}", input.display());
+                failed += 1;
+            }
+            files.sort();
+            for file in files {
+                let relative = file.strip_prefix(input).unwrap_or(&file).to_owned();
+                failed += usize::from(!add(file, relative, &mut jobs));
+            }
+        } else if input.exists() {
+            let name = PathBuf::from(input.file_name().unwrap_or_default());
+            failed += usize::from(!add(input.clone(), name, &mut jobs));
+        } else {
+            eprintln!("error: {}: no such file or directory", input.display());
+            failed += 1;
+        }
+    }
+    (jobs, failed)
+}
+
+/// Every file under `dir` that the bake reads, by extension.
+fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            walk(&path, files)?;
+        } else if sketch_bake::mesh::SourceFormat::of(&path).is_ok() {
+            files.push(path);
+        }
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -121,27 +121,159 @@ pub fn bake(
     params: &Params,
     progress: Progress,
 ) -> Result<BakeReport, BakeError> {
-    let container = output_container(output)?;
+    output_container(output)?;
     // The textures do not depend on the mesh, so they are made alongside the mesh stages (whose
     // serial parts leave a core free); their spinner stays hidden so the two do not interleave.
     let (mesh_stages, textures) = rayon::join(
-        || -> Result<_, BakeError> {
-            let model = progress.stage(&format!("loading {}", input.display()), || {
-                load_model(input, params.weld.tolerance)
-            })?;
-            let baked = progress.stage("curvature and stroke field", || {
-                model
-                    .meshes
-                    .iter()
-                    .map(|m| bake_mesh(m, params, input))
-                    .collect::<Result<Vec<_>, _>>()
-            })?;
-            Ok((model, baked))
-        },
+        || mesh_stages(input, params, progress),
         || tam::textures(params, Progress::hidden()),
     );
     let (model, baked) = mesh_stages?;
-    let (tam_result, paper) = textures?;
+    let textures = textures?;
+    let (storage, sidecar) = match params.output.tam {
+        TamPlacement::Embedded => (TamStorage::Embedded, None),
+        TamPlacement::Sidecar => {
+            let (name, bytes) = sidecar_tam(&textures.0, output)?;
+            let path = output.with_file_name(&name);
+            sketch_formats::write_atomic(&path, &bytes)?;
+            (TamStorage::Sidecar(name), Some(path))
+        }
+    };
+    write_output(
+        input, output, params, &model, baked, &textures, storage, sidecar, progress,
+    )
+}
+
+/// One job of a batch: a source and where its bake goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BatchJob {
+    pub input: PathBuf,
+    pub output: PathBuf,
+}
+
+/// Bakes every job, in parallel, with one TAM and paper made once for all of them. With
+/// `[output] tam = "sidecar"` the TAM is one file in `root`, which every output refers to. A
+/// failing job does not stop the others; results come back in job order.
+pub fn bake_batch(
+    jobs: &[BatchJob],
+    root: &Path,
+    params: &Params,
+    progress: Progress,
+) -> Result<BatchReport, BakeError> {
+    use rayon::prelude::*;
+    std::fs::create_dir_all(root).map_err(|e| BakeError::input(root, e.to_string()))?;
+    let textures = progress.stage("tonal art map and paper", || {
+        tam::textures(params, Progress::hidden())
+    })?;
+    let shared = match params.output.tam {
+        TamPlacement::Embedded => None,
+        TamPlacement::Sidecar => {
+            let (name, bytes) = sidecar_tam(&textures.0, &root.join("x.glb"))?;
+            let path = root.join(&name);
+            sketch_formats::write_atomic(&path, &bytes)?;
+            Some(path)
+        }
+    };
+    let results = jobs
+        .par_iter()
+        .map(|job| {
+            output_container(&job.output)?;
+            if let Some(dir) = job.output.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| BakeError::input(dir, e.to_string()))?;
+            }
+            let (model, baked) = mesh_stages(&job.input, params, Progress::hidden())?;
+            let storage = match &shared {
+                None => TamStorage::Embedded,
+                Some(path) => {
+                    TamStorage::Sidecar(relative_uri(job.output.parent().unwrap_or(root), path))
+                }
+            };
+            write_output(
+                &job.input,
+                &job.output,
+                params,
+                &model,
+                baked,
+                &textures,
+                storage,
+                None,
+                Progress::hidden(),
+            )
+        })
+        .collect();
+    Ok(BatchReport {
+        sidecar: shared,
+        results,
+    })
+}
+
+/// What a batch did: the shared TAM file (if any) and each job's result, in job order.
+#[derive(Debug)]
+pub struct BatchReport {
+    pub sidecar: Option<PathBuf>,
+    pub results: Vec<Result<BakeReport, BakeError>>,
+}
+
+/// The sidecar TAM's file name (named by content, so bakes with the same TAM parameters share
+/// one file) and bytes.
+fn sidecar_tam(tam: &tam::Tam, output: &Path) -> Result<(String, Vec<u8>), BakeError> {
+    let bytes = tam
+        .texture
+        .to_bytes()
+        .map_err(|e| BakeError::input(output, e.0))?;
+    Ok((
+        format!("tam-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]),
+        bytes,
+    ))
+}
+
+/// A relative URI from `dir` to `file` (both under one root), with forward slashes.
+fn relative_uri(dir: &Path, file: &Path) -> String {
+    let dir: Vec<_> = dir.components().collect();
+    let target: Vec<_> = file.components().collect();
+    let common = dir.iter().zip(&target).take_while(|(a, b)| a == b).count();
+    let mut parts: Vec<String> = vec!["..".to_owned(); dir.len() - common];
+    parts.extend(
+        target[common..]
+            .iter()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
+    );
+    parts.join("/")
+}
+
+/// Load → weld → curvature → field for every mesh of `input`.
+fn mesh_stages(
+    input: &Path,
+    params: &Params,
+    progress: Progress,
+) -> Result<(crate::mesh::SourceModel, Vec<MeshBake>), BakeError> {
+    let model = progress.stage(&format!("loading {}", input.display()), || {
+        load_model(input, params.weld.tolerance)
+    })?;
+    let baked = progress.stage("curvature and stroke field", || {
+        model
+            .meshes
+            .iter()
+            .map(|m| bake_mesh(m, params, input))
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+    Ok((model, baked))
+}
+
+/// The write stage: the source document with the bake added, atomically.
+#[allow(clippy::too_many_arguments)]
+fn write_output(
+    input: &Path,
+    output: &Path,
+    params: &Params,
+    model: &crate::mesh::SourceModel,
+    baked: Vec<MeshBake>,
+    (tam_result, paper): &(tam::Tam, tam::Paper),
+    storage: TamStorage,
+    sidecar: Option<PathBuf>,
+    progress: Progress,
+) -> Result<BakeReport, BakeError> {
+    let container = output_container(output)?;
     let mut bake = Bake {
         generator: GENERATOR.to_owned(),
         source: SourceInfo {
@@ -156,7 +288,7 @@ pub fn bake(
         principal_direction: PrincipalDirection::Maximum,
         primitives: Vec::new(),
         added_normals: Vec::new(),
-        textures: tam::baked_textures(&tam_result, &paper),
+        textures: tam::baked_textures(tam_result, paper),
     };
     let mut meshes = Vec::new();
     for (primitives, normals, summary) in baked {
@@ -164,21 +296,6 @@ pub fn bake(
         bake.added_normals.extend(normals);
         meshes.push(summary);
     }
-    let (storage, sidecar) = match params.output.tam {
-        TamPlacement::Embedded => (TamStorage::Embedded, None),
-        TamPlacement::Sidecar => {
-            // Named by content, so models baked with the same TAM parameters share one file.
-            let bytes = bake
-                .textures
-                .tam
-                .to_bytes()
-                .map_err(|e| BakeError::input(output, e.0))?;
-            let name = format!("tam-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]);
-            let path = output.with_file_name(&name);
-            sketch_formats::write_atomic(&path, &bytes)?;
-            (TamStorage::Sidecar(name), Some(path))
-        }
-    };
     progress.stage(&format!("writing {}", output.display()), || {
         write_baked(output, &model.document, &bake, container, &storage)
     })?;
@@ -187,4 +304,22 @@ pub fn bake(
         sidecar,
         meshes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::relative_uri;
+    use std::path::Path;
+
+    #[test]
+    fn relative_uris_climb_out_of_subdirectories() {
+        assert_eq!(
+            relative_uri(Path::new("out"), Path::new("out/tam.ktx2")),
+            "tam.ktx2"
+        );
+        assert_eq!(
+            relative_uri(Path::new("out/a/b"), Path::new("out/tam.ktx2")),
+            "../../tam.ktx2"
+        );
+    }
 }

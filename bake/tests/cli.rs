@@ -457,3 +457,62 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
     assert_eq!(out.status.code(), Some(0));
 }
+
+#[test]
+fn a_directory_bakes_in_one_call_mirroring_its_tree_with_one_shared_tam() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = dir.path().join("models");
+    std::fs::create_dir_all(source.join("parts")).unwrap();
+    std::fs::copy(meshes().join("teapot.obj"), source.join("teapot.obj")).unwrap();
+    std::fs::copy(
+        meshes().join("fandisk.glb"),
+        source.join("parts/fandisk.glb"),
+    )
+    .unwrap();
+    std::fs::write(source.join("parts/broken.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    std::fs::write(source.join("notes.txt"), "not a mesh").unwrap();
+    let out = dir.path().join("baked");
+    let config = small_config(dir.path(), "[output]\ntam = \"sidecar\"\n");
+    let run = sketch_bake(&[
+        "-q",
+        "-c",
+        config.to_str().unwrap(),
+        source.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&run);
+    // The broken model is reported by name and the exit status says so; the others are baked.
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("broken.obj") && err.contains("1 of 3 model(s) failed"),
+        "{err}"
+    );
+    assert!(!out.join("parts/broken.glb").exists());
+    let tams: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "ktx2"))
+        .collect();
+    assert_eq!(tams.len(), 1, "one shared TAM at the root");
+    for baked in [out.join("teapot.glb"), out.join("parts/fandisk.glb")] {
+        let asset = sketch_formats::read_baked(&baked)
+            .unwrap_or_else(|e| panic!("{}: {e}", baked.display()));
+        assert_eq!(asset.textures.tam.width, 64);
+    }
+    // Several files in one call, into a directory, as .gltf.
+    let out2 = dir.path().join("flat");
+    let run = sketch_bake(&[
+        "-q",
+        "-c",
+        small_config(dir.path(), "").to_str().unwrap(),
+        source.join("teapot.obj").to_str().unwrap(),
+        source.join("parts/fandisk.glb").to_str().unwrap(),
+        "-o",
+        out2.to_str().unwrap(),
+        "--format",
+        "gltf",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(out2.join("teapot.gltf").exists() && out2.join("fandisk.gltf").exists());
+}
