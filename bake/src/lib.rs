@@ -14,11 +14,13 @@ pub mod params;
 mod pipeline;
 mod progress;
 pub mod tam;
+pub mod watch;
 
 pub use error::BakeError;
 pub use params::Params;
 pub use pipeline::{
-    bake, bake_batch, output_container, BakeReport, BatchJob, BatchReport, MeshSummary,
+    bake, bake_batch, bake_cached, output_container, BakeReport, BatchJob, BatchReport, CacheUse,
+    MeshSummary, StageCache,
 };
 pub use progress::Progress;
 

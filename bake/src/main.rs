@@ -33,6 +33,11 @@ struct Cli {
     #[arg(short, long, required_unless_present = "print_default_config")]
     output: Option<PathBuf>,
 
+    /// Keep running: bake again whenever the source mesh or the parameter file changes, reusing
+    /// the unchanged half of the bake (curvature and field, or TAM and paper). One input only.
+    #[arg(long)]
+    watch: bool,
+
     /// Container of batch outputs.
     #[arg(long, value_enum, default_value = "glb")]
     format: Format,
@@ -180,6 +185,20 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             let Some(output) = cli.output else {
                 unreachable!("clap requires --output");
             };
+            if cli.watch {
+                if cli.inputs.len() != 1 || cli.inputs[0].is_dir() {
+                    return Err(BakeError::Unfinished(
+                        "--watch takes one input file".to_owned(),
+                    ));
+                }
+                return sketch_bake::watch::watch(
+                    &cli.inputs[0],
+                    &output,
+                    cli.common.config.as_deref(),
+                    progress,
+                    &mut |line| eprintln!("{line}"),
+                );
+            }
             // One input file bakes to the output file, unless the output is a directory.
             let single = cli.inputs.len() == 1 && !cli.inputs[0].is_dir() && !output.is_dir();
             if single {

@@ -144,6 +144,102 @@ pub fn bake(
     )
 }
 
+/// The results of the two independent halves of a bake, kept between bakes of a watch session,
+/// each keyed by a hash of everything it depends on: a parameter change that touches only the
+/// TAM reuses the curvature and field, a new mesh reuses the TAM.
+#[derive(Default)]
+pub struct StageCache {
+    mesh: Option<(blake3::Hash, MeshStages)>,
+    textures: Option<(blake3::Hash, (tam::Tam, tam::Paper))>,
+}
+
+type MeshStages = (crate::mesh::SourceModel, Vec<MeshBake>);
+
+/// Which halves a cached bake recomputed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CacheUse {
+    pub mesh_reused: bool,
+    pub textures_reused: bool,
+}
+
+/// Hash of the values' JSON plus the format version (a new format invalidates everything).
+fn stage_key(parts: &[&[u8]], params: &[serde_json::Value]) -> blake3::Hash {
+    let mut hasher = blake3::Hasher::new();
+    hasher.update(&sketch_formats::FORMAT_VERSION.to_le_bytes());
+    for part in parts {
+        hasher.update(&(part.len() as u64).to_le_bytes());
+        hasher.update(part);
+    }
+    for value in params {
+        hasher.update(value.to_string().as_bytes());
+    }
+    hasher.finalize()
+}
+
+/// As [`bake`], reusing from `cache` the half whose inputs did not change.
+pub fn bake_cached(
+    input: &Path,
+    output: &Path,
+    params: &Params,
+    cache: &mut StageCache,
+    progress: Progress,
+) -> Result<(BakeReport, CacheUse), BakeError> {
+    output_container(output)?;
+    let source = std::fs::read(input).map_err(|e| BakeError::input(input, e.to_string()))?;
+    let mesh_key = stage_key(
+        &[&source, input.as_os_str().as_encoded_bytes()],
+        &[
+            json(&params.weld),
+            json(&params.curvature),
+            json(&params.field),
+        ],
+    );
+    let texture_key = stage_key(&[], &[json(&params.tam), json(&params.paper)]);
+    let mut used = CacheUse::default();
+    let mesh = match cache.mesh.take() {
+        Some((key, stages)) if key == mesh_key => {
+            used.mesh_reused = true;
+            stages
+        }
+        _ => mesh_stages(input, params, progress)?,
+    };
+    let textures = match cache.textures.take() {
+        Some((key, textures)) if key == texture_key => {
+            used.textures_reused = true;
+            textures
+        }
+        _ => tam::textures(params, progress)?,
+    };
+    let (storage, sidecar) = match params.output.tam {
+        TamPlacement::Embedded => (TamStorage::Embedded, None),
+        TamPlacement::Sidecar => {
+            let (name, bytes) = sidecar_tam(&textures.0, output)?;
+            let path = output.with_file_name(&name);
+            sketch_formats::write_atomic(&path, &bytes)?;
+            (TamStorage::Sidecar(name), Some(path))
+        }
+    };
+    let result = write_output(
+        input,
+        output,
+        params,
+        &mesh.0,
+        mesh.1.clone(),
+        &textures,
+        storage,
+        sidecar,
+        progress,
+    );
+    cache.mesh = Some((mesh_key, mesh));
+    cache.textures = Some((texture_key, textures));
+    Ok((result?, used))
+}
+
+/// A parameter section as JSON, for the cache keys.
+fn json<T: serde::Serialize>(value: &T) -> serde_json::Value {
+    serde_json::to_value(value).unwrap_or(serde_json::Value::Null)
+}
+
 /// One job of a batch: a source and where its bake goes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BatchJob {

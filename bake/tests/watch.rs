@@ -1,0 +1,168 @@
+//! `sketch-bake --watch` driven through real file writes in a temporary directory, with bounded
+//! waits: parameter changes rebake reusing the unchanged half, a broken save is reported and the
+//! next good one is baked, and a reader never sees a half-written output.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(60);
+
+struct Watching {
+    child: Child,
+    lines: mpsc::Receiver<String>,
+}
+
+impl Watching {
+    /// The next log line that starts with `baked` or `error`.
+    fn next(&self) -> String {
+        loop {
+            let line = self
+                .lines
+                .recv_timeout(WAIT)
+                .expect("the watcher reports within a minute");
+            eprintln!("watch log: {line}");
+            if line.starts_with("baked") || line.starts_with("error") {
+                return line;
+            }
+        }
+    }
+}
+
+impl Drop for Watching {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn start(dir: &Path) -> Watching {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
+        .current_dir(dir)
+        .args([
+            "--watch",
+            "-q",
+            "source.obj",
+            "-o",
+            "out.glb",
+            "-c",
+            "bake.toml",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (sender, lines) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = sender.send(line);
+        }
+    });
+    Watching { child, lines }
+}
+
+/// A GLB whose header length is its file length: whole, not half-written.
+fn whole_glb(bytes: &[u8]) -> bool {
+    bytes.len() >= 12
+        && &bytes[..4] == b"glTF"
+        && u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize == bytes.len()
+}
+
+#[test]
+fn watch_rebakes_what_changed_survives_bad_saves_and_never_shows_half_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    let good = std::fs::read(meshes.join("bunny.obj")).unwrap();
+    std::fs::write(dir.path().join("source.obj"), &good).unwrap();
+    std::fs::write(dir.path().join("bake.toml"), "[tam]\nsize = 128\n").unwrap();
+    let watching = start(dir.path());
+    let out = dir.path().join("out.glb");
+    let first = watching.next();
+    assert!(
+        first.starts_with("baked") && first.contains("curvature and field: computed"),
+        "{first}"
+    );
+    let baked = std::fs::read(&out).unwrap();
+
+    // A reader polling the output the whole time.
+    let stop = Arc::new(AtomicBool::new(false));
+    let (torn, reads) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+    let reader = {
+        let (stop, torn, reads, out) = (stop.clone(), torn.clone(), reads.clone(), out.clone());
+        std::thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(bytes) = std::fs::read(&out) {
+                    reads.fetch_add(1, Ordering::Relaxed);
+                    if !whole_glb(&bytes) {
+                        torn.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+            }
+        })
+    };
+
+    // A TAM-only change: the curvature and field are reused.
+    std::fs::write(
+        dir.path().join("bake.toml"),
+        "[tam]\nsize = 128\nseed = 9\n",
+    )
+    .unwrap();
+    let line = watching.next();
+    assert!(
+        line.contains("curvature and field: reused, TAM and paper: computed"),
+        "{line}"
+    );
+    let after_tam = std::fs::read(&out).unwrap();
+    assert_ne!(after_tam, baked, "a new TAM is a new output");
+
+    // A smoothing change: the TAM is reused.
+    std::fs::write(
+        dir.path().join("bake.toml"),
+        "[tam]\nsize = 128\nseed = 9\n[field]\nsmoothing = \"thesis\"\n",
+    )
+    .unwrap();
+    let line = watching.next();
+    assert!(line.contains("TAM and paper: reused"), "{line}");
+
+    // A half-written mesh: reported, and the last good output stays.
+    let kept = std::fs::read(&out).unwrap();
+    std::fs::write(dir.path().join("source.obj"), &good[..good.len() / 3]).unwrap();
+    let line = watching.next();
+    assert!(
+        line.starts_with("error") && line.contains("source.obj"),
+        "{line}"
+    );
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        kept,
+        "the last good output is untouched"
+    );
+
+    // Deleted, then re-created with the good content (an editor's save): baked again.
+    std::fs::remove_file(dir.path().join("source.obj")).unwrap();
+    std::thread::sleep(Duration::from_millis(50));
+    std::fs::write(dir.path().join("source.obj"), &good).unwrap();
+    let mut line = watching.next();
+    if line.starts_with("error") {
+        // The deletion alone can be a burst of its own.
+        line = watching.next();
+    }
+    assert!(line.starts_with("baked"), "{line}");
+
+    stop.store(true, Ordering::Relaxed);
+    reader.join().unwrap();
+    println!(
+        "reader: {} reads, {} torn",
+        reads.load(Ordering::Relaxed),
+        torn.load(Ordering::Relaxed)
+    );
+    assert!(reads.load(Ordering::Relaxed) > 10);
+    assert_eq!(
+        torn.load(Ordering::Relaxed),
+        0,
+        "a reader saw a half-written output"
+    );
+}
