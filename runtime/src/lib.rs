@@ -26,6 +26,7 @@ mod error;
 pub mod headless;
 pub mod params;
 pub mod passes;
+pub mod reload;
 mod renderer;
 pub mod scene;
 pub mod targets;
@@ -34,6 +35,7 @@ pub use asset::{load_model, MeshInstance, ModelData, PrimitiveData};
 pub use camera::Camera;
 pub use error::RuntimeError;
 pub use params::{OcclusionKernel, RenderParams, Show};
+pub use reload::{HotReload, Reloaded, WatchedFile};
 pub use renderer::{object_uniform, SketchRenderer};
 pub use scene::{ModelId, Scene};
 

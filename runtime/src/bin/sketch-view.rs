@@ -6,10 +6,13 @@
 
 use clap::Parser;
 use glam::{Mat4, Vec3};
-use sketch_runtime::{load_model, Camera, RenderParams, RuntimeError, Scene, Show, SketchRenderer};
+use sketch_runtime::{
+    load_model, Camera, HotReload, RenderParams, RuntimeError, Scene, Show, SketchRenderer,
+    WatchedFile,
+};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
@@ -75,40 +78,14 @@ struct Gpu {
     scene: Scene,
 }
 
-struct Watched {
-    path: PathBuf,
-    modified: Option<SystemTime>,
-}
-
-impl Watched {
-    fn new(path: &Path) -> Watched {
-        Watched {
-            path: path.to_owned(),
-            modified: modified(path),
-        }
-    }
-
-    /// True once after the file's modification time changes.
-    fn changed(&mut self) -> bool {
-        let now = modified(&self.path);
-        let changed = now.is_some() && now != self.modified;
-        self.modified = now;
-        changed
-    }
-}
-
-fn modified(path: &Path) -> Option<SystemTime> {
-    std::fs::metadata(path).and_then(|m| m.modified()).ok()
-}
-
 struct Viewer {
     args: Args,
     params: RenderParams,
     gpu: Option<Gpu>,
     orbit: Option<Orbit>,
     home: Option<Orbit>,
-    models: Vec<(Watched, sketch_runtime::ModelId)>,
-    params_file: Option<Watched>,
+    reload: HotReload,
+    params_file: Option<WatchedFile>,
     drag: Option<(MouseButton, (f64, f64))>,
     cursor: (f64, f64),
     shift: bool,
@@ -139,14 +116,14 @@ fn main() -> std::process::ExitCode {
         }
     };
     event_loop.set_control_flow(ControlFlow::Poll);
-    let params_file = args.params.as_deref().map(Watched::new);
+    let params_file = args.params.as_deref().map(WatchedFile::new);
     let mut viewer = Viewer {
         args,
         params,
         gpu: None,
         orbit: None,
         home: None,
-        models: Vec::new(),
+        reload: HotReload::new(),
         params_file,
         drag: None,
         cursor: (0.0, 0.0),
@@ -249,7 +226,7 @@ impl Viewer {
                 Mat4::from_translation(Vec3::new(shift, 0.0, 0.0)),
             )?;
             offset = shift + hi.x + 0.1 * (hi - lo).length();
-            self.models.push((Watched::new(path), id));
+            self.reload.track(path, id);
         }
         let home = Orbit::framing(scene.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::ONE)));
         self.home = Some(home);
@@ -284,16 +261,12 @@ impl Viewer {
                 eprintln!("{}", self.status);
             }
         }
-        for (watched, id) in &mut self.models {
-            if watched.changed() {
-                let result = load_model(&watched.path)
-                    .and_then(|model| gpu.scene.replace(&gpu.device, &gpu.renderer, *id, &model));
-                self.status = match result {
-                    Ok(()) => format!("reloaded {}", watched.path.display()),
-                    Err(e) => format!("kept the last good model: {e}"),
-                };
-                eprintln!("{}", self.status);
-            }
+        for reloaded in self.reload.poll(&gpu.device, &gpu.renderer, &mut gpu.scene) {
+            self.status = match reloaded.result {
+                Ok(()) => format!("reloaded {}", reloaded.path.display()),
+                Err(e) => format!("kept the last good model: {e}"),
+            };
+            eprintln!("{}", self.status);
         }
     }
 
