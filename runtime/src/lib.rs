@@ -37,7 +37,7 @@ pub use error::RuntimeError;
 pub use params::{OcclusionKernel, RenderParams, Show};
 pub use reload::{HotReload, Reloaded, WatchedFile};
 pub use renderer::{object_uniform, SketchRenderer};
-pub use scene::{ModelId, Scene};
+pub use scene::{side_by_side, ModelId, Scene};
 
 use sketch_formats::TexelFormat;
 

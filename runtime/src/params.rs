@@ -108,6 +108,20 @@ impl Default for RenderParams {
 }
 
 impl RenderParams {
+    /// Reads a parameter file (TOML, the fields of this struct; missing ones keep their
+    /// defaults) and validates it; errors name the file.
+    #[cfg(feature = "cli")]
+    pub fn from_file(path: &std::path::Path) -> Result<RenderParams, crate::RuntimeError> {
+        let fail = |message: String| crate::RuntimeError::Asset {
+            path: path.to_owned(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+        let params: RenderParams = toml::from_str(&text).map_err(|e| fail(e.to_string()))?;
+        params.validate().map_err(fail)?;
+        Ok(params)
+    }
+
     /// Refuses values the shaders cannot use, naming the parameter.
     pub fn validate(&self) -> Result<(), String> {
         let finite = self.light_direction.iter().all(|c| c.is_finite());

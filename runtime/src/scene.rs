@@ -326,6 +326,22 @@ impl Scene {
     }
 }
 
+/// Transforms that place models side by side along +X, each starting where the previous one
+/// ended, with a gap of a tenth of its size (how the viewer and `sketch-render` lay out several
+/// files).
+pub fn side_by_side(models: &[ModelData]) -> Vec<Mat4> {
+    let mut offset = 0.0f32;
+    models
+        .iter()
+        .map(|model| {
+            let (lo, hi) = model.bounds().unwrap_or_default();
+            let shift = offset - lo.x;
+            offset = shift + hi.x + 0.1 * (hi - lo).length();
+            Mat4::from_translation(Vec3::new(shift, 0.0, 0.0))
+        })
+        .collect()
+}
+
 /// The TAM as RG pairs of neighbouring tones: layer i holds tone i in R and tone i + 1 in G, so
 /// the interior pass blends two tones with one fetch (half the texture reads; on a software
 /// rasteriser they are most of the pass). The last layer pairs the darkest tone with itself.

@@ -2,9 +2,9 @@
 //! Vulkan driver included), optionally with the intermediate images as layers of one EXR.
 
 use clap::Parser;
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 use sketch_runtime::headless::{Aovs, Headless};
-use sketch_runtime::{load_model, Camera, RenderParams, RuntimeError, Scene};
+use sketch_runtime::{load_model, side_by_side, Camera, RenderParams, RuntimeError, Scene};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -87,7 +87,7 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
         ));
     }
     let mut params = match &args.params {
-        Some(path) => read_params(path)?,
+        Some(path) => RenderParams::from_file(path)?,
         None => RenderParams::default(),
     };
     if let Some(light) = args.light {
@@ -103,14 +103,8 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
     let mut renderer = gpu.renderer((args.width, args.height));
     renderer.set_params(params)?;
     let mut scene = Scene::new();
-    let mut offset = 0.0f32;
-    for model in &models {
-        // Side by side along +X, each model starting where the previous one ended.
-        let (lo, hi) = model.bounds().unwrap_or_default();
-        let shift = offset - lo.x;
-        let placed = Mat4::from_translation(Vec3::new(shift, 0.0, 0.0));
+    for (model, placed) in models.iter().zip(side_by_side(&models)) {
         scene.add(&gpu.device, &gpu.queue, &renderer, model, placed)?;
-        offset = shift + hi.x + 0.1 * (hi - lo).length();
     }
     let bounds = scene
         .bounds()
@@ -140,13 +134,6 @@ fn output_error(path: &Path, e: impl std::fmt::Display) -> RuntimeError {
         path: path.to_owned(),
         message: e.to_string(),
     }
-}
-
-fn read_params(path: &Path) -> Result<RenderParams, RuntimeError> {
-    let text = std::fs::read_to_string(path).map_err(|e| output_error(path, e))?;
-    let params: RenderParams = toml::from_str(&text).map_err(|e| output_error(path, e))?;
-    params.validate().map_err(|e| output_error(path, e))?;
-    Ok(params)
 }
 
 /// Depth, normal (X, Y, Z), tone, strokes, coverage and contours as channel groups of one EXR (compositing tools

@@ -7,8 +7,8 @@
 use clap::Parser;
 use glam::{Mat4, Vec3};
 use sketch_runtime::{
-    load_model, Camera, HotReload, RenderParams, RuntimeError, Scene, Show, SketchRenderer,
-    WatchedFile,
+    load_model, side_by_side, Camera, HotReload, RenderParams, RuntimeError, Scene, Show,
+    SketchRenderer, WatchedFile,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -99,7 +99,7 @@ struct Viewer {
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
     let params = match &args.params {
-        Some(path) => match read_params(path) {
+        Some(path) => match RenderParams::from_file(path) {
             Ok(p) => p,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -145,17 +145,6 @@ fn main() -> std::process::ExitCode {
         }
         None => std::process::ExitCode::SUCCESS,
     }
-}
-
-fn read_params(path: &Path) -> Result<RenderParams, RuntimeError> {
-    let fail = |message: String| RuntimeError::Asset {
-        path: path.to_owned(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let params: RenderParams = toml::from_str(&text).map_err(|e| fail(e.to_string()))?;
-    params.validate().map_err(fail)?;
-    Ok(params)
 }
 
 impl Viewer {
@@ -214,18 +203,9 @@ impl Viewer {
             SketchRenderer::new(&device, config.format, (config.width, config.height));
         renderer.set_params(self.params.clone())?;
         let mut scene = Scene::new();
-        let mut offset = 0.0f32;
-        for (path, model) in self.args.models.iter().zip(&models) {
-            let (lo, hi) = model.bounds().unwrap_or_default();
-            let shift = offset - lo.x;
-            let id = scene.add(
-                &device,
-                &queue,
-                &renderer,
-                model,
-                Mat4::from_translation(Vec3::new(shift, 0.0, 0.0)),
-            )?;
-            offset = shift + hi.x + 0.1 * (hi - lo).length();
+        let placements = side_by_side(&models);
+        for ((path, model), placed) in self.args.models.iter().zip(&models).zip(placements) {
+            let id = scene.add(&device, &queue, &renderer, model, placed)?;
             self.reload.track(path, id);
         }
         let home = Orbit::framing(scene.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::ONE)));
@@ -248,7 +228,7 @@ impl Viewer {
         let Some(gpu) = self.gpu.as_mut() else { return };
         if let Some(watched) = self.params_file.as_mut() {
             if watched.changed() {
-                match read_params(&watched.path).and_then(|p| {
+                match RenderParams::from_file(&watched.path).and_then(|p| {
                     gpu.renderer.set_params(p.clone())?;
                     Ok(p)
                 }) {
