@@ -45,21 +45,12 @@ impl ContourPass {
     }
 
     pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> wgpu::BindGroup {
-        let view = |v| wgpu::BindingResource::TextureView(v);
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sketch contour inputs"),
-            layout: &self.inputs_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: view(&targets.depth.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: view(&targets.ids.view),
-                },
-            ],
-        })
+        super::view_group(
+            device,
+            "sketch contour inputs",
+            &self.inputs_layout,
+            &[&targets.depth.view, &targets.ids.view],
+        )
     }
 
     pub fn record(

@@ -44,28 +44,17 @@ impl InteriorPass {
 
     /// The pass's view of the G-buffer; made again whenever the targets are.
     pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sketch interior inputs"),
-            layout: &self.inputs_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&targets.normal.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&targets.strokes.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&targets.strokes_uv2.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&targets.occlusion.view),
-                },
+        super::view_group(
+            device,
+            "sketch interior inputs",
+            &self.inputs_layout,
+            &[
+                &targets.normal.view,
+                &targets.strokes.view,
+                &targets.strokes_uv2.view,
+                &targets.occlusion.view,
             ],
-        })
+        )
     }
 
     pub fn record(

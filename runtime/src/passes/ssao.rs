@@ -67,24 +67,12 @@ impl SsaoPass {
     /// the blur reads the raw occlusion.
     pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> [wgpu::BindGroup; 2] {
         let group = |third: &wgpu::TextureView| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sketch ssao inputs"),
-                layout: &self.inputs_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&targets.depth.view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(&targets.normal.view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::TextureView(third),
-                    },
-                ],
-            })
+            super::view_group(
+                device,
+                "sketch ssao inputs",
+                &self.inputs_layout,
+                &[&targets.depth.view, &targets.normal.view, third],
+            )
         };
         // The occlusion step never reads binding 2; it gets the blurred image, which it is not
         // writing, so no texture is read and written in one pass.
