@@ -332,3 +332,47 @@ fn a_user_paper_image_and_height_map_are_used() {
     .to_string();
     assert!(err.contains("none.exr"), "{err}");
 }
+
+#[test]
+fn batched_parallel_drawing_is_drawing_the_strokes_one_by_one() {
+    // The generator draws strokes in batches, band by band in parallel. Replaying its strokes
+    // one at a time, in order, must give the same finest level of the darkest tone. A pencil
+    // of hardness 0 ignores the paper's (private) grain, so the replay needs nothing else.
+    let mut params = small_params();
+    params.stroke.hardness = 0.0;
+    let tam = generate_tam(&params).unwrap();
+    let size = params.size;
+    let mut pixels = vec![1.0f32; (size * size) as usize];
+    let grain = vec![1.0f32; pixels.len()];
+    for placed in &tam.strokes {
+        let mut canvas = Canvas {
+            size,
+            pixels: &mut pixels,
+            grain: &grain,
+        };
+        placed
+            .stroke
+            .draw(&mut canvas, &params.stroke, &params.darkness);
+    }
+    let replayed: Vec<u8> = pixels
+        .iter()
+        .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+        .collect();
+    let last = tam.texture.layers - 1;
+    assert_eq!(replayed, tam.texture.layer(0, last));
+}
+
+#[test]
+fn the_tam_is_the_same_on_any_number_of_threads() {
+    let params = small_params();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| generate_tam(&params).unwrap().texture.levels)
+    };
+    let one = on(1);
+    assert_eq!(one, on(2));
+    assert_eq!(one, on(3));
+}

@@ -62,7 +62,8 @@ impl TexelFormat {
 
 /// A 2D array texture with `levels.len()` mip levels. `levels[0]` is the base level.
 /// Each level holds its layers one after another, rows tightly packed, top row first.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// (Serde is for the bake's stage cache; files are KTX 2.0, through `to_bytes` / `from_bytes`.)
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Ktx2Texture {
     pub format: TexelFormat,
     pub width: u32,

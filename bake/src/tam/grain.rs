@@ -6,7 +6,9 @@ use super::noise::{stretch_to_unit, tileable_fbm};
 /// that peaks reach 1 and valleys 0.
 pub fn field(seed: u64, size: u32, grain_size: f32) -> Vec<f32> {
     let cell = grain_size.max(0.5);
+    use rayon::prelude::*;
     let values: Vec<f32> = (0..size * size)
+        .into_par_iter()
         .map(|i| {
             tileable_fbm(
                 seed ^ 0xA5A5,

@@ -12,7 +12,7 @@
 //! the smallest drawn one, which keeps their mean exactly.
 
 use super::rng::Rng;
-use super::stroke::{Canvas, DarknessParams, Stroke, StrokeParams};
+use super::stroke::{DarknessParams, Footprint, Stroke, StrokeParams};
 use serde::{Deserialize, Serialize};
 use sketch_formats::ktx2::{full_mip_count, Ktx2Texture, TexelFormat};
 use std::collections::BTreeMap;
@@ -105,14 +105,14 @@ impl TamParams {
 
 /// A stroke and where it was introduced: it is in this tone and every darker one, at this mip
 /// level and every finer one.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlacedStroke {
     pub stroke: Stroke,
     pub tone: usize,
     pub mip: u32,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Tam {
     /// R8 2D array: one layer per tone, full mip chain.
     pub texture: Ktx2Texture,
@@ -123,6 +123,44 @@ pub struct Tam {
 
 /// Gives up on a level that this many strokes cannot darken to its target.
 const MAX_STROKES_PER_LEVEL: usize = 200_000;
+
+/// Most strokes drawn together in one batch.
+const MAX_BATCH: usize = 256;
+
+/// Paints `strokes`, in order, into a `size`² level and returns each one's change of the level's
+/// sum. The rows are split into bands painted in parallel: every pixel still takes the strokes
+/// in order, so the pixels are those of drawing them one by one. The number of bands depends on
+/// the size only and the band sums are added in band order, so the result does not depend on
+/// the number of threads.
+fn paint_in_order(
+    image: &mut [f32],
+    grain: &[f32],
+    size: u32,
+    strokes: &[Stroke],
+    params: &TamParams,
+) -> Vec<f64> {
+    use rayon::prelude::*;
+    let footprints: Vec<Footprint> = strokes
+        .par_iter()
+        .map(|s| s.footprint(size, &params.stroke))
+        .collect();
+    let bands = if size >= 256 { 8 } else { 1 };
+    let rows = size / bands;
+    let partial: Vec<Vec<f64>> = image
+        .par_chunks_mut((rows * size) as usize)
+        .enumerate()
+        .map(|(band, pixels)| {
+            let first_row = band as u32 * rows;
+            footprints
+                .iter()
+                .map(|f| f.paint(pixels, first_row, grain, &params.stroke, &params.darkness))
+                .collect()
+        })
+        .collect();
+    (0..strokes.len())
+        .map(|i| partial.iter().map(|band| band[i]).sum())
+        .collect()
+}
 
 /// Builds the TAM. Fails when a tone cannot be reached with the given pencil (too light a target
 /// never fails; too dark a one for a very light pencil can).
@@ -145,36 +183,58 @@ pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
 
     for (tone, &target) in params.tones.iter().enumerate() {
         for mip in (0..drawn).rev() {
-            let pixels = images[mip as usize].len() as f64;
+            let m = mip as usize;
+            let size = params.size >> mip;
+            let pixels = images[m].len() as f64;
+            let gap = |sum: f64| sum / pixels - target as f64;
             let mut last_drop = 0.0f64;
-            let mut count = 0;
-            while sums[mip as usize] / pixels > target as f64 + 0.0005 {
-                count += 1;
-                if count > MAX_STROKES_PER_LEVEL {
-                    return Err(format!(
-                        "tam: tone {tone} (target {target}) is not reached after {MAX_STROKES_PER_LEVEL} strokes at mip {mip}; use a darker pencil (tam.stroke.brightness) or a lighter target"
-                    ));
-                }
-                let gap = sums[mip as usize] / pixels - target as f64;
-                let mut stroke = random_stroke(&mut rng, params, tone);
-                if last_drop > 0.0 && gap < last_drop {
-                    stroke.pressure *= (gap / last_drop).clamp(0.1, 1.0) as f32;
-                }
-                for m in 0..=mip {
-                    let size = params.size >> m;
-                    let mut canvas = Canvas {
-                        size,
-                        pixels: &mut images[m as usize],
-                        grain: &grain[m as usize],
-                    };
-                    let change = stroke.draw(&mut canvas, &params.stroke, &params.darkness);
-                    sums[m as usize] += change;
-                    if m == mip {
-                        last_drop = -change / pixels / stroke.pressure.max(1e-3) as f64;
+            let mut placed: Vec<Stroke> = Vec::new();
+            while gap(sums[m]) > 0.0005 {
+                // The next strokes, as many as can be drawn together: while the bounds on their
+                // darkening say that none of them can be the one that reaches the target or that
+                // needs tapering, drawing them at once is drawing them one by one.
+                let mut batch = Vec::new();
+                let (mut gap_left, mut drop_bound) = (gap(sums[m]), last_drop);
+                loop {
+                    if placed.len() + batch.len() >= MAX_STROKES_PER_LEVEL {
+                        return Err(format!(
+                            "tam: tone {tone} (target {target}) is not reached after {MAX_STROKES_PER_LEVEL} strokes at mip {mip}; use a darker pencil (tam.stroke.brightness) or a lighter target"
+                        ));
+                    }
+                    let mut stroke = random_stroke(&mut rng, params, tone);
+                    if drop_bound > 0.0 && gap_left < drop_bound {
+                        stroke.pressure *= (gap_left / drop_bound).clamp(0.1, 1.0) as f32;
+                    }
+                    let bound =
+                        stroke.darkening_bound(size, &params.stroke, &params.darkness) / pixels;
+                    gap_left -= bound;
+                    drop_bound = bound / stroke.pressure.max(1e-3) as f64;
+                    batch.push(stroke);
+                    if batch.len() == MAX_BATCH || gap_left <= 0.0005 || gap_left < drop_bound {
+                        break;
                     }
                 }
-                strokes.push(PlacedStroke { stroke, tone, mip });
+                let changes = paint_in_order(&mut images[m], &grain[m], size, &batch, params);
+                for (stroke, change) in batch.iter().zip(changes) {
+                    sums[m] += change;
+                    last_drop = -change / pixels / stroke.pressure.max(1e-3) as f64;
+                }
+                placed.extend(batch);
             }
+            // This level's new strokes go into every finer level too, in the same order.
+            for finer in 0..m {
+                let size = params.size >> finer;
+                let changes =
+                    paint_in_order(&mut images[finer], &grain[finer], size, &placed, params);
+                for change in changes {
+                    sums[finer] += change;
+                }
+            }
+            strokes.extend(
+                placed
+                    .into_iter()
+                    .map(|stroke| PlacedStroke { stroke, tone, mip }),
+            );
         }
         layers.push(images.clone());
     }

@@ -51,7 +51,7 @@ impl Default for PaperParams {
 }
 
 /// The two paper textures of the contract.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Paper {
     /// RGBA8 sRGB.
     pub albedo: Ktx2Texture,

@@ -91,7 +91,7 @@ impl DarknessParams {
 }
 
 /// A stroke in texture space.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Stroke {
     /// Centre, in [0, 1)².
     pub center: [f32; 2],
@@ -113,12 +113,56 @@ pub struct Canvas<'a> {
     pub grain: &'a [f32],
 }
 
+/// `x.floor()` without the libm call that the baseline x86-64 target makes for it, for
+/// |x| < 2²²: adding and subtracting 1.5 · 2²³ rounds to the nearest integer, exactly (the sum
+/// lies in [2²³, 2²⁴), where floats are the integers).
+fn floor_f32(x: f32) -> f32 {
+    const MAGIC: f32 = 12_582_912.0;
+    let rounded = (x + MAGIC) - MAGIC;
+    if rounded > x {
+        rounded - 1.0
+    } else {
+        rounded
+    }
+}
+
+/// `x.ceil()`, as [`floor_f32`].
+fn ceil_f32(x: f32) -> f32 {
+    -floor_f32(-x)
+}
+
 fn smoothstep(edge: f32, x: f32) -> f32 {
     if edge <= 0.0 {
         return 1.0;
     }
     let t = (x / edge).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+/// A stroke at one resolution: for each pixel column along its major axis that the curve
+/// crosses, where it crosses, how steep it is there and the pencil's pressure. Made once per
+/// stroke and level, then painted (possibly band by band).
+#[derive(Debug, Clone)]
+pub struct Footprint {
+    size: u32,
+    x_major: bool,
+    columns: Vec<Column>,
+    /// The rows (y, unwrapped) the stroke can touch, first and last.
+    rows: (i64, i64),
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    /// The column's index along the major axis (unwrapped).
+    at: i64,
+    /// The curve's position along the minor axis.
+    centre: f32,
+    /// |cos| of the curve's angle to the major axis.
+    cos_slope: f32,
+    /// The rows along the minor axis that the pencil can reach, first and last (unwrapped).
+    lo: i64,
+    hi: i64,
+    pressure: f32,
 }
 
 impl Stroke {
@@ -129,26 +173,33 @@ impl Stroke {
         pencil: &StrokeParams,
         darkness: &DarknessParams,
     ) -> f64 {
-        let size = canvas.size as f32;
+        let footprint = self.footprint(canvas.size, pencil);
+        footprint.paint(canvas.pixels, 0, canvas.grain, pencil, darkness)
+    }
+
+    /// The stroke's columns on a `size`² canvas.
+    pub fn footprint(&self, size: u32, pencil: &StrokeParams) -> Footprint {
+        let size_f = size as f32;
         let (sin, cos) = self.angle.sin_cos();
         // Draw along the major axis: x-major when the stroke is closer to horizontal.
         let x_major = cos.abs() >= sin.abs();
         let (dir, normal) = ([cos, sin], [-sin, cos]);
-        let half = self.length * size * 0.5;
-        let c = [self.center[0] * size, self.center[1] * size];
+        let half = self.length * size_f * 0.5;
+        let c = [self.center[0] * size_f, self.center[1] * size_f];
         let p0 = [c[0] - dir[0] * half, c[1] - dir[1] * half];
         let p2 = [c[0] + dir[0] * half, c[1] + dir[1] * half];
         // A quadratic Bézier's control point sits twice the sagitta away from the chord.
-        let offset = 2.0 * self.bend * self.length * size;
+        let offset = 2.0 * self.bend * self.length * size_f;
         let p1 = [c[0] + normal[0] * offset, c[1] + normal[1] * offset];
         let major = |p: [f32; 2]| if x_major { p[0] } else { p[1] };
         let minor = |p: [f32; 2]| if x_major { p[1] } else { p[0] };
 
-        // Sample the curve every ~0.5 px; keep, per major-axis pixel column, the sample nearest its centre.
+        // Sample the curve every ~0.5 px; keep, per major-axis pixel column, the sample nearest
+        // its centre: (distance, minor, s), an infinite distance where no sample fell.
         let samples = (4.0 * half).ceil().max(2.0) as usize;
-        let first = major(p0).min(major(p2)).floor() as i64 - 1;
-        let columns = (major(p0) - major(p2)).abs().ceil() as usize + 3;
-        let mut best: Vec<Option<(f32, f32, f32, f32)>> = vec![None; columns]; // (distance, minor, s, cos)
+        let first = floor_f32(major(p0).min(major(p2))) - 1.0;
+        let count = (major(p0) - major(p2)).abs().ceil() as usize + 3;
+        let mut best = vec![(f32::INFINITY, 0.0f32, 0.0f32); count];
         for i in 0..=samples {
             let s = i as f32 / samples as f32;
             let (a, b, w) = ((1.0 - s) * (1.0 - s), 2.0 * (1.0 - s) * s, s * s);
@@ -156,55 +207,158 @@ impl Stroke {
                 a * p0[0] + b * p1[0] + w * p2[0],
                 a * p0[1] + b * p1[1] + w * p2[1],
             ];
-            let d = [
-                2.0 * (1.0 - s) * (p1[0] - p0[0]) + 2.0 * s * (p2[0] - p1[0]),
-                2.0 * (1.0 - s) * (p1[1] - p0[1]) + 2.0 * s * (p2[1] - p1[1]),
-            ];
-            let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-6);
-            let col = major(p).floor() as i64;
+            let col = floor_f32(major(p));
             let slot = (col - first) as usize;
-            if slot >= columns {
+            if slot >= count {
                 continue;
             }
-            let dist = (major(p) - (col as f32 + 0.5)).abs();
-            if best[slot].is_none_or(|b| dist < b.0) {
-                best[slot] = Some((dist, minor(p), s, major(d).abs() / len));
+            let dist = (major(p) - (col + 0.5)).abs();
+            if dist < best[slot].0 {
+                best[slot] = (dist, minor(p), s);
             }
         }
 
-        let half_width = pencil.width * 0.5;
-        let ink = 1.0 - pencil.brightness;
-        let n = canvas.size as i64;
-        let mut change = 0.0f64;
-        for (slot, entry) in best.iter().enumerate() {
-            let Some((_, centre, s, cos_slope)) = *entry else {
+        let reach_of = |cos_slope: f32| (pencil.width * 0.5 + 1.0) / cos_slope.max(0.2);
+        let mut columns = Vec::with_capacity(count);
+        let mut rows = (i64::MAX, i64::MIN);
+        for (slot, &(dist, centre, s)) in best.iter().enumerate() {
+            if dist == f32::INFINITY {
                 continue;
-            };
-            let col = first + slot as i64;
+            }
             let pressure =
                 self.pressure * smoothstep(pencil.land, s) * smoothstep(pencil.lift, 1.0 - s);
             if pressure <= 0.0 {
                 continue;
             }
-            // Perpendicular distance = distance along the minor axis × cos(slope).
-            let reach = (half_width + 1.0) / cos_slope.max(0.2);
-            let (lo, hi) = (
-                (centre - reach).floor() as i64,
-                (centre + reach).ceil() as i64,
-            );
-            for row in lo..=hi {
-                let d = ((row as f32 + 0.5) - centre).abs() * cos_slope;
+            let d = [
+                2.0 * (1.0 - s) * (p1[0] - p0[0]) + 2.0 * s * (p2[0] - p1[0]),
+                2.0 * (1.0 - s) * (p1[1] - p0[1]) + 2.0 * s * (p2[1] - p1[1]),
+            ];
+            let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-6);
+            let cos_slope = major(d).abs() / len;
+            let reach = reach_of(cos_slope);
+            let column = Column {
+                at: first as i64 + slot as i64,
+                centre,
+                cos_slope,
+                lo: floor_f32(centre - reach) as i64,
+                hi: ceil_f32(centre + reach) as i64,
+                pressure,
+            };
+            let (lo, hi) = if x_major {
+                (column.lo, column.hi)
+            } else {
+                (column.at, column.at)
+            };
+            rows = (rows.0.min(lo), rows.1.max(hi));
+            columns.push(column);
+        }
+        Footprint {
+            size,
+            x_major,
+            columns,
+            rows,
+        }
+    }
+
+    /// An upper bound, from the stroke's shape alone, on how much drawing it on a `size`² canvas
+    /// can lower the sum of the canvas's pixels, whatever they hold: every pixel falls by at most
+    /// μ_b · coverage · pressure · ink (eq. 2.1 with c_t ≤ 1 and full deposit), the columns are
+    /// at most the chord's length plus three, and a column's coverage sums to at most
+    /// (width + 1) / cos + 1 at the steepest slope the bend allows (or the rows `paint`
+    /// reaches, when steeper).
+    pub fn darkening_bound(
+        &self,
+        size: u32,
+        pencil: &StrokeParams,
+        darkness: &DarknessParams,
+    ) -> f64 {
+        let (sin, cos) = self.angle.sin_cos();
+        let along = cos.abs().max(sin.abs()).min(1.0);
+        let chord = self.length * size as f32;
+        let columns = chord * along + 4.0;
+        // The tangent turns from the chord by at most atan(4 · bend) (at the ends).
+        let slope = along.acos() + (4.0 * self.bend.abs()).atan();
+        let cos_min = slope.min(std::f32::consts::FRAC_PI_2).cos() * 0.99;
+        let coverage = if cos_min >= 0.2 {
+            (pencil.width + 1.0) / cos_min + 1.0
+        } else {
+            // Steeper than `paint`'s reach allows for: every row of the reach.
+            (pencil.width + 2.0) / 0.2 + 3.0
+        };
+        let ink = 1.0 - pencil.brightness;
+        (darkness.mu_b * ink * self.pressure.max(0.0) * columns * coverage) as f64
+    }
+}
+
+impl Footprint {
+    /// Whether the stroke can touch rows `first..first + count` (y wraps with the canvas).
+    pub fn touches(&self, first: u32, count: u32) -> bool {
+        let (lo, hi) = self.rows;
+        if lo > hi {
+            return false;
+        }
+        let n = self.size as i64;
+        if hi - lo + 1 >= n {
+            return true;
+        }
+        let start = lo.rem_euclid(n);
+        let end = start + (hi - lo);
+        let (a, b) = (first as i64, (first + count) as i64);
+        // [start, end] against [a, b) and its copy one tile further.
+        (start < b && end >= a) || (start < b + n && end >= a + n)
+    }
+
+    /// Paints the stroke into the rows held by `band` (whole rows from `first_row` on, of a
+    /// canvas whose full grain is `grain`) and returns the change of their sum (≤ 0).
+    pub fn paint(
+        &self,
+        band: &mut [f32],
+        first_row: u32,
+        grain: &[f32],
+        pencil: &StrokeParams,
+        darkness: &DarknessParams,
+    ) -> f64 {
+        let n = self.size as i64;
+        // The size is a power of two, so wrapping is a mask (an integer division per pixel was
+        // much of the cost of a stroke).
+        debug_assert!(self.size.is_power_of_two());
+        let wrap = n - 1;
+        let (band_lo, band_hi) = (first_row as i64, first_row as i64 + band.len() as i64 / n);
+        if !self.touches(first_row, (band_hi - band_lo) as u32) {
+            return 0.0;
+        }
+        let half_width = pencil.width * 0.5;
+        let ink = 1.0 - pencil.brightness;
+        let mut change = 0.0f64;
+        for column in &self.columns {
+            if !self.x_major {
+                let y = column.at & wrap;
+                if y < band_lo || y >= band_hi {
+                    continue;
+                }
+            }
+            for row in column.lo..=column.hi {
+                // Perpendicular distance = distance along the minor axis × cos(slope).
+                let d = ((row as f32 + 0.5) - column.centre).abs() * column.cos_slope;
                 let coverage = (half_width + 0.5 - d).clamp(0.0, 1.0);
                 if coverage <= 0.0 {
                     continue;
                 }
-                let (x, y) = if x_major { (col, row) } else { (row, col) };
-                let index = (y.rem_euclid(n) * n + x.rem_euclid(n)) as usize;
-                let deposit = 1.0 - pencil.hardness * (1.0 - canvas.grain[index]);
-                let c_s = 1.0 - coverage * pressure * ink * deposit;
-                let before = canvas.pixels[index];
+                let (x, y) = if self.x_major {
+                    (column.at & wrap, row & wrap)
+                } else {
+                    (row & wrap, column.at & wrap)
+                };
+                if y < band_lo || y >= band_hi {
+                    continue;
+                }
+                let deposit = 1.0 - pencil.hardness * (1.0 - grain[(y * n + x) as usize]);
+                let c_s = 1.0 - coverage * column.pressure * ink * deposit;
+                let pixel = &mut band[((y - band_lo) * n + x) as usize];
+                let before = *pixel;
                 let after = darkness.apply(before, c_s);
-                canvas.pixels[index] = after;
+                *pixel = after;
                 change += (after - before) as f64;
             }
         }
