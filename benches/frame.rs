@@ -66,6 +66,7 @@ fn main() {
         &ply,
         &glb,
         &sketch_bake::Params::default(),
+        &sketch_bake::Cache::disabled(),
         sketch_bake::Progress::hidden(),
     )
     .unwrap();

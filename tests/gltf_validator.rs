@@ -99,8 +99,13 @@ fn an_asset_with_generated_tam_and_paper_passes_the_validator() {
     let mut params = sketch_bake::Params::default();
     params.tam.size = 64;
     params.paper.size = 64;
-    let (tam, paper) =
-        sketch_bake::tam::textures(&params, sketch_bake::Progress::hidden()).unwrap();
+    let (tam, paper) = sketch_bake::tam::textures(
+        &params,
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap()
+    .0;
     let source = GltfDocument::read(&mesh_path("box_textured.glb")).unwrap();
     let mut bake = test_bake(&source);
     bake.textures = sketch_bake::tam::baked_textures(&tam, &paper);
@@ -135,6 +140,7 @@ fn real_bakes_of_every_mesh_pass_the_validator() {
             &mesh_path(name),
             &output,
             &params,
+            &sketch_bake::Cache::disabled(),
             sketch_bake::Progress::hidden(),
         )
         .unwrap();

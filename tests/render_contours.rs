@@ -177,7 +177,14 @@ fn the_creases_of_a_cad_part_are_drawn_and_its_flat_faces_are_clean() {
         params.tam.size = 256;
         let source =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes/fandisk.glb");
-        sketch_bake::bake(&source, &glb, &params, sketch_bake::Progress::hidden()).unwrap();
+        sketch_bake::bake(
+            &source,
+            &glb,
+            &params,
+            &sketch_bake::Cache::disabled(),
+            sketch_bake::Progress::hidden(),
+        )
+        .unwrap();
         sketch_runtime::load_model(&glb).unwrap()
     };
     let camera = Camera::framing(

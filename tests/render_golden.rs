@@ -17,6 +17,7 @@ fn the_bundled_example_matches_its_golden_image() {
         &root.join("examples/meshes/bunny.obj"),
         &glb,
         &sketch_bake::Params::default(),
+        &sketch_bake::Cache::disabled(),
         sketch_bake::Progress::hidden(),
     )
     .unwrap();

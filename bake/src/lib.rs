@@ -5,6 +5,7 @@
 //! ([`curvature::estimate`]) → stroke field ([`field::line_field`]) → TAM and paper
 //! ([`tam::textures`]) → write (`sketch_formats::write_baked`).
 
+pub mod cache;
 pub mod curvature;
 mod error;
 pub mod field;
@@ -16,11 +17,11 @@ mod progress;
 pub mod tam;
 pub mod watch;
 
+pub use cache::{Cache, Reuse};
 pub use error::BakeError;
 pub use params::Params;
 pub use pipeline::{
-    bake, bake_batch, bake_cached, output_container, BakeReport, BatchJob, BatchReport, CacheUse,
-    MeshSummary, StageCache,
+    bake, bake_batch, output_container, BakeReport, BatchJob, BatchReport, MeshSummary,
 };
 pub use progress::Progress;
 

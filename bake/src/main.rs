@@ -1,7 +1,7 @@
 //! The `sketch-bake` command line: parse, call the library, print, exit code.
 
 use clap::{Parser, Subcommand};
-use sketch_bake::{inspect, params::DEFAULT_CONFIG, BakeError, Params, Progress};
+use sketch_bake::{inspect, params::DEFAULT_CONFIG, BakeError, Cache, Params, Progress};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -33,10 +33,26 @@ struct Cli {
     #[arg(short, long, required_unless_present = "print_default_config")]
     output: Option<PathBuf>,
 
-    /// Keep running: bake again whenever the source mesh or the parameter file changes, reusing
-    /// the unchanged half of the bake (curvature and field, or TAM and paper). One input only.
+    /// Keep running: bake again whenever a source mesh or the parameter file changes (a source
+    /// rebakes its own output, the parameter file all of them), recomputing only the stages
+    /// whose inputs changed. Ctrl-C stops it.
     #[arg(long)]
     watch: bool,
+
+    /// Stage cache directory: curvature, field, TAM and paper results are kept there by a hash
+    /// of their inputs, so a rebake only recomputes what changed. Default: $SKETCH_BAKE_CACHE,
+    /// else $XDG_CACHE_HOME/sketch-bake, else ~/.cache/sketch-bake; pruned to 2 GiB.
+    #[arg(long, value_name = "DIR", conflicts_with = "no_cache")]
+    cache: Option<PathBuf>,
+
+    /// Compute every stage; neither read nor write the stage cache.
+    #[arg(long)]
+    no_cache: bool,
+
+    /// Write a JSON report: each model's output, its meshes, which stages came from the cache,
+    /// and the failures.
+    #[arg(long, value_name = "JSON")]
+    report: Option<PathBuf>,
 
     /// Container of batch outputs.
     #[arg(long, value_enum, default_value = "glb")]
@@ -91,6 +107,44 @@ enum Command {
         #[arg(short, long, value_name = "KTX2")]
         output: Option<PathBuf>,
     },
+}
+
+/// Ctrl-C (and SIGTERM): remove this process's temporary files, then exit. Outputs are only
+/// ever replaced by rename, so they are whole either way; what could be left is a temporary
+/// file beside an output or in the cache.
+mod interrupt {
+    use sketch_bake::BatchJob;
+    use std::collections::BTreeSet;
+    use std::path::{Path, PathBuf};
+
+    /// Installs the handler. A watch session ends with success (it is how one stops it), an
+    /// interrupted bake with 130, the shell's code for SIGINT.
+    pub fn clean_up_on_interrupt(jobs: &[BatchJob], cache: Option<&Path>, watching: bool) {
+        let dir_of = |p: &Path| match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        let dirs: BTreeSet<PathBuf> = jobs
+            .iter()
+            .map(|j| dir_of(&j.output))
+            .chain(cache.map(Path::to_owned))
+            .collect();
+        let suffix = format!(".tmp-{}", std::process::id());
+        let result = ctrlc::set_handler(move || {
+            for dir in &dirs {
+                for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                    if entry.file_name().to_string_lossy().ends_with(&suffix) {
+                        let _ = std::fs::remove_file(entry.path());
+                    }
+                }
+            }
+            eprintln!("stopped");
+            std::process::exit(if watching { 0 } else { 130 });
+        });
+        if let Err(e) = result {
+            eprintln!("warning: Ctrl-C will not clean up temporary files: {e}");
+        }
+    }
 }
 
 /// Set once stdout is a closed pipe (`sketch-bake inspect x | head`).
@@ -157,7 +211,8 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             }
         }
         Some(Command::Tam { preview, output }) => {
-            let (tam, paper) = sketch_bake::tam::textures(&params, progress)?;
+            let ((tam, paper), _) =
+                sketch_bake::tam::textures(&params, &Cache::disabled(), progress)?;
             let t = &tam.texture;
             outln!(
                 "TAM {}x{}, {} tone levels, {} mip levels, {} strokes",
@@ -185,46 +240,78 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             let Some(output) = cli.output else {
                 unreachable!("clap requires --output");
             };
-            if cli.watch {
-                if cli.inputs.len() != 1 || cli.inputs[0].is_dir() {
-                    return Err(BakeError::Unfinished(
-                        "--watch takes one input file".to_owned(),
-                    ));
+            let cache = match (cli.no_cache, cli.cache, cli.watch) {
+                (true, _, false) => Cache::disabled(),
+                (true, _, true) => Cache::disabled().in_memory(),
+                (false, dir, watch) => {
+                    let cache = dir
+                        .or_else(Cache::default_dir)
+                        .map_or_else(Cache::disabled, Cache::on_disk);
+                    if watch {
+                        cache.in_memory()
+                    } else {
+                        cache
+                    }
                 }
-                return sketch_bake::watch::watch(
-                    &cli.inputs[0],
-                    &output,
-                    cli.common.config.as_deref(),
-                    progress,
-                    &mut |line| eprintln!("{line}"),
-                );
-            }
+            };
             // One input file bakes to the output file, unless the output is a directory.
             let single = cli.inputs.len() == 1 && !cli.inputs[0].is_dir() && !output.is_dir();
-            if single {
-                let report = sketch_bake::bake(&cli.inputs[0], &output, &params, progress)?;
-                print_report(&report);
-                return Ok(());
-            }
-            if output_is_file(&output) {
-                return Err(BakeError::input(
-                    &output,
-                    "several inputs or a directory bake into an output directory, not one file",
-                ));
-            }
-            let extension = match cli.format {
-                Format::Glb => "glb",
-                Format::Gltf => "gltf",
+            let (jobs, not_started) = if single {
+                let job = sketch_bake::BatchJob {
+                    input: cli.inputs[0].clone(),
+                    output: output.clone(),
+                };
+                (vec![job], 0)
+            } else {
+                if output_is_file(&output) {
+                    return Err(BakeError::input(
+                        &output,
+                        "several inputs or a directory bake into an output directory, not one file",
+                    ));
+                }
+                let extension = match cli.format {
+                    Format::Glb => "glb",
+                    Format::Gltf => "gltf",
+                };
+                batch_jobs(&cli.inputs, &output, extension)
             };
-            let (jobs, not_started) = batch_jobs(&cli.inputs, &output, extension);
-            let mut failed = not_started;
-            let batch = sketch_bake::bake_batch(&jobs, &output, &params, progress)?;
-            if let Some(path) = batch.sidecar {
-                outln!("wrote {}", path.display());
+            let batch_root = (!single).then_some(output.as_path());
+            interrupt::clean_up_on_interrupt(&jobs, cache.dir(), cli.watch);
+            if cli.watch {
+                let plan = sketch_bake::watch::WatchPlan {
+                    jobs: &jobs,
+                    batch_root,
+                    config: cli.common.config.as_deref(),
+                };
+                return sketch_bake::watch::watch(&plan, &cache, progress, &mut |line| {
+                    eprintln!("{line}")
+                });
             }
-            for result in batch.results {
+            let results = match batch_root {
+                None => vec![sketch_bake::bake(
+                    &jobs[0].input,
+                    &jobs[0].output,
+                    &params,
+                    &cache,
+                    progress,
+                )],
+                Some(root) => {
+                    let batch = sketch_bake::bake_batch(&jobs, root, &params, &cache, progress)?;
+                    if let Some(path) = batch.sidecar {
+                        outln!("wrote {}", path.display());
+                    }
+                    batch.results
+                }
+            };
+            if let Some(path) = &cli.report {
+                write_report(path, &jobs, &results, cache.dir())?;
+            }
+            let mut failed = not_started;
+            for result in results {
                 match result {
+                    Ok(report) if single => print_report(&report),
                     Ok(report) => outln!("wrote {}", report.output.display()),
+                    Err(e) if single => return Err(e),
                     Err(e) => {
                         eprintln!("error: {e}");
                         failed += 1;
@@ -240,6 +327,34 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             }
         }
     }
+}
+
+/// The `--report` file: every model's report (or its error), in job order, and the cache used.
+fn write_report(
+    path: &Path,
+    jobs: &[sketch_bake::BatchJob],
+    results: &[Result<sketch_bake::BakeReport, BakeError>],
+    cache: Option<&Path>,
+) -> Result<(), BakeError> {
+    let models: Vec<serde_json::Value> = jobs
+        .iter()
+        .zip(results)
+        .map(|(job, result)| match result {
+            Ok(report) => serde_json::to_value(report).unwrap_or_default(),
+            Err(e) => serde_json::json!({
+                "input": job.input,
+                "output": job.output,
+                "error": e.to_string(),
+            }),
+        })
+        .collect();
+    let report = serde_json::json!({
+        "generator": sketch_bake::GENERATOR,
+        "cache": cache,
+        "models": models,
+    });
+    let text = serde_json::to_string_pretty(&report).unwrap_or_default();
+    Ok(sketch_formats::write_atomic(path, text.as_bytes())?)
 }
 
 fn output_is_file(output: &Path) -> bool {

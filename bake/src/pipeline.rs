@@ -1,5 +1,6 @@
 //! The bake, as stages: load → weld → curvature → field → TAM and paper → write.
 
+use crate::cache::{self, Cache, CurvatureEntry, FieldEntry, Key, Reuse, Stage};
 use crate::mesh::{load_model, weld_surface, SurfaceMesh};
 use crate::params::TamPlacement;
 use crate::{curvature, field, tam, BakeError, Params, Progress, GENERATOR};
@@ -11,10 +12,41 @@ use std::path::{Path, PathBuf};
 /// What a bake did, for the CLI to print.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BakeReport {
+    pub input: PathBuf,
     pub output: PathBuf,
     /// The shared TAM file, when `[output] tam = "sidecar"`.
     pub sidecar: Option<PathBuf>,
     pub meshes: Vec<MeshSummary>,
+    /// Whether the TAM and the paper came from the cache.
+    pub tam: Reuse,
+    pub paper: Reuse,
+}
+
+impl BakeReport {
+    /// The stages this bake took from the cache and those it computed, by name
+    /// (`curvature`, `field`, `tam`, `paper`; mesh stages once if any mesh did).
+    pub fn stages(&self) -> (Vec<&'static str>, Vec<&'static str>) {
+        let mesh = |reuse: Reuse, pick: fn(&MeshSummary) -> Reuse| {
+            self.meshes.iter().any(|m| pick(m) == reuse)
+        };
+        let by = |reuse: Reuse| {
+            let mut names = Vec::new();
+            if mesh(reuse, |m| m.curvature) {
+                names.push("curvature");
+            }
+            if mesh(reuse, |m| m.field) {
+                names.push("field");
+            }
+            if self.tam == reuse {
+                names.push("tam");
+            }
+            if self.paper == reuse {
+                names.push("paper");
+            }
+            names
+        };
+        (by(Reuse::Reused), by(Reuse::Computed))
+    }
 }
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -26,6 +58,9 @@ pub struct MeshSummary {
     pub singular_faces: usize,
     /// Share of welded vertices with confidence above 0.5.
     pub confident: f32,
+    /// Whether the curvature and the stroke field came from the cache.
+    pub curvature: Reuse,
+    pub field: Reuse,
 }
 
 /// The container an output path asks for, by its extension.
@@ -49,27 +84,88 @@ type MeshBake = (
 );
 
 /// Per-primitive data of one mesh: curvature and field on the welded surface, mapped back to
-/// every original vertex (seam copies get their welded vertex's values).
-fn bake_mesh(mesh: &SurfaceMesh, params: &Params, input: &Path) -> Result<MeshBake, BakeError> {
+/// every original vertex (seam copies get their welded vertex's values). The curvature and the
+/// field come from `cache` when their inputs match an entry.
+fn bake_mesh(
+    mesh: &SurfaceMesh,
+    params: &Params,
+    input: &Path,
+    cache: &Cache,
+) -> Result<MeshBake, BakeError> {
     let welded = weld_surface(&mesh.positions, &mesh.triangles, params.weld.tolerance);
-    let graph = curvature::edge_graph(&welded.positions, &welded.triangles);
-    let curv = curvature::estimate(
-        &graph,
-        &welded.positions,
-        &welded.normals,
-        &welded.triangles,
-        &params.curvature,
+    // Keyed by the welded surface itself, so a renamed source or an unrelated edit elsewhere in
+    // the file still finds it (the normals are a function of positions and triangles).
+    let surface = match cache.enabled() {
+        true => surface_bytes(&welded.positions, &welded.triangles),
+        false => Vec::new(),
+    };
+    let curvature_key = Key::new(
+        Stage::Curvature,
+        &[&surface, &cache::json(&params.curvature)],
     );
-    let (directions, singular_faces) = field::line_field(
-        &graph,
-        &welded.positions,
-        &welded.normals,
-        &welded.triangles,
-        &curv.principal,
-        &curv.weights,
-        &params.field,
-    )
-    .map_err(|message| BakeError::input(input, format!("mesh {}: {message}", mesh.mesh)))?;
+    let field_key = Key::new(
+        Stage::Field,
+        &[curvature_key.as_bytes(), &cache::json(&params.field)],
+    );
+    let n = welded.positions.len();
+    let graph = std::cell::OnceCell::new();
+    let graph =
+        || graph.get_or_init(|| curvature::edge_graph(&welded.positions, &welded.triangles));
+
+    let cached = cache.get(Stage::Curvature, &curvature_key, |c: &CurvatureEntry| {
+        c.principal.len() == n && c.weights.len() == n
+    });
+    let curvature_reuse = Reuse::of(cached.is_some());
+    let curv = match cached {
+        Some(entry) => entry.into_curvature(),
+        None => {
+            let curv = curvature::estimate(
+                graph(),
+                &welded.positions,
+                &welded.normals,
+                &welded.triangles,
+                &params.curvature,
+            );
+            cache.put(
+                Stage::Curvature,
+                &curvature_key,
+                &CurvatureEntry::from(&curv),
+            );
+            curv
+        }
+    };
+    let cached = cache.get(Stage::Field, &field_key, |f: &FieldEntry| {
+        f.directions.len() == n
+    });
+    let field_reuse = Reuse::of(cached.is_some());
+    let (directions, singular_faces) = match cached {
+        Some(entry) => (
+            entry
+                .directions
+                .iter()
+                .map(|&d| glam::Vec3::from(d))
+                .collect(),
+            entry.singular_faces as usize,
+        ),
+        None => {
+            let (directions, singular_faces) = field::line_field(
+                graph(),
+                &welded.positions,
+                &welded.normals,
+                &welded.triangles,
+                &curv.principal,
+                &curv.weights,
+                &params.field,
+            )
+            .map_err(|message| BakeError::input(input, format!("mesh {}: {message}", mesh.mesh)))?;
+            let entry = FieldEntry {
+                directions: directions.iter().map(|d| d.to_array()).collect(),
+                singular_faces: singular_faces as u64,
+            };
+            cache.put(Stage::Field, &field_key, &entry);
+            (directions, singular_faces)
+        }
+    };
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
     for range in &mesh.primitives {
@@ -110,134 +206,63 @@ fn bake_mesh(mesh: &SurfaceMesh, params: &Params, input: &Path) -> Result<MeshBa
         singular_faces,
         confident: curv.weights.iter().filter(|&&w| w > 0.5).count() as f32
             / curv.weights.len().max(1) as f32,
+        curvature: curvature_reuse,
+        field: field_reuse,
     };
     Ok((primitives, normals, summary))
 }
 
-/// Bakes `input` into `output` (`.glb` or `.gltf`); nothing is written unless every stage succeeds.
+/// A welded surface as bytes, for its cache key.
+fn surface_bytes(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(positions.len() * 12 + triangles.len() * 12 + 8);
+    bytes.extend_from_slice(&(positions.len() as u64).to_le_bytes());
+    for p in positions {
+        for c in p.to_array() {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for t in triangles {
+        for i in t {
+            bytes.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    bytes
+}
+
+/// Bakes `input` into `output` (`.glb` or `.gltf`); nothing is written unless every stage
+/// succeeds. Stages whose inputs match an entry of `cache` are not recomputed.
 pub fn bake(
     input: &Path,
     output: &Path,
     params: &Params,
+    cache: &Cache,
     progress: Progress,
 ) -> Result<BakeReport, BakeError> {
     output_container(output)?;
     // The textures do not depend on the mesh, so they are made alongside the mesh stages (whose
     // serial parts leave a core free); their spinner stays hidden so the two do not interleave.
     let (mesh_stages, textures) = rayon::join(
-        || mesh_stages(input, params, progress),
-        || tam::textures(params, Progress::hidden()),
+        || mesh_stages(input, params, cache, progress),
+        || tam::textures(params, cache, Progress::hidden()),
     );
-    let (model, baked) = mesh_stages?;
-    let textures = textures?;
-    let (storage, sidecar) = match params.output.tam {
-        TamPlacement::Embedded => (TamStorage::Embedded, None),
-        TamPlacement::Sidecar => {
-            let (name, bytes) = sidecar_tam(&textures.0, output)?;
-            let path = output.with_file_name(&name);
-            sketch_formats::write_atomic(&path, &bytes)?;
-            (TamStorage::Sidecar(name), Some(path))
-        }
-    };
-    write_output(
-        input, output, params, &model, baked, &textures, storage, sidecar, progress,
-    )
-}
-
-/// The results of the two independent halves of a bake, kept between bakes of a watch session,
-/// each keyed by a hash of everything it depends on: a parameter change that touches only the
-/// TAM reuses the curvature and field, a new mesh reuses the TAM.
-#[derive(Default)]
-pub struct StageCache {
-    mesh: Option<(blake3::Hash, MeshStages)>,
-    textures: Option<(blake3::Hash, (tam::Tam, tam::Paper))>,
-}
-
-type MeshStages = (crate::mesh::SourceModel, Vec<MeshBake>);
-
-/// Which halves a cached bake recomputed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct CacheUse {
-    pub mesh_reused: bool,
-    pub textures_reused: bool,
-}
-
-/// Hash of the values' JSON plus the format version (a new format invalidates everything).
-fn stage_key(parts: &[&[u8]], params: &[serde_json::Value]) -> blake3::Hash {
-    let mut hasher = blake3::Hasher::new();
-    hasher.update(&sketch_formats::FORMAT_VERSION.to_le_bytes());
-    for part in parts {
-        hasher.update(&(part.len() as u64).to_le_bytes());
-        hasher.update(part);
-    }
-    for value in params {
-        hasher.update(value.to_string().as_bytes());
-    }
-    hasher.finalize()
-}
-
-/// As [`bake`], reusing from `cache` the half whose inputs did not change.
-pub fn bake_cached(
-    input: &Path,
-    output: &Path,
-    params: &Params,
-    cache: &mut StageCache,
-    progress: Progress,
-) -> Result<(BakeReport, CacheUse), BakeError> {
-    output_container(output)?;
-    let source = std::fs::read(input).map_err(|e| BakeError::input(input, e.to_string()))?;
-    let mesh_key = stage_key(
-        &[&source, input.as_os_str().as_encoded_bytes()],
-        &[
-            json(&params.weld),
-            json(&params.curvature),
-            json(&params.field),
-        ],
-    );
-    let texture_key = stage_key(&[], &[json(&params.tam), json(&params.paper)]);
-    let mut used = CacheUse::default();
-    let mesh = match cache.mesh.take() {
-        Some((key, stages)) if key == mesh_key => {
-            used.mesh_reused = true;
-            stages
-        }
-        _ => mesh_stages(input, params, progress)?,
-    };
-    let textures = match cache.textures.take() {
-        Some((key, textures)) if key == texture_key => {
-            used.textures_reused = true;
-            textures
-        }
-        _ => tam::textures(params, progress)?,
-    };
-    let (storage, sidecar) = match params.output.tam {
-        TamPlacement::Embedded => (TamStorage::Embedded, None),
-        TamPlacement::Sidecar => {
-            let (name, bytes) = sidecar_tam(&textures.0, output)?;
-            let path = output.with_file_name(&name);
-            sketch_formats::write_atomic(&path, &bytes)?;
-            (TamStorage::Sidecar(name), Some(path))
-        }
-    };
-    let result = write_output(
-        input,
-        output,
-        params,
-        &mesh.0,
-        mesh.1.clone(),
-        &textures,
-        storage,
-        sidecar,
-        progress,
-    );
-    cache.mesh = Some((mesh_key, mesh));
-    cache.textures = Some((texture_key, textures));
-    Ok((result?, used))
-}
-
-/// A parameter section as JSON, for the cache keys.
-fn json<T: serde::Serialize>(value: &T) -> serde_json::Value {
-    serde_json::to_value(value).unwrap_or(serde_json::Value::Null)
+    let result = (|| {
+        let (model, baked) = mesh_stages?;
+        let (textures, reuse) = textures?;
+        let (storage, sidecar) = match params.output.tam {
+            TamPlacement::Embedded => (TamStorage::Embedded, None),
+            TamPlacement::Sidecar => {
+                let (name, bytes) = sidecar_tam(&textures.0, output)?;
+                let path = output.with_file_name(&name);
+                sketch_formats::write_atomic(&path, &bytes)?;
+                (TamStorage::Sidecar(name), Some(path))
+            }
+        };
+        write_output(
+            input, output, params, &model, baked, &textures, reuse, storage, sidecar, progress,
+        )
+    })();
+    cache.finish_bake();
+    result
 }
 
 /// One job of a batch: a source and where its bake goes.
@@ -254,12 +279,13 @@ pub fn bake_batch(
     jobs: &[BatchJob],
     root: &Path,
     params: &Params,
+    cache: &Cache,
     progress: Progress,
 ) -> Result<BatchReport, BakeError> {
     use rayon::prelude::*;
     std::fs::create_dir_all(root).map_err(|e| BakeError::input(root, e.to_string()))?;
-    let textures = progress.stage("tonal art map and paper", || {
-        tam::textures(params, Progress::hidden())
+    let (textures, reuse) = progress.stage("tonal art map and paper", || {
+        tam::textures(params, cache, Progress::hidden())
     })?;
     let shared = match params.output.tam {
         TamPlacement::Embedded => None,
@@ -277,7 +303,7 @@ pub fn bake_batch(
             if let Some(dir) = job.output.parent() {
                 std::fs::create_dir_all(dir).map_err(|e| BakeError::input(dir, e.to_string()))?;
             }
-            let (model, baked) = mesh_stages(&job.input, params, Progress::hidden())?;
+            let (model, baked) = mesh_stages(&job.input, params, cache, Progress::hidden())?;
             let storage = match &shared {
                 None => TamStorage::Embedded,
                 Some(path) => {
@@ -291,12 +317,14 @@ pub fn bake_batch(
                 &model,
                 baked,
                 &textures,
+                reuse,
                 storage,
                 None,
                 Progress::hidden(),
             )
         })
         .collect();
+    cache.finish_bake();
     Ok(BatchReport {
         sidecar: shared,
         results,
@@ -341,6 +369,7 @@ fn relative_uri(dir: &Path, file: &Path) -> String {
 fn mesh_stages(
     input: &Path,
     params: &Params,
+    cache: &Cache,
     progress: Progress,
 ) -> Result<(crate::mesh::SourceModel, Vec<MeshBake>), BakeError> {
     let model = progress.stage(&format!("loading {}", input.display()), || {
@@ -350,7 +379,7 @@ fn mesh_stages(
         model
             .meshes
             .iter()
-            .map(|m| bake_mesh(m, params, input))
+            .map(|m| bake_mesh(m, params, input, cache))
             .collect::<Result<Vec<_>, _>>()
     })?;
     Ok((model, baked))
@@ -365,6 +394,7 @@ fn write_output(
     model: &crate::mesh::SourceModel,
     baked: Vec<MeshBake>,
     (tam_result, paper): &(tam::Tam, tam::Paper),
+    [tam_reuse, paper_reuse]: [Reuse; 2],
     storage: TamStorage,
     sidecar: Option<PathBuf>,
     progress: Progress,
@@ -396,9 +426,12 @@ fn write_output(
         write_baked(output, &model.document, &bake, container, &storage)
     })?;
     Ok(BakeReport {
+        input: input.to_owned(),
         output: output.to_owned(),
         sidecar,
         meshes,
+        tam: tam_reuse,
+        paper: paper_reuse,
     })
 }
 

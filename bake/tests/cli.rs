@@ -8,8 +8,15 @@ fn meshes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes")
 }
 
+/// A stage cache of this test run's own, so that nothing from earlier runs is reused.
+fn test_cache() -> &'static Path {
+    static DIR: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| tempfile::tempdir().unwrap()).path()
+}
+
 fn sketch_bake(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
+        .env("SKETCH_BAKE_CACHE", test_cache())
         .args(args)
         .output()
         .expect("sketch-bake runs")
@@ -195,6 +202,7 @@ fn a_bake_is_byte_deterministic_across_runs_and_thread_counts() {
             .env("RAYON_NUM_THREADS", threads)
             .args([
                 "-q",
+                "--no-cache",
                 "-c",
                 config.to_str().unwrap(),
                 meshes().join("bunny_38k.glb").to_str().unwrap(),

@@ -40,17 +40,15 @@ impl Drop for Watching {
 }
 
 fn start(dir: &Path) -> Watching {
+    start_with(dir, &["source.obj", "-o", "out.glb"])
+}
+
+/// `sketch-bake --watch -c bake.toml --cache cache ARGS...` in `dir`.
+fn start_with(dir: &Path, args: &[&str]) -> Watching {
     let mut child = Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
         .current_dir(dir)
-        .args([
-            "--watch",
-            "-q",
-            "source.obj",
-            "-o",
-            "out.glb",
-            "-c",
-            "bake.toml",
-        ])
+        .args(["--watch", "-q", "--cache", "cache", "-c", "bake.toml"])
+        .args(args)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
@@ -82,7 +80,7 @@ fn watch_rebakes_what_changed_survives_bad_saves_and_never_shows_half_a_file() {
     let out = dir.path().join("out.glb");
     let first = watching.next();
     assert!(
-        first.starts_with("baked") && first.contains("curvature and field: computed"),
+        first.starts_with("baked") && first.contains("reused: nothing;"),
         "{first}"
     );
     let baked = std::fs::read(&out).unwrap();
@@ -112,7 +110,7 @@ fn watch_rebakes_what_changed_survives_bad_saves_and_never_shows_half_a_file() {
     .unwrap();
     let line = watching.next();
     assert!(
-        line.contains("curvature and field: reused, TAM and paper: computed"),
+        line.contains("reused: curvature, field, paper; computed: tam"),
         "{line}"
     );
     let after_tam = std::fs::read(&out).unwrap();
@@ -125,7 +123,10 @@ fn watch_rebakes_what_changed_survives_bad_saves_and_never_shows_half_a_file() {
     )
     .unwrap();
     let line = watching.next();
-    assert!(line.contains("TAM and paper: reused"), "{line}");
+    assert!(
+        line.contains("reused: curvature, tam, paper; computed: field"),
+        "{line}"
+    );
 
     // A half-written mesh: reported, and the last good output stays.
     let kept = std::fs::read(&out).unwrap();
@@ -165,4 +166,78 @@ fn watch_rebakes_what_changed_survives_bad_saves_and_never_shows_half_a_file() {
         0,
         "a reader saw a half-written output"
     );
+}
+
+#[test]
+fn a_watched_batch_rebakes_only_the_changed_model_and_all_of_them_for_new_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    let models = dir.path().join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    std::fs::copy(meshes.join("bunny.obj"), models.join("a.obj")).unwrap();
+    let teapot = std::fs::read(meshes.join("teapot.obj")).unwrap();
+    std::fs::write(models.join("b.obj"), &teapot).unwrap();
+    std::fs::write(dir.path().join("bake.toml"), "[tam]\nsize = 64\n").unwrap();
+    let watching = start_with(dir.path(), &["models", "-o", "out"]);
+    let mut first = [watching.next(), watching.next()];
+    first.sort();
+    assert!(first[0].starts_with("baked out/a.glb"), "{first:?}");
+    assert!(first[1].starts_with("baked out/b.glb"), "{first:?}");
+
+    // Only b changes, and only by a comment: its welded surface is the same, so every stage
+    // comes from the cache, and a is not rebaked.
+    let mut edited = b"# re-exported\n".to_vec();
+    edited.extend_from_slice(&teapot);
+    std::fs::write(models.join("b.obj"), edited).unwrap();
+    let line = watching.next();
+    assert!(
+        line.starts_with("baked out/b.glb")
+            && line.contains("reused: curvature, field, tam, paper; computed: nothing"),
+        "{line}"
+    );
+
+    // New TAM parameters rebake both (had a been rebaked above, its line would come first
+    // here, without a new TAM).
+    std::fs::write(dir.path().join("bake.toml"), "[tam]\nsize = 64\nseed = 3\n").unwrap();
+    let mut lines = [watching.next(), watching.next()];
+    lines.sort();
+    for (line, name) in lines.iter().zip(["a", "b"]) {
+        assert!(
+            line.starts_with(&format!("baked out/{name}.glb"))
+                && line.contains("reused: curvature, field, paper; computed: tam"),
+            "{line}"
+        );
+    }
+}
+
+#[test]
+fn ctrl_c_stops_the_watcher_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    std::fs::copy(meshes.join("bunny.obj"), dir.path().join("source.obj")).unwrap();
+    std::fs::write(dir.path().join("bake.toml"), "[tam]\nsize = 64\n").unwrap();
+    let mut watching = start(dir.path());
+    assert!(watching.next().starts_with("baked"));
+    let pid = watching.child.id().to_string();
+    let sent = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(sent.success());
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(status) = watching.child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "still running after SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "{status:?}");
+    let stray: Vec<_> = [dir.path().to_owned(), dir.path().join("cache")]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(d).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.contains(".tmp-"))
+        .collect();
+    assert!(stray.is_empty(), "temporary files left: {stray:?}");
 }

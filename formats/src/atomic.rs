@@ -7,6 +7,17 @@ use std::path::Path;
 /// Writes `bytes` to a temporary file beside `path`, flushes it, then renames it over `path`.
 /// On failure the temporary file is removed and `path` is left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
+    replace(path, bytes, true)
+}
+
+/// As [`write_atomic`] without waiting for the data to reach the disk: a reader never sees half
+/// a file, but after a crash the file may hold garbage. For caches whose readers check what
+/// they read.
+pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
+    replace(path, bytes, false)
+}
+
+fn replace(path: &Path, bytes: &[u8], durable: bool) -> Result<(), FormatError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -22,7 +33,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;
-        file.sync_all()?;
+        if durable {
+            file.sync_all()?;
+        }
         std::fs::rename(&tmp, path)
     })();
     result.map_err(|e| {

@@ -35,7 +35,7 @@ pub use asset::{load_model, MeshInstance, ModelData, PrimitiveData};
 pub use camera::Camera;
 pub use error::RuntimeError;
 pub use params::{OcclusionKernel, RenderParams, Show};
-pub use reload::{HotReload, Reloaded, WatchedFile};
+pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::{object_uniform, SketchRenderer};
 pub use scene::{side_by_side, ModelId, Scene};
 

@@ -110,7 +110,7 @@ impl Default for RenderParams {
 impl RenderParams {
     /// Reads a parameter file (TOML, the fields of this struct; missing ones keep their
     /// defaults) and validates it; errors name the file.
-    #[cfg(feature = "cli")]
+    #[cfg(feature = "params-file")]
     pub fn from_file(path: &std::path::Path) -> Result<RenderParams, crate::RuntimeError> {
         let fail = |message: String| crate::RuntimeError::Asset {
             path: path.to_owned(),

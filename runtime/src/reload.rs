@@ -1,7 +1,7 @@
 //! Hot reload, as an opt-in for hosts (the viewer uses it): remembers which file each scene
-//! model came from and reloads the ones whose modification time changed. A file that fails to
-//! load is reported and its last good version stays in the scene; the camera is the host's and
-//! is never touched.
+//! model came from, and the render-parameter file if there is one, and reloads the ones whose
+//! modification time changed. A file that fails to load is reported and its last good version
+//! stays (in the scene, or in the renderer); the camera is the host's and is never touched.
 
 use crate::{load_model, ModelId, RuntimeError, Scene, SketchRenderer};
 use std::path::{Path, PathBuf};
@@ -42,14 +42,25 @@ fn modified(path: &Path) -> Option<SystemTime> {
 #[derive(Debug)]
 pub struct Reloaded {
     pub path: PathBuf,
-    /// `Err`: the file could not be loaded and the model's last good version stays.
+    pub what: Reload,
+    /// `Err`: the file could not be loaded and its last good version stays.
     pub result: Result<(), RuntimeError>,
 }
 
-/// The files behind a scene's models.
+/// What a reloaded file was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reload {
+    Model(ModelId),
+    /// The render parameters; on success the renderer has them (`SketchRenderer::params`).
+    Params,
+}
+
+/// The files behind a scene's models and a renderer's parameters.
 #[derive(Debug, Default)]
 pub struct HotReload {
     models: Vec<(WatchedFile, ModelId)>,
+    #[cfg(feature = "params-file")]
+    params: Option<WatchedFile>,
 }
 
 impl HotReload {
@@ -62,21 +73,42 @@ impl HotReload {
         self.models.push((WatchedFile::new(path), model));
     }
 
+    /// Sets the renderer's parameters from `path` (TOML, see [`crate::RenderParams::from_file`])
+    /// whenever the file changes.
+    #[cfg(feature = "params-file")]
+    pub fn track_params(&mut self, path: &Path) {
+        self.params = Some(WatchedFile::new(path));
+    }
+
     /// Reloads every tracked file that changed since the last call (call it, say, a few times
-    /// a second from the host's loop) and says what happened to each.
+    /// a second from the host's loop) and says what happened to each: the parameters first,
+    /// then the models.
     pub fn poll(
         &mut self,
         device: &wgpu::Device,
-        renderer: &SketchRenderer,
+        renderer: &mut SketchRenderer,
         scene: &mut Scene,
     ) -> Vec<Reloaded> {
         let mut out = Vec::new();
+        #[cfg(feature = "params-file")]
+        if let Some(file) = self.params.as_mut() {
+            if file.changed() {
+                let result = crate::RenderParams::from_file(&file.path)
+                    .and_then(|params| renderer.set_params(params));
+                out.push(Reloaded {
+                    path: file.path.clone(),
+                    what: Reload::Params,
+                    result,
+                });
+            }
+        }
         for (file, id) in &mut self.models {
             if file.changed() {
                 let result = load_model(&file.path)
                     .and_then(|model| scene.replace(device, renderer, *id, &model));
                 out.push(Reloaded {
                     path: file.path.clone(),
+                    what: Reload::Model(*id),
                     result,
                 });
             }

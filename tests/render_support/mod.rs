@@ -91,7 +91,14 @@ pub fn bake(mesh: &Mesh, name: &str) -> ModelData {
     let mut params = sketch_bake::Params::default();
     params.tam.size = 256;
     let glb = dir.path().join(format!("{name}.glb"));
-    sketch_bake::bake(&obj, &glb, &params, sketch_bake::Progress::hidden()).unwrap();
+    sketch_bake::bake(
+        &obj,
+        &glb,
+        &params,
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
     sketch_runtime::load_model(&glb).unwrap()
 }
 

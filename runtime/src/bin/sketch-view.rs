@@ -7,8 +7,8 @@
 use clap::Parser;
 use glam::{Mat4, Vec3};
 use sketch_runtime::{
-    load_model, side_by_side, Camera, HotReload, RenderParams, RuntimeError, Scene, Show,
-    SketchRenderer, WatchedFile,
+    load_model, side_by_side, Camera, HotReload, Reload, RenderParams, RuntimeError, Scene, Show,
+    SketchRenderer,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -85,7 +85,6 @@ struct Viewer {
     orbit: Option<Orbit>,
     home: Option<Orbit>,
     reload: HotReload,
-    params_file: Option<WatchedFile>,
     drag: Option<(MouseButton, (f64, f64))>,
     cursor: (f64, f64),
     shift: bool,
@@ -116,15 +115,17 @@ fn main() -> std::process::ExitCode {
         }
     };
     event_loop.set_control_flow(ControlFlow::Poll);
-    let params_file = args.params.as_deref().map(WatchedFile::new);
+    let mut reload = HotReload::new();
+    if let Some(path) = &args.params {
+        reload.track_params(path);
+    }
     let mut viewer = Viewer {
         args,
         params,
         gpu: None,
         orbit: None,
         home: None,
-        reload: HotReload::new(),
-        params_file,
+        reload,
         drag: None,
         cursor: (0.0, 0.0),
         shift: false,
@@ -226,25 +227,19 @@ impl Viewer {
     /// Reloads what changed on disk; a bad file is reported and the last good one stays.
     fn poll_files(&mut self) {
         let Some(gpu) = self.gpu.as_mut() else { return };
-        if let Some(watched) = self.params_file.as_mut() {
-            if watched.changed() {
-                match RenderParams::from_file(&watched.path).and_then(|p| {
-                    gpu.renderer.set_params(p.clone())?;
-                    Ok(p)
-                }) {
-                    Ok(p) => {
-                        self.params = p;
-                        self.status = format!("reloaded {}", watched.path.display());
+        for reloaded in self
+            .reload
+            .poll(&gpu.device, &mut gpu.renderer, &mut gpu.scene)
+        {
+            self.status = match (reloaded.result, reloaded.what) {
+                (Ok(()), what) => {
+                    if what == Reload::Params {
+                        self.params = gpu.renderer.params().clone();
                     }
-                    Err(e) => self.status = format!("kept the last good parameters: {e}"),
+                    format!("reloaded {}", reloaded.path.display())
                 }
-                eprintln!("{}", self.status);
-            }
-        }
-        for reloaded in self.reload.poll(&gpu.device, &gpu.renderer, &mut gpu.scene) {
-            self.status = match reloaded.result {
-                Ok(()) => format!("reloaded {}", reloaded.path.display()),
-                Err(e) => format!("kept the last good model: {e}"),
+                (Err(e), Reload::Params) => format!("kept the last good parameters: {e}"),
+                (Err(e), Reload::Model(_)) => format!("kept the last good model: {e}"),
             };
             eprintln!("{}", self.status);
         }

@@ -1,0 +1,401 @@
+//! The stage cache: results of the expensive stages (curvature, stroke field, TAM, paper), kept
+//! on disk between bakes, each under a hash of everything it depends on.
+//!
+//! A key covers the stage's inputs (source bytes or an earlier stage's key), the stage's own
+//! parameters, the format version, the generator's version and [`SCHEMA`], so an entry can only
+//! be found by a bake that would compute the same value: a TAM-only change finds the curvature
+//! and field, a smoothing-only change finds the curvature, a new mesh finds the TAM. Entries are
+//! bincode files named by their key, each behind the BLAKE3 hash of its payload, written
+//! atomically (not synced: the hash catches what a crash may leave); one that fails its hash or
+//! does not decode counts as a miss and is replaced. The directory is kept under [`SIZE_LIMIT`] by removing the entries
+//! used least recently.
+//!
+//! A watch session also keeps the last bake's entries in memory, so a rebake reads nothing back.
+
+use crate::curvature::{Curvature, Principal};
+use glam::Vec3;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// Bumped whenever a cached stage's algorithm or the layout of an entry changes.
+pub const SCHEMA: u32 = 1;
+
+/// The cache directory is pruned to this many bytes after each bake.
+pub const SIZE_LIMIT: u64 = 2 << 30;
+
+/// A stage whose result is cached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    Curvature,
+    Field,
+    Tam,
+    Paper,
+}
+
+impl Stage {
+    fn name(self) -> &'static str {
+        match self {
+            Stage::Curvature => "curvature",
+            Stage::Field => "field",
+            Stage::Tam => "tam",
+            Stage::Paper => "paper",
+        }
+    }
+}
+
+/// Whether a stage's result came from the cache.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reuse {
+    Reused,
+    Computed,
+}
+
+impl Reuse {
+    pub fn of(reused: bool) -> Self {
+        if reused {
+            Reuse::Reused
+        } else {
+            Reuse::Computed
+        }
+    }
+}
+
+/// The hash of a stage's inputs: source bytes, earlier stages' keys, parameter sections (as
+/// [`json`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Key(blake3::Hash);
+
+impl Key {
+    pub fn new(stage: Stage, inputs: &[&[u8]]) -> Key {
+        let mut hasher = blake3::Hasher::new();
+        hasher.update(&sketch_formats::FORMAT_VERSION.to_le_bytes());
+        hasher.update(&SCHEMA.to_le_bytes());
+        hasher.update(crate::GENERATOR.as_bytes());
+        hasher.update(stage.name().as_bytes());
+        for input in inputs {
+            hasher.update(&(input.len() as u64).to_le_bytes());
+            hasher.update(input);
+        }
+        Key(hasher.finalize())
+    }
+
+    pub fn as_bytes(&self) -> &[u8; 32] {
+        self.0.as_bytes()
+    }
+}
+
+/// A parameter section as key input: its JSON, which is stable (struct field order, no maps).
+pub fn json<T: Serialize>(section: &T) -> Vec<u8> {
+    serde_json::to_vec(section).unwrap_or_default()
+}
+
+/// Where the cache lives, if anywhere, and what the current session keeps in memory.
+#[derive(Debug, Default)]
+pub struct Cache {
+    dir: Option<PathBuf>,
+    memory: Option<Mutex<Memory>>,
+}
+
+#[derive(Debug, Default)]
+struct Memory {
+    entries: HashMap<(Stage, Key), Remembered>,
+    /// Counts bakes; an entry not used by the latest one is forgotten.
+    generation: u64,
+}
+
+#[derive(Debug)]
+struct Remembered {
+    encoded: Arc<Vec<u8>>,
+    used: u64,
+}
+
+impl Cache {
+    /// No cache: every stage is computed.
+    pub fn disabled() -> Self {
+        Cache::default()
+    }
+
+    /// A cache in `dir`, created when first written.
+    pub fn on_disk(dir: impl Into<PathBuf>) -> Self {
+        Cache {
+            dir: Some(dir.into()),
+            memory: None,
+        }
+    }
+
+    /// Also keeps the entries of the latest bake in memory (for watch sessions).
+    pub fn in_memory(mut self) -> Self {
+        self.memory = Some(Mutex::default());
+        self
+    }
+
+    /// The default directory: `$SKETCH_BAKE_CACHE`, else `$XDG_CACHE_HOME/sketch-bake`, else
+    /// `$HOME/.cache/sketch-bake` (`%LOCALAPPDATA%\sketch-bake` on Windows).
+    pub fn default_dir() -> Option<PathBuf> {
+        let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+        if let Some(dir) = var("SKETCH_BAKE_CACHE") {
+            return Some(dir.into());
+        }
+        if let Some(dir) = var("XDG_CACHE_HOME") {
+            return Some(Path::new(&dir).join("sketch-bake"));
+        }
+        if let Some(dir) = var("LOCALAPPDATA") {
+            return Some(Path::new(&dir).join("sketch-bake"));
+        }
+        var("HOME").map(|home| Path::new(&home).join(".cache/sketch-bake"))
+    }
+
+    /// Whether anything is kept at all; keys need not be computed otherwise.
+    pub fn enabled(&self) -> bool {
+        self.dir.is_some() || self.memory.is_some()
+    }
+
+    pub fn dir(&self) -> Option<&Path> {
+        self.dir.as_deref()
+    }
+
+    fn file(&self, stage: Stage, key: &Key) -> Option<PathBuf> {
+        let name = format!("{}-{}.bin", stage.name(), key.0.to_hex());
+        self.dir.as_ref().map(|d| d.join(name))
+    }
+
+    /// The entry for `key`, if there is one that decodes and that `valid` accepts.
+    pub fn get<T: DeserializeOwned>(
+        &self,
+        stage: Stage,
+        key: &Key,
+        valid: impl Fn(&T) -> bool,
+    ) -> Option<T> {
+        let decode = |bytes: &[u8]| -> Option<T> {
+            let (hash, payload) = bytes.split_at_checked(32)?;
+            if blake3::hash(payload).as_bytes() != hash {
+                return None;
+            }
+            let (value, _) =
+                bincode::serde::decode_from_slice(payload, bincode::config::standard()).ok()?;
+            valid(&value).then_some(value)
+        };
+        if let Some(memory) = &self.memory {
+            let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
+            let generation = memory.generation;
+            if let Some(entry) = memory.entries.get_mut(&(stage, *key)) {
+                entry.used = generation;
+                let bytes = entry.encoded.clone();
+                drop(memory);
+                if let Some(value) = decode(&bytes) {
+                    return Some(value);
+                }
+            }
+        }
+        let path = self.file(stage, key)?;
+        let bytes = std::fs::read(&path).ok()?;
+        let value = decode(&bytes)?;
+        // Mark it as recently used, for pruning.
+        if let Ok(file) = std::fs::File::options().append(true).open(&path) {
+            let _ = file.set_modified(std::time::SystemTime::now());
+        }
+        self.remember(stage, key, Arc::new(bytes));
+        Some(value)
+    }
+
+    /// Stores `value` under `key`. A cache that cannot be written is not an error for the bake.
+    pub fn put<T: Serialize>(&self, stage: Stage, key: &Key, value: &T) {
+        if !self.enabled() {
+            return;
+        }
+        let Ok(payload) = bincode::serde::encode_to_vec(value, bincode::config::standard()) else {
+            return;
+        };
+        let mut bytes = Vec::with_capacity(32 + payload.len());
+        bytes.extend_from_slice(blake3::hash(&payload).as_bytes());
+        bytes.extend_from_slice(&payload);
+        if let (Some(dir), Some(path)) = (&self.dir, self.file(stage, key)) {
+            if std::fs::create_dir_all(dir).is_ok() {
+                let _ = sketch_formats::write_atomic_unsynced(&path, &bytes);
+            }
+        }
+        self.remember(stage, key, Arc::new(bytes));
+    }
+
+    fn remember(&self, stage: Stage, key: &Key, bytes: Arc<Vec<u8>>) {
+        if let Some(memory) = &self.memory {
+            let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
+            let generation = memory.generation;
+            let entry = Remembered {
+                encoded: bytes,
+                used: generation,
+            };
+            memory.entries.insert((stage, *key), entry);
+        }
+    }
+
+    /// Ends a bake: forgets the in-memory entries it did not use and prunes the directory.
+    pub fn finish_bake(&self) {
+        if let Some(memory) = &self.memory {
+            let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
+            let generation = memory.generation;
+            memory.entries.retain(|_, entry| entry.used == generation);
+            memory.generation += 1;
+        }
+        if let Some(dir) = &self.dir {
+            prune(dir, SIZE_LIMIT);
+        }
+    }
+}
+
+/// Removes the least recently used entries of `dir` until it holds at most `limit` bytes.
+fn prune(dir: &Path, limit: u64) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut files: Vec<(std::time::SystemTime, u64, PathBuf)> = entries
+        .filter_map(Result::ok)
+        .filter(|e| e.path().extension().is_some_and(|x| x == "bin"))
+        .filter_map(|e| {
+            let meta = e.metadata().ok()?;
+            Some((meta.modified().ok()?, meta.len(), e.path()))
+        })
+        .collect();
+    let mut total: u64 = files.iter().map(|f| f.1).sum();
+    files.sort();
+    for (_, len, path) in files {
+        if total <= limit {
+            break;
+        }
+        if std::fs::remove_file(&path).is_ok() {
+            total -= len;
+        }
+    }
+}
+
+/// The cached form of a welded surface's curvature: per vertex (k1, d1, k2, d2) and weight.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct CurvatureEntry {
+    pub principal: Vec<[f32; 8]>,
+    pub weights: Vec<f32>,
+}
+
+impl From<&Curvature> for CurvatureEntry {
+    fn from(c: &Curvature) -> Self {
+        CurvatureEntry {
+            principal: c
+                .principal
+                .iter()
+                .map(|p| [p.k1, p.d1.x, p.d1.y, p.d1.z, p.k2, p.d2.x, p.d2.y, p.d2.z])
+                .collect(),
+            weights: c.weights.clone(),
+        }
+    }
+}
+
+impl CurvatureEntry {
+    pub fn into_curvature(self) -> Curvature {
+        let principal = self
+            .principal
+            .iter()
+            .map(|p| Principal {
+                k1: p[0],
+                d1: Vec3::new(p[1], p[2], p[3]),
+                k2: p[4],
+                d2: Vec3::new(p[5], p[6], p[7]),
+            })
+            .collect();
+        Curvature {
+            principal,
+            weights: self.weights,
+        }
+    }
+}
+
+/// The cached form of a stroke field: per welded vertex direction, and its singular faces.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct FieldEntry {
+    pub directions: Vec<[f32; 3]>,
+    pub singular_faces: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_entry_comes_back_and_a_corrupt_one_is_a_miss() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::on_disk(dir.path());
+        let key = Key::new(Stage::Field, &[b"source", &json(&1u32)]);
+        assert!(cache
+            .get::<Vec<u32>>(Stage::Field, &key, |_| true)
+            .is_none());
+        cache.put(Stage::Field, &key, &vec![1u32, 2, 3]);
+        assert_eq!(
+            cache.get::<Vec<u32>>(Stage::Field, &key, |_| true),
+            Some(vec![1, 2, 3])
+        );
+        assert!(
+            cache
+                .get::<Vec<u32>>(Stage::Field, &key, |v| v.len() == 4)
+                .is_none(),
+            "an entry the caller rejects is a miss"
+        );
+        let file = cache.file(Stage::Field, &key).unwrap();
+        let mut bytes = std::fs::read(&file).unwrap();
+        *bytes.last_mut().unwrap() ^= 1; // still decodes, as [1, 2, 2]: the hash catches it
+        std::fs::write(&file, &bytes).unwrap();
+        assert!(cache
+            .get::<Vec<u32>>(Stage::Field, &key, |_| true)
+            .is_none());
+        std::fs::write(&file, b"\xff\xff\xff").unwrap();
+        assert!(cache
+            .get::<Vec<u32>>(Stage::Field, &key, |_| true)
+            .is_none());
+    }
+
+    #[test]
+    fn keys_change_with_every_input_and_parameter() {
+        let key = |stage, source: &[u8], param: &str| Key::new(stage, &[source, &json(&param)]);
+        let base = key(Stage::Tam, b"a", "x");
+        assert_eq!(base, key(Stage::Tam, b"a", "x"));
+        assert_ne!(base, key(Stage::Paper, b"a", "x"));
+        assert_ne!(base, key(Stage::Tam, b"b", "x"));
+        assert_ne!(base, key(Stage::Tam, b"a", "y"));
+        // Lengths are hashed, so moving bytes between inputs is a different key.
+        assert_ne!(
+            Key::new(Stage::Tam, &[b"ab", b"c"]),
+            Key::new(Stage::Tam, &[b"a", b"bc"])
+        );
+    }
+
+    #[test]
+    fn the_memory_keeps_only_the_latest_bakes_entries() {
+        let cache = Cache::disabled().in_memory();
+        let (a, b) = (Key::new(Stage::Tam, &[b"a"]), Key::new(Stage::Tam, &[b"b"]));
+        cache.put(Stage::Tam, &a, &1u8);
+        cache.finish_bake();
+        cache.put(Stage::Tam, &b, &2u8);
+        cache.finish_bake();
+        assert_eq!(cache.get::<u8>(Stage::Tam, &b, |_| true), Some(2));
+        assert_eq!(cache.get::<u8>(Stage::Tam, &a, |_| true), None);
+    }
+
+    #[test]
+    fn pruning_removes_the_least_recently_used_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = dir.path().join("tam-old.bin");
+        let new = dir.path().join("tam-new.bin");
+        std::fs::write(&old, [0u8; 100]).unwrap();
+        std::fs::write(&new, [0u8; 100]).unwrap();
+        let past = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
+        std::fs::File::options()
+            .append(true)
+            .open(&old)
+            .unwrap()
+            .set_modified(past)
+            .unwrap();
+        prune(dir.path(), 150);
+        assert!(!old.exists() && new.exists());
+    }
+}
