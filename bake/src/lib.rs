@@ -10,6 +10,7 @@ pub mod curvature;
 mod error;
 pub mod field;
 pub mod inspect;
+pub mod jobs;
 pub mod mesh;
 pub mod params;
 mod pipeline;

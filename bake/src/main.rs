@@ -1,6 +1,7 @@
 //! The `sketch-bake` command line: parse, call the library, print, exit code.
 
 use clap::{Parser, Subcommand};
+use sketch_bake::jobs::Sources;
 use sketch_bake::{inspect, params::DEFAULT_CONFIG, BakeError, Cache, Params, Progress};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -113,24 +114,31 @@ enum Command {
 /// ever replaced by rename, so they are whole either way; what could be left is a temporary
 /// file beside an output or in the cache.
 mod interrupt {
-    use sketch_bake::BatchJob;
+    use sketch_bake::jobs::Sources;
     use std::collections::BTreeSet;
     use std::path::{Path, PathBuf};
 
     /// Installs the handler. A watch session ends with success (it is how one stops it), an
     /// interrupted bake with 130, the shell's code for SIGINT.
-    pub fn clean_up_on_interrupt(jobs: &[BatchJob], cache: Option<&Path>, watching: bool) {
+    pub fn clean_up_on_interrupt(sources: &Sources, cache: Option<&Path>, watching: bool) {
         let dir_of = |p: &Path| match p.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
             _ => PathBuf::from("."),
         };
-        let dirs: BTreeSet<PathBuf> = jobs
-            .iter()
-            .map(|j| dir_of(&j.output))
-            .chain(cache.map(Path::to_owned))
-            .collect();
+        // Temporary files lie beside outputs: in the output's directory, or anywhere under a
+        // batch's root (a watch may add sources, and so output directories, later).
+        let (mut fixed, root) = match sources {
+            Sources::One(job) => (vec![dir_of(&job.output)], None),
+            Sources::Batch { root, .. } => (Vec::new(), Some(root.clone())),
+        };
+        fixed.extend(cache.map(Path::to_owned));
         let suffix = format!(".tmp-{}", std::process::id());
         let result = ctrlc::set_handler(move || {
+            let dirs: BTreeSet<PathBuf> = fixed
+                .iter()
+                .cloned()
+                .chain(root.iter().flat_map(|r| subdirectories(r)))
+                .collect();
             for dir in &dirs {
                 for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
                     if entry.file_name().to_string_lossy().ends_with(&suffix) {
@@ -144,6 +152,19 @@ mod interrupt {
         if let Err(e) = result {
             eprintln!("warning: Ctrl-C will not clean up temporary files: {e}");
         }
+    }
+
+    /// `dir` and every directory below it.
+    fn subdirectories(dir: &Path) -> Vec<PathBuf> {
+        let mut out = vec![dir.to_owned()];
+        let mut i = 0;
+        while i < out.len() {
+            let entries = std::fs::read_dir(&out[i]).into_iter().flatten().flatten();
+            let below: Vec<PathBuf> = entries.map(|e| e.path()).filter(|p| p.is_dir()).collect();
+            out.extend(below);
+            i += 1;
+        }
+        out
     }
 }
 
@@ -256,12 +277,11 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             };
             // One input file bakes to the output file, unless the output is a directory.
             let single = cli.inputs.len() == 1 && !cli.inputs[0].is_dir() && !output.is_dir();
-            let (jobs, not_started) = if single {
-                let job = sketch_bake::BatchJob {
+            let sources = if single {
+                Sources::One(sketch_bake::BatchJob {
                     input: cli.inputs[0].clone(),
                     output: output.clone(),
-                };
-                (vec![job], 0)
+                })
             } else {
                 if output_is_file(&output) {
                     return Err(BakeError::input(
@@ -273,20 +293,29 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                     Format::Glb => "glb",
                     Format::Gltf => "gltf",
                 };
-                batch_jobs(&cli.inputs, &output, extension)
+                Sources::Batch {
+                    inputs: cli.inputs.clone(),
+                    root: output.clone(),
+                    extension: extension.to_owned(),
+                }
             };
-            let batch_root = (!single).then_some(output.as_path());
-            interrupt::clean_up_on_interrupt(&jobs, cache.dir(), cli.watch);
+            interrupt::clean_up_on_interrupt(&sources, cache.dir(), cli.watch);
             if cli.watch {
-                let plan = sketch_bake::watch::WatchPlan {
-                    jobs: &jobs,
-                    batch_root,
-                    config: cli.common.config.as_deref(),
-                };
-                return sketch_bake::watch::watch(&plan, &cache, progress, &mut |line| {
-                    eprintln!("{line}")
-                });
+                let config = cli.common.config.as_deref();
+                return sketch_bake::watch::watch(
+                    &sources,
+                    config,
+                    &cache,
+                    progress,
+                    &mut |line| eprintln!("{line}"),
+                );
             }
+            let (jobs, problems) = sources.jobs();
+            for problem in &problems {
+                eprintln!("error: {problem}");
+            }
+            let not_started = problems.len();
+            let batch_root = (!single).then_some(output.as_path());
             let results = match batch_root {
                 None => vec![sketch_bake::bake(
                     &jobs[0].input,
@@ -376,69 +405,6 @@ fn print_report(report: &sketch_bake::BakeReport) {
         outln!("wrote {}", sidecar.display());
     }
     outln!("wrote {}", report.output.display());
-}
-
-/// The batch's jobs in a stable order: each input file to `<stem>.<extension>` in `output`, each
-/// directory's supported files to the same relative path there. Inputs that cannot be read, and
-/// sources that would write the same output as an earlier one, are reported and counted.
-fn batch_jobs(
-    inputs: &[PathBuf],
-    output: &Path,
-    extension: &str,
-) -> (Vec<sketch_bake::BatchJob>, usize) {
-    let mut jobs: Vec<sketch_bake::BatchJob> = Vec::new();
-    let mut failed = 0;
-    let add = |input: PathBuf, relative: PathBuf, jobs: &mut Vec<sketch_bake::BatchJob>| {
-        let target = output.join(relative.with_extension(extension));
-        if let Some(earlier) = jobs.iter().find(|j| j.output == target) {
-            eprintln!(
-                "error: {}: would write {}, as {} does",
-                input.display(),
-                target.display(),
-                earlier.input.display()
-            );
-            return false;
-        }
-        jobs.push(sketch_bake::BatchJob {
-            input,
-            output: target,
-        });
-        true
-    };
-    for input in inputs {
-        if input.is_dir() {
-            let mut files = Vec::new();
-            if let Err(e) = walk(input, &mut files) {
-                eprintln!("error: {}: {e}", input.display());
-                failed += 1;
-            }
-            files.sort();
-            for file in files {
-                let relative = file.strip_prefix(input).unwrap_or(&file).to_owned();
-                failed += usize::from(!add(file, relative, &mut jobs));
-            }
-        } else if input.exists() {
-            let name = PathBuf::from(input.file_name().unwrap_or_default());
-            failed += usize::from(!add(input.clone(), name, &mut jobs));
-        } else {
-            eprintln!("error: {}: no such file or directory", input.display());
-            failed += 1;
-        }
-    }
-    (jobs, failed)
-}
-
-/// Every file under `dir` that the bake reads, by extension.
-fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
-        if path.is_dir() {
-            walk(&path, files)?;
-        } else if sketch_bake::mesh::SourceFormat::of(&path).is_ok() {
-            files.push(path);
-        }
-    }
-    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -3,11 +3,13 @@
 //! The parent directories are watched, not the files, so that editors that save by writing a
 //! temporary file and renaming it, or by deleting and re-creating, are seen; events are
 //! debounced (a burst of them within [`QUIET`] is one rebake). A changed source rebakes its own
-//! output, a changed parameter file every output; the [`Cache`] (kept in memory as well as on
+//! output, a changed parameter file every output, a mesh file that appears under a watched
+//! directory is baked too; the [`Cache`] (kept in memory as well as on
 //! disk) makes each rebake recompute only the stages whose inputs changed. A source or parameter
 //! file that fails to read is reported and the last good output stays untouched (outputs are
 //! only ever replaced whole, by rename).
 
+use crate::jobs::Sources;
 use crate::{bake, bake_batch, BakeError, BakeReport, BatchJob, Cache, Params, Progress};
 use notify::{RecursiveMode, Watcher};
 use std::collections::BTreeSet;
@@ -18,48 +20,101 @@ use std::time::{Duration, Instant};
 /// How long the files must stay quiet before a rebake.
 pub const QUIET: Duration = Duration::from_millis(50);
 
-/// What to watch: the jobs, and for a batch the output root that holds the shared TAM.
-pub struct WatchPlan<'a> {
-    pub jobs: &'a [BatchJob],
-    /// `None` for one model baked to one file (`bake`), `Some(root)` for a batch (`bake_batch`).
-    pub batch_root: Option<&'a Path>,
-    pub config: Option<&'a Path>,
+/// The files a watch session reacts to.
+struct Watched {
+    jobs: Vec<BatchJob>,
+    /// The jobs' sources, absolute, in job order.
+    sources: Vec<PathBuf>,
+    config: Option<PathBuf>,
+    /// A batch's directory inputs, absolute: a mesh file appearing or vanishing under one
+    /// changes the jobs.
+    directories: Vec<PathBuf>,
+}
+
+impl Watched {
+    fn new(sources: &Sources, config: Option<&Path>, log: &mut dyn FnMut(String)) -> Watched {
+        let (jobs, problems) = sources.jobs();
+        for problem in problems {
+            log(format!("error: {problem}"));
+        }
+        Watched {
+            sources: jobs.iter().map(|j| absolute(&j.input)).collect(),
+            jobs,
+            config: config.map(absolute),
+            directories: sources.directories().iter().map(|d| absolute(d)).collect(),
+        }
+    }
+
+    /// Whether `path` (absolute) is something this session watches; notes what in `changes`.
+    fn note(&self, path: &Path, changes: &mut Changes) -> bool {
+        if self.config.as_deref() == Some(path) {
+            changes.config = true;
+        } else if let Some(i) = self.sources.iter().position(|s| s == path) {
+            changes.sources.insert(i);
+            // A source found in a directory that is gone for good stops being one.
+            changes.replan |= self.directories.iter().any(|d| path.starts_with(d));
+        } else if self.directories.iter().any(|d| path.starts_with(d))
+            && crate::mesh::SourceFormat::of(path).is_ok()
+        {
+            changes.replan = true;
+        } else {
+            return false;
+        }
+        true
+    }
+}
+
+#[derive(Default)]
+struct Changes {
+    config: bool,
+    /// Jobs whose source changed, by index.
+    sources: BTreeSet<usize>,
+    /// A source may have appeared or gone under a watched directory.
+    replan: bool,
 }
 
 /// Bakes everything once, then again after every change, until the process is stopped. `log`
 /// receives one line per bake or problem.
 pub fn watch(
-    plan: &WatchPlan,
+    sources: &Sources,
+    config: Option<&Path>,
     cache: &Cache,
     progress: Progress,
     log: &mut dyn FnMut(String),
 ) -> Result<(), BakeError> {
-    let sources: Vec<PathBuf> = plan.jobs.iter().map(|j| absolute(&j.input)).collect();
-    let config = plan.config.map(absolute);
-    let watched: BTreeSet<PathBuf> = sources.iter().cloned().chain(config.clone()).collect();
+    let mut watched = Watched::new(sources, config, log);
     let (sender, events) = mpsc::channel();
     let mut watcher = notify::recommended_watcher(move |event: notify::Result<notify::Event>| {
         let _ = sender.send(event);
     })
     .map_err(|e| BakeError::Unfinished(format!("cannot watch files: {e}")))?;
-    let directories: BTreeSet<PathBuf> = watched
+    let recursive: BTreeSet<PathBuf> = watched.directories.iter().cloned().collect();
+    let flat: BTreeSet<PathBuf> = watched
+        .sources
         .iter()
+        .chain(&watched.config)
         .map(|p| p.parent().unwrap_or(Path::new(".")).to_owned())
+        .filter(|d| !recursive.iter().any(|r| d.starts_with(r)))
         .collect();
-    for dir in &directories {
-        watcher
-            .watch(dir, RecursiveMode::NonRecursive)
-            .map_err(|e| BakeError::input(dir, format!("cannot watch: {e}")))?;
+    for (dirs, mode) in [
+        (&recursive, RecursiveMode::Recursive),
+        (&flat, RecursiveMode::NonRecursive),
+    ] {
+        for dir in dirs {
+            watcher
+                .watch(dir, mode)
+                .map_err(|e| BakeError::input(dir, format!("cannot watch: {e}")))?;
+        }
     }
 
-    let all: Vec<usize> = (0..plan.jobs.len()).collect();
-    rebake(plan, &all, cache, progress, log);
+    let all: Vec<usize> = (0..watched.jobs.len()).collect();
+    rebake(sources, &watched.jobs, &all, config, cache, progress, log);
     loop {
-        let mut changed = BTreeSet::new();
+        let mut changes = Changes::default();
         let event = events
             .recv()
             .map_err(|_| BakeError::Unfinished("the file watcher stopped".to_owned()))?;
-        if !touched(&event, &watched, &mut changed) {
+        if !touched(&event, &watched, &mut changes) {
             continue;
         }
         // Let the burst settle: an editor's save is several events. Only events about the
@@ -69,7 +124,7 @@ pub fn watch(
             let left = quiet_from.saturating_duration_since(Instant::now());
             match events.recv_timeout(left) {
                 Ok(event) => {
-                    if touched(&event, &watched, &mut changed) {
+                    if touched(&event, &watched, &mut changes) {
                         quiet_from = Instant::now() + QUIET;
                     }
                 }
@@ -79,42 +134,54 @@ pub fn watch(
                 }
             }
         }
-        let jobs: Vec<usize> = match &config {
-            Some(c) if changed.contains(c) => all.clone(),
-            _ => (0..plan.jobs.len())
-                .filter(|&i| changed.contains(&sources[i]))
-                .collect(),
-        };
-        rebake(plan, &jobs, cache, progress, log);
+        let mut which: Vec<usize> = changes.sources.iter().copied().collect();
+        if changes.replan {
+            // Keep the changed jobs by their source, and add the new ones.
+            let changed: BTreeSet<PathBuf> =
+                which.iter().map(|&i| watched.sources[i].clone()).collect();
+            let before: BTreeSet<PathBuf> = watched.sources.iter().cloned().collect();
+            watched = Watched::new(sources, config, log);
+            for gone in before.difference(&watched.sources.iter().cloned().collect()) {
+                log(format!(
+                    "{}: no longer a source; its output stays",
+                    gone.display()
+                ));
+            }
+            which = (0..watched.jobs.len())
+                .filter(|&i| {
+                    changed.contains(&watched.sources[i]) || !before.contains(&watched.sources[i])
+                })
+                .collect();
+        }
+        if changes.config {
+            which = (0..watched.jobs.len()).collect();
+        }
+        rebake(sources, &watched.jobs, &which, config, cache, progress, log);
     }
 }
 
 /// Bakes the jobs `which` and logs what each bake did.
 fn rebake(
-    plan: &WatchPlan,
+    sources: &Sources,
+    jobs: &[BatchJob],
     which: &[usize],
+    config: Option<&Path>,
     cache: &Cache,
     progress: Progress,
     log: &mut dyn FnMut(String),
 ) {
+    if which.is_empty() {
+        return;
+    }
     let start = Instant::now();
-    let params = match plan
-        .config
-        .map_or_else(|| Ok(Params::default()), Params::from_file)
-    {
+    let params = match config.map_or_else(|| Ok(Params::default()), Params::from_file) {
         Ok(p) => p,
         Err(e) => return log(format!("error: {e}; the last good outputs stay")),
     };
-    let results: Vec<Result<BakeReport, BakeError>> = match plan.batch_root {
-        None => which
-            .iter()
-            .map(|&i| {
-                let job = &plan.jobs[i];
-                bake(&job.input, &job.output, &params, cache, progress)
-            })
-            .collect(),
-        Some(root) => {
-            let jobs: Vec<BatchJob> = which.iter().map(|&i| plan.jobs[i].clone()).collect();
+    let results: Vec<Result<BakeReport, BakeError>> = match sources {
+        Sources::One(job) => vec![bake(&job.input, &job.output, &params, cache, progress)],
+        Sources::Batch { root, .. } => {
+            let jobs: Vec<BatchJob> = which.iter().map(|&i| jobs[i].clone()).collect();
             match bake_batch(&jobs, root, &params, cache, progress) {
                 Ok(batch) => batch.results,
                 Err(e) => vec![Err(e)],
@@ -159,27 +226,25 @@ fn absolute(path: &Path) -> PathBuf {
     }
 }
 
-/// Adds the watched files an event touches to `changed`; says whether there were any. A
-/// watcher error counts as touching everything.
+/// Notes in `changes` what an event touches; says whether it touched anything watched. A
+/// watcher error counts as a change of everything.
 fn touched(
     event: &notify::Result<notify::Event>,
-    watched: &BTreeSet<PathBuf>,
-    changed: &mut BTreeSet<PathBuf>,
+    watched: &Watched,
+    changes: &mut Changes,
 ) -> bool {
     let event = match event {
         Ok(event) if event.kind.is_access() => return false,
         Ok(event) => event,
         Err(_) => {
-            changed.extend(watched.iter().cloned());
+            changes.config = true;
+            changes.replan = true;
             return true;
         }
     };
     let mut any = false;
-    for path in event.paths.iter().map(|p| absolute(p)) {
-        if watched.contains(&path) {
-            changed.insert(path);
-            any = true;
-        }
+    for path in &event.paths {
+        any |= watched.note(&absolute(path), changes);
     }
     any
 }

@@ -524,3 +524,34 @@ fn a_directory_bakes_in_one_call_mirroring_its_tree_with_one_shared_tam() {
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(out2.join("teapot.gltf").exists() && out2.join("fandisk.gltf").exists());
 }
+
+#[test]
+fn outputs_inside_the_input_directory_are_not_baked_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let models = dir.path().join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    std::fs::copy(meshes().join("bunny.obj"), models.join("bunny.obj")).unwrap();
+    let config = small_config(dir.path(), "");
+    let out = models.join("baked");
+    let run = || {
+        sketch_bake(&[
+            "-q",
+            "-c",
+            config.to_str().unwrap(),
+            models.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+    };
+    for _ in 0..2 {
+        let result = run();
+        assert!(result.status.success(), "{}", stderr(&result));
+        let stdout = String::from_utf8_lossy(&result.stdout).into_owned();
+        assert_eq!(
+            stdout.lines().count(),
+            1,
+            "one model, not its output: {stdout}"
+        );
+    }
+    assert!(!out.join("baked").exists());
+}

@@ -19,13 +19,18 @@ struct Watching {
 impl Watching {
     /// The next log line that starts with `baked` or `error`.
     fn next(&self) -> String {
+        self.next_where(|line| line.starts_with("baked") || line.starts_with("error"))
+    }
+
+    /// The next log line that `wanted` accepts.
+    fn next_where(&self, wanted: impl Fn(&str) -> bool) -> String {
         loop {
             let line = self
                 .lines
                 .recv_timeout(WAIT)
                 .expect("the watcher reports within a minute");
             eprintln!("watch log: {line}");
-            if line.starts_with("baked") || line.starts_with("error") {
+            if wanted(&line) {
                 return line;
             }
         }
@@ -169,7 +174,7 @@ fn watch_rebakes_what_changed_survives_bad_saves_and_never_shows_half_a_file() {
 }
 
 #[test]
-fn a_watched_batch_rebakes_only_the_changed_model_and_all_of_them_for_new_parameters() {
+fn a_watched_batch_rebakes_the_changed_model_all_for_new_parameters_and_follows_its_directory() {
     let dir = tempfile::tempdir().unwrap();
     let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
     let models = dir.path().join("models");
@@ -208,6 +213,26 @@ fn a_watched_batch_rebakes_only_the_changed_model_and_all_of_them_for_new_parame
             "{line}"
         );
     }
+
+    // A new file in the directory is baked; a copy of a has a's geometry, so all is reused.
+    std::fs::copy(models.join("a.obj"), models.join("c.obj")).unwrap();
+    let line = watching.next();
+    assert!(
+        line.starts_with("baked out/c.glb")
+            && line.contains("reused: curvature, field, tam, paper; computed: nothing"),
+        "{line}"
+    );
+    // A source deleted for good stops being one; its output stays.
+    std::fs::remove_file(models.join("b.obj")).unwrap();
+    let line = watching.next_where(|line| line.contains("no longer a source"));
+    assert!(line.contains("b.obj"), "{line}");
+    assert!(dir.path().join("out/b.glb").exists());
+    // And a parameter change now bakes a and c only.
+    std::fs::write(dir.path().join("bake.toml"), "[tam]\nsize = 64\nseed = 4\n").unwrap();
+    let mut lines = [watching.next(), watching.next()];
+    lines.sort();
+    assert!(lines[0].starts_with("baked out/a.glb"), "{lines:?}");
+    assert!(lines[1].starts_with("baked out/c.glb"), "{lines:?}");
 }
 
 #[test]

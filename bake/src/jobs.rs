@@ -1,0 +1,104 @@
+//! What a run bakes: one source to one file, or a batch of sources and directories into an
+//! output directory that mirrors their trees.
+
+use crate::BatchJob;
+use std::path::{Path, PathBuf};
+
+/// The sources of a run.
+#[derive(Debug, Clone)]
+pub enum Sources {
+    /// One source baked to one file, with its sidecar TAM (if any) beside it.
+    One(BatchJob),
+    /// Files and directories (searched recursively by extension) baked into `root`, each
+    /// directory's files at the same relative path, as `.<extension>`.
+    Batch {
+        inputs: Vec<PathBuf>,
+        root: PathBuf,
+        extension: String,
+    },
+}
+
+impl Sources {
+    /// The jobs, in a stable order, and the problems met finding them (an input that cannot be
+    /// read, two sources that would write the same output), one line each.
+    pub fn jobs(&self) -> (Vec<BatchJob>, Vec<String>) {
+        match self {
+            Sources::One(job) => (vec![job.clone()], Vec::new()),
+            Sources::Batch {
+                inputs,
+                root,
+                extension,
+            } => batch_jobs(inputs, root, extension),
+        }
+    }
+
+    /// The directories searched for sources (a batch's directory inputs).
+    pub fn directories(&self) -> Vec<PathBuf> {
+        match self {
+            Sources::One(_) => Vec::new(),
+            Sources::Batch { inputs, .. } => {
+                inputs.iter().filter(|i| i.is_dir()).cloned().collect()
+            }
+        }
+    }
+}
+
+fn batch_jobs(inputs: &[PathBuf], root: &Path, extension: &str) -> (Vec<BatchJob>, Vec<String>) {
+    let mut jobs: Vec<BatchJob> = Vec::new();
+    let mut problems = Vec::new();
+    let add = |input: PathBuf,
+               relative: PathBuf,
+               jobs: &mut Vec<BatchJob>,
+               problems: &mut Vec<String>| {
+        let target = root.join(relative.with_extension(extension));
+        match jobs.iter().find(|j| j.output == target) {
+            Some(earlier) => problems.push(format!(
+                "{}: would write {}, as {} does",
+                input.display(),
+                target.display(),
+                earlier.input.display()
+            )),
+            None => jobs.push(BatchJob {
+                input,
+                output: target,
+            }),
+        }
+    };
+    for input in inputs {
+        if input.is_dir() {
+            let mut files = Vec::new();
+            // The outputs are sources of a supported type too: never bake them again.
+            let skip = std::path::absolute(root).ok();
+            if let Err(e) = walk(input, skip.as_deref(), &mut files) {
+                problems.push(format!("{}: {e}", input.display()));
+            }
+            files.sort();
+            for file in files {
+                let relative = file.strip_prefix(input).unwrap_or(&file).to_owned();
+                add(file, relative, &mut jobs, &mut problems);
+            }
+        } else if input.exists() {
+            let name = PathBuf::from(input.file_name().unwrap_or_default());
+            add(input.clone(), name, &mut jobs, &mut problems);
+        } else {
+            problems.push(format!("{}: no such file or directory", input.display()));
+        }
+    }
+    (jobs, problems)
+}
+
+/// Every file under `dir` that the bake reads, by extension, outside `skip`.
+fn walk(dir: &Path, skip: Option<&Path>, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if skip.is_some_and(|s| std::path::absolute(&path).is_ok_and(|p| p == s)) {
+            continue;
+        }
+        if path.is_dir() {
+            walk(&path, skip, files)?;
+        } else if crate::mesh::SourceFormat::of(&path).is_ok() {
+            files.push(path);
+        }
+    }
+    Ok(())
+}
