@@ -22,6 +22,7 @@
 
 pub mod asset;
 pub mod camera;
+mod corners;
 mod error;
 pub mod headless;
 pub mod params;

@@ -22,6 +22,8 @@ pub struct Draw {
     pub(crate) node_world: Mat4,
     pub(crate) object: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
+    /// Triangles over the primitive's coloured vertex copies (see `corners`).
+    pub(crate) indices: wgpu::Buffer,
     pub(crate) index_count: u32,
     /// 1-based, unique in the scene (0 is the background in the id buffer).
     pub(crate) id: u32,
@@ -252,13 +254,25 @@ impl Scene {
             if primitive.indices.is_empty() {
                 continue;
             }
-            let vertices: Vec<GpuVertex> = (0..n)
-                .map(|i| {
+            if primitive.indices.iter().any(|&i| i as usize >= n) {
+                return Err(RuntimeError::Scene(format!(
+                    "mesh {} primitive {}: an index past its {n} vertices",
+                    primitive.mesh, primitive.primitive
+                )));
+            }
+            let colours = crate::corners::colour_corners(&primitive.indices, n);
+            let vertices: Vec<GpuVertex> = colours
+                .source
+                .iter()
+                .zip(&colours.colour)
+                .map(|(&source, &colour)| {
+                    let i = source as usize;
                     let [px, py, pz] = primitive.positions[i];
                     let [nx, ny, nz] = primitive.normals[i];
                     let [dx, dy, dz] = primitive.directions[i];
                     GpuVertex {
-                        position: [px, py, pz, 1.0],
+                        // w: the vertex's corner colour, its varying slot in the G-buffer.
+                        position: [px, py, pz, colour as f32],
                         normal: [nx, ny, nz, 0.0],
                         direction: [dx, dy, dz, primitive.weights[i]],
                     }
@@ -277,7 +291,11 @@ impl Scene {
             );
             let size = (hi - lo).length();
             let vertex_buffer = storage("sketch vertices", bytemuck::cast_slice(&vertices));
-            let index_buffer = storage("sketch indices", bytemuck::cast_slice(&primitive.indices));
+            let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sketch indices"),
+                contents: bytemuck::cast_slice(&colours.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
             for instance in model.instances.iter().filter(|i| i.mesh == primitive.mesh) {
                 for p in &primitive.positions {
                     let q = instance.world.transform_point3(Vec3::from(*p));
@@ -301,10 +319,6 @@ impl Scene {
                             binding: 1,
                             resource: vertex_buffer.as_entire_binding(),
                         },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: index_buffer.as_entire_binding(),
-                        },
                     ],
                 });
                 self.next_id += 1;
@@ -312,7 +326,8 @@ impl Scene {
                     node_world: instance.world,
                     object,
                     bind_group,
-                    index_count: primitive.indices.len() as u32,
+                    indices: index_buffer.clone(),
+                    index_count: colours.indices.len() as u32,
                     id: self.next_id,
                     size,
                 });

@@ -1,5 +1,6 @@
-//! The G-buffer pass: one draw per object, vertices pulled from storage buffers (see
-//! gbuffer.wgsl for why), writing depth, normals, ids, stroke angles and barycentrics.
+//! The G-buffer pass: one indexed draw per object over its corner-coloured vertex copies, pulled
+//! from a storage buffer (see gbuffer.wgsl), writing depth, normals, ids, stroke angles and
+//! barycentrics.
 
 use super::Layouts;
 use crate::scene::Scene;
@@ -92,7 +93,8 @@ impl GBufferPass {
         pass.set_bind_group(0, frame, &[]);
         for draw in scene.draws() {
             pass.set_bind_group(1, &draw.bind_group, &[]);
-            pass.draw(0..draw.index_count, 0..1);
+            pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..draw.index_count, 0, 0..1);
         }
     }
 }

@@ -2,11 +2,13 @@
 // corner's stroke frame (screen direction of its baked stroke direction, texture coordinates)
 // with the fragment's barycentric coordinates.
 //
-// Vertices are pulled from storage buffers by vertex_index (a non-indexed draw of 3 × triangles),
-// so each invocation knows which corner of its triangle it is: wgpu has no geometry shader. Each
-// corner writes its values into its own slot, scaled by its barycentric weight; interpolation
-// then gives slot k = b_k · value_k at every fragment, from which value_k is recovered exactly
-// (normalising a direction, dividing by b_k otherwise). No flat varyings of other corners needed.
+// wgpu has no geometry shader, so a fragment cannot read its triangle's three corners. Instead,
+// every vertex has a colour k in {0, 1, 2}, the three corners of a triangle always differing
+// (vertices are copied where needed, see corners.rs), and writes its values into slot k, scaled
+// by its barycentric weight: interpolation then gives slot k = b_k · value_k at every fragment,
+// from which value_k is recovered exactly (normalising a direction, dividing by b_k otherwise).
+// A vertex writes the same in every triangle, so the draw is indexed and each vertex is shaded
+// once, not once per triangle. No flat varyings of other corners needed.
 
 struct Object {
     model_view: mat4x4<f32>,
@@ -18,6 +20,7 @@ struct Object {
 }
 
 struct Vertex {
+    // w: the corner colour (0, 1 or 2)
     position: vec4<f32>,
     normal: vec4<f32>,
     // xyz: baked stroke direction (model space), w: its confidence weight
@@ -26,7 +29,6 @@ struct Vertex {
 
 @group(1) @binding(0) var<uniform> object: Object;
 @group(1) @binding(1) var<storage, read> vertices: array<Vertex>;
-@group(1) @binding(2) var<storage, read> indices: array<u32>;
 
 struct Varyings {
     @builtin(position) clip: vec4<f32>,
@@ -72,10 +74,9 @@ fn to_screen(clip: vec4<f32>) -> vec2<f32> {
 }
 
 @vertex
-fn vs_main(@builtin(vertex_index) index: u32) -> Varyings {
-    let corner = index % 3u;
-    let vertex = indices[index];
+fn vs_main(@builtin(vertex_index) vertex: u32) -> Varyings {
     let v = vertices[vertex];
+    let corner = u32(v.position.w);
     let p_view = object.model_view * vec4<f32>(v.position.xyz, 1.0);
     let d_view = object.model_view * vec4<f32>(v.direction.xyz, 0.0);
     let clip = frame.projection * p_view;

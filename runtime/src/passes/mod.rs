@@ -51,7 +51,7 @@ pub struct ObjectUniform {
 /// Bind-group layouts that scenes and passes share; created once per renderer.
 pub struct Layouts {
     pub frame: wgpu::BindGroupLayout,
-    /// An object's uniform and its vertex and index storage buffers (G-buffer pass).
+    /// An object's uniform and its vertex storage buffer (G-buffer pass).
     pub object: wgpu::BindGroupLayout,
     /// TAM array, paper albedo, paper relief, repeating sampler.
     pub style: wgpu::BindGroupLayout,
@@ -76,11 +76,7 @@ impl Layouts {
         };
         let object = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch object"),
-            entries: &[
-                uniform_entry(0, S::VERTEX | S::FRAGMENT),
-                storage(1),
-                storage(2),
-            ],
+            entries: &[uniform_entry(0, S::VERTEX | S::FRAGMENT), storage(1)],
         });
         let style = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch style"),
