@@ -153,12 +153,12 @@ size = 512
 # Colour of the paper, sRGB in [0, 1].
 color = [0.96, 0.945, 0.91]
 # Size of the paper's coarsest bumps in pixels, and the number of fibres on one tile.
-tooth_size = 6.0
+tooth_size = 3.0
 fibres = 900
 # How much the height darkens the colour in the valleys (0: flat colour).
-shading = 0.12
+shading = 0.08
 # Steepness of the normal map.
-relief = 3.0
+relief = 2.0
 # Your own paper instead of the generated one: an albedo image (PNG) and/or a height map (PNG grey,
 # or EXR for float heights: its Y channel, else R). Square, power of two; relative paths are
 # relative to this file. Without a height map, the image's brightness is used as height.

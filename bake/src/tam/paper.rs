@@ -40,10 +40,12 @@ impl Default for PaperParams {
             seed: 7,
             size: 512,
             color: [0.96, 0.945, 0.91],
-            tooth_size: 6.0,
+            // A fine tooth with little shading: coarser or stronger reads as blotches on screen,
+            // and steeper normals pepper the strokes with dark dots through the paper effect.
+            tooth_size: 3.0,
             fibres: 900,
-            shading: 0.12,
-            relief: 3.0,
+            shading: 0.08,
+            relief: 2.0,
             image: None,
             height_map: None,
         }
