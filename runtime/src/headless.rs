@@ -158,7 +158,9 @@ impl Headless {
                 } else {
                     2
                 };
-                ((w[0] >> (10 * k)) & 1023) as f32 / 1023.0 * std::f32::consts::PI
+                // The line's diamond angle t (gbuffer.wgsl, packed_line) back to radians.
+                let t = ((w[0] >> (10 * k)) & 1023) as f32 / 1023.0 * 2.0 - 1.0;
+                (t.atan2(1.0 - t.abs())).rem_euclid(std::f32::consts::PI)
             })
             .collect();
         let contours = self

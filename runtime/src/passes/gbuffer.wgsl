@@ -115,7 +115,8 @@ struct Targets {
     // low 16 bits: object id; high 16 bits: the facet's own normal, octahedral, 8 + 8 bits
     // (contours find creases with it even where the smooth shading normal hides them)
     @location(1) id: u32,
-    // x: the three corners' stroke angles mod π, 10 bits each; y: barycentrics b0, b1 (unorm16);
+    // x: the three corners' stroke lines, 10 bits each (packed_line); y: barycentrics b0, b1
+    // (unorm16);
     // z, w: texture coordinates (fractional, unorm16 pairs) of corners 0 and 1
     @location(2) strokes: vec4<u32>,
     // texture coordinates of corner 2
@@ -151,10 +152,16 @@ fn pack_octahedral(n: vec3<f32>) -> u32 {
     return q.x | (q.y << 8u);
 }
 
-fn packed_angle(d: vec2<f32>) -> u32 {
-    let a = atan2(d.y, d.x);
-    let line = a - 3.14159265 * floor(a / 3.14159265);
-    return min(u32(round(line / 3.14159265 * 1023.0)), 1023u);
+// A stroke's line direction in 10 bits, without trigonometry: turned to x >= 0 (a line has no
+// sign), then its diamond angle y / (x + |y|), in -1..1, monotone in the angle. The interior pass
+// decodes it as normalize(1 - |t|, t).
+fn packed_line(d: vec2<f32>) -> u32 {
+    var line = normalize(d);
+    if (line.x < 0.0) {
+        line = -line;
+    }
+    let t = line.y / max(line.x + abs(line.y), 1e-6);
+    return min(u32(round((t * 0.5 + 0.5) * 1023.0)), 1023u);
 }
 
 // Corner k's texture coordinates at this pixel, wrapped into the tile.
@@ -180,7 +187,7 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
     out.normal = vec4<f32>(n * 0.5 + 0.5, 1.0);
     out.id = (object.id.x & 0xffffu) | (pack_octahedral(facet_normal(in.clip)) << 16u);
     out.strokes = vec4<u32>(
-        packed_angle(in.corner0.xy) | (packed_angle(in.corner1.xy) << 10u) | (packed_angle(in.corner2.xy) << 20u),
+        packed_line(in.corner0.xy) | (packed_line(in.corner1.xy) << 10u) | (packed_line(in.corner2.xy) << 20u),
         pack2x16unorm(in.bary.xy),
         pack2x16unorm(corner_uv(in.corner0, in.bary.x, pixel)),
         pack2x16unorm(corner_uv(in.corner1, in.bary.y, pixel)),

@@ -33,14 +33,16 @@ fn tone_layer(shade: f32) -> f32 {
     return f32(count - 1u);
 }
 
-// Brightness of the TAM at texture coordinates `uv` of a corner whose strokes run at `angle`
+// The unit direction of a stroke line packed by the G-buffer (gbuffer.wgsl, packed_line): x >= 0,
+// that is, drawn left to right, as a hand would, so the paper effect has a side.
+fn unpack_line(code: u32) -> vec2<f32> {
+    let t = f32(code) / 1023.0 * 2.0 - 1.0;
+    return normalize(vec2<f32>(1.0 - abs(t), t));
+}
+
+// Brightness of the TAM at texture coordinates `uv` of a corner whose strokes run along `dir`
 // on screen, with the paper effect.
-fn stroke_sample(uv: vec2<f32>, angle: f32, layer: f32, paper_normal: vec2<f32>) -> f32 {
-    var dir = vec2<f32>(cos(angle), sin(angle));
-    // A stroke is a line; draw it left to right, as a hand would, so the paper effect has a side.
-    if (dir.x < 0.0) {
-        dir = -dir;
-    }
+fn stroke_sample(uv: vec2<f32>, dir: vec2<f32>, layer: f32, paper_normal: vec2<f32>) -> f32 {
     // uv changes by a rotation of (dx, dy) / scale per pixel: the same footprint in every
     // direction, so one mip level (frame.tam.z, set from the TAM's size and the stroke scale)
     // serves every pixel and every corner.
@@ -82,8 +84,8 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let paper_normal = relief.xy * 2.0 - 1.0;
     var brightness = 0.0;
     for (var k = 0u; k < 3u; k++) {
-        let angle = f32((packed.x >> (10u * k)) & 1023u) / 1023.0 * 3.14159265;
-        brightness += bary[k] * stroke_sample(uvs[k], angle, layer, paper_normal);
+        let dir = unpack_line((packed.x >> (10u * k)) & 1023u);
+        brightness += bary[k] * stroke_sample(uvs[k], dir, layer, paper_normal);
     }
     return vec4<f32>(brightness / max(bary.x + bary.y + bary.z, 1e-6), shade, 1.0, 0.0);
 }
