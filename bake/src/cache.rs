@@ -12,16 +12,14 @@
 //!
 //! A watch session also keeps the last bake's entries in memory, so a rebake reads nothing back.
 
-use crate::curvature::{Curvature, Principal};
-use glam::Vec3;
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// Bumped whenever a cached stage's algorithm or the layout of an entry changes.
-pub const SCHEMA: u32 = 1;
+pub const SCHEMA: u32 = 2;
 
 /// The cache directory is pruned to this many bytes after each bake.
 pub const SIZE_LIMIT: u64 = 2 << 30;
@@ -202,6 +200,23 @@ impl Cache {
         Some(value)
     }
 
+    /// The entry for `key` if there is one that `valid` accepts, else `compute`'s result, which
+    /// is then stored; says which.
+    pub fn cached<T: Serialize + DeserializeOwned, E>(
+        &self,
+        stage: Stage,
+        key: &Key,
+        valid: impl Fn(&T) -> bool,
+        compute: impl FnOnce() -> Result<T, E>,
+    ) -> Result<(T, Reuse), E> {
+        if let Some(value) = self.get(stage, key, valid) {
+            return Ok((value, Reuse::Reused));
+        }
+        let value = compute()?;
+        self.put(stage, key, &value);
+        Ok((value, Reuse::Computed))
+    }
+
     /// Stores `value` under `key`. A cache that cannot be written is not an error for the bake.
     pub fn put<T: Serialize>(&self, stage: Stage, key: &Key, value: &T) {
         if !self.enabled() {
@@ -270,52 +285,6 @@ fn prune(dir: &Path, limit: u64) {
             total -= len;
         }
     }
-}
-
-/// The cached form of a welded surface's curvature: per vertex (k1, d1, k2, d2) and weight.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct CurvatureEntry {
-    pub principal: Vec<[f32; 8]>,
-    pub weights: Vec<f32>,
-}
-
-impl From<&Curvature> for CurvatureEntry {
-    fn from(c: &Curvature) -> Self {
-        CurvatureEntry {
-            principal: c
-                .principal
-                .iter()
-                .map(|p| [p.k1, p.d1.x, p.d1.y, p.d1.z, p.k2, p.d2.x, p.d2.y, p.d2.z])
-                .collect(),
-            weights: c.weights.clone(),
-        }
-    }
-}
-
-impl CurvatureEntry {
-    pub fn into_curvature(self) -> Curvature {
-        let principal = self
-            .principal
-            .iter()
-            .map(|p| Principal {
-                k1: p[0],
-                d1: Vec3::new(p[1], p[2], p[3]),
-                k2: p[4],
-                d2: Vec3::new(p[5], p[6], p[7]),
-            })
-            .collect();
-        Curvature {
-            principal,
-            weights: self.weights,
-        }
-    }
-}
-
-/// The cached form of a stroke field: per welded vertex direction, and its singular faces.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct FieldEntry {
-    pub directions: Vec<[f32; 3]>,
-    pub singular_faces: u64,
 }
 
 #[cfg(test)]

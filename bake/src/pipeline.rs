@@ -1,6 +1,7 @@
 //! The bake, as stages: load → weld → curvature → field → TAM and paper → write.
 
-use crate::cache::{self, Cache, CurvatureEntry, FieldEntry, Key, Reuse, Stage};
+use crate::cache::{self, Cache, Key, Reuse, Stage};
+use crate::curvature::Curvature;
 use crate::mesh::{load_model, weld_surface, SurfaceMesh};
 use crate::params::TamPlacement;
 use crate::{curvature, field, tam, BakeError, Params, Progress, GENERATOR};
@@ -108,47 +109,30 @@ fn bake_mesh(
         &[curvature_key.as_bytes(), &cache::json(&params.field)],
     );
     let n = welded.positions.len();
+    // The edge graph is only needed by the stages that are computed.
     let graph = std::cell::OnceCell::new();
     let graph =
         || graph.get_or_init(|| curvature::edge_graph(&welded.positions, &welded.triangles));
-
-    let cached = cache.get(Stage::Curvature, &curvature_key, |c: &CurvatureEntry| {
-        c.principal.len() == n && c.weights.len() == n
-    });
-    let curvature_reuse = Reuse::of(cached.is_some());
-    let curv = match cached {
-        Some(entry) => entry.into_curvature(),
-        None => {
-            let curv = curvature::estimate(
+    let (curv, curvature_reuse) = cache.cached(
+        Stage::Curvature,
+        &curvature_key,
+        |c: &Curvature| c.principal.len() == n && c.weights.len() == n,
+        || {
+            Ok::<_, BakeError>(curvature::estimate(
                 graph(),
                 &welded.positions,
                 &welded.normals,
                 &welded.triangles,
                 &params.curvature,
-            );
-            cache.put(
-                Stage::Curvature,
-                &curvature_key,
-                &CurvatureEntry::from(&curv),
-            );
-            curv
-        }
-    };
-    let cached = cache.get(Stage::Field, &field_key, |f: &FieldEntry| {
-        f.directions.len() == n
-    });
-    let field_reuse = Reuse::of(cached.is_some());
-    let (directions, singular_faces) = match cached {
-        Some(entry) => (
-            entry
-                .directions
-                .iter()
-                .map(|&d| glam::Vec3::from(d))
-                .collect(),
-            entry.singular_faces as usize,
-        ),
-        None => {
-            let (directions, singular_faces) = field::line_field(
+            ))
+        },
+    )?;
+    let (field, field_reuse) = cache.cached(
+        Stage::Field,
+        &field_key,
+        |f: &LineField| f.directions.len() == n,
+        || {
+            field::line_field(
                 graph(),
                 &welded.positions,
                 &welded.normals,
@@ -157,15 +141,14 @@ fn bake_mesh(
                 &curv.weights,
                 &params.field,
             )
-            .map_err(|message| BakeError::input(input, format!("mesh {}: {message}", mesh.mesh)))?;
-            let entry = FieldEntry {
-                directions: directions.iter().map(|d| d.to_array()).collect(),
-                singular_faces: singular_faces as u64,
-            };
-            cache.put(Stage::Field, &field_key, &entry);
-            (directions, singular_faces)
-        }
-    };
+            .map(|(directions, singular_faces)| LineField {
+                directions,
+                singular_faces,
+            })
+            .map_err(|message| BakeError::input(input, format!("mesh {}: {message}", mesh.mesh)))
+        },
+    )?;
+    let (directions, singular_faces) = (field.directions, field.singular_faces);
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
     for range in &mesh.primitives {
@@ -210,6 +193,13 @@ fn bake_mesh(
         field: field_reuse,
     };
     Ok((primitives, normals, summary))
+}
+
+/// The field stage's result, as cached.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct LineField {
+    directions: Vec<glam::Vec3>,
+    singular_faces: usize,
 }
 
 /// A welded surface as bytes, for its cache key.

@@ -74,6 +74,7 @@ impl CurvatureParams {
 }
 
 /// Principal frames and confidence weights of a welded surface.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Curvature {
     pub principal: Vec<Principal>,
     pub weights: Vec<f32>,

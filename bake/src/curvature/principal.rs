@@ -3,7 +3,7 @@
 use glam::{Mat3, Vec3};
 
 /// The principal frame at a vertex.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Principal {
     /// Largest normal curvature and its unit tangent direction.
     pub k1: f32,

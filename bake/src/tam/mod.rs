@@ -25,47 +25,36 @@ pub fn textures(
 ) -> Result<((Tam, Paper), [Reuse; 2]), BakeError> {
     let key = Key::new(Stage::Tam, &[&json(&params.tam)]);
     let layers = params.tam.tones.len();
-    let cached = cache.get(Stage::Tam, &key, |t: &Tam| t.tones.len() == layers);
-    let tam_reuse = Reuse::of(cached.is_some());
-    let tam = match cached {
-        Some(tam) => tam,
-        None => {
-            let tam = progress
+    let (tam, tam_reuse) = cache.cached(
+        Stage::Tam,
+        &key,
+        |t: &Tam| t.tones.len() == layers,
+        || {
+            progress
                 .stage("tonal art map", || generate_tam(&params.tam))
                 .map_err(|message| BakeError::Config {
                     path: "[tam]".into(),
                     message,
-                })?;
-            cache.put(Stage::Tam, &key, &tam);
-            tam
-        }
-    };
-    // A user's paper image and height map are inputs too; one that cannot be read is not looked
-    // up, so that generating the paper reports it.
+                })
+        },
+    )?;
+    // A user's paper image and height map are inputs too; when one cannot be read the cache is
+    // passed by, so that generating the paper reports it.
     let user_files: Option<Vec<Vec<u8>>> = [&params.paper.image, &params.paper.height_map]
         .into_iter()
         .flatten()
         .map(|file| std::fs::read(file).ok())
         .collect();
-    let key = user_files.map(|files| {
-        let mut inputs = vec![json(&params.paper)];
-        inputs.extend(files);
-        Key::new(
-            Stage::Paper,
-            &inputs.iter().map(Vec::as_slice).collect::<Vec<_>>(),
-        )
-    });
-    let cached = key.and_then(|key| cache.get(Stage::Paper, &key, |_: &Paper| true));
-    let paper_reuse = Reuse::of(cached.is_some());
-    let paper = match cached {
-        Some(paper) => paper,
-        None => {
-            let paper = progress.stage("paper", || generate_paper(&params.paper))?;
-            if let Some(key) = key {
-                cache.put(Stage::Paper, &key, &paper);
-            }
-            paper
+    let generate = || progress.stage("paper", || generate_paper(&params.paper));
+    let (paper, paper_reuse) = match user_files {
+        Some(files) => {
+            let mut inputs = vec![json(&params.paper)];
+            inputs.extend(files);
+            let inputs: Vec<&[u8]> = inputs.iter().map(Vec::as_slice).collect();
+            let key = Key::new(Stage::Paper, &inputs);
+            cache.cached(Stage::Paper, &key, |_: &Paper| true, generate)?
         }
+        None => (generate()?, Reuse::Computed),
     };
     Ok(((tam, paper), [tam_reuse, paper_reuse]))
 }
