@@ -1,5 +1,6 @@
-//! Models on the GPU: each primitive's vertices and indices in storage buffers, one draw per
-//! (node instance, primitive), and the style (TAM and paper textures) the passes sample.
+//! Models on the GPU: each primitive's corner-coloured vertex copies (see `corners`) in a
+//! storage buffer and its triangles over them in an index buffer, one draw per (node instance,
+//! primitive), and the style (TAM and paper textures) the passes sample.
 //!
 //! A scene holds several models, each with its own transform on top of its glTF node hierarchy.
 //! The style comes from the first model added (models baked with the same TAM parameters share
