@@ -51,8 +51,8 @@ struct Cli {
     no_cache: bool,
 
     /// Write a JSON report: each model's output, its meshes, which stages came from the cache,
-    /// and the failures.
-    #[arg(long, value_name = "JSON")]
+    /// and the failures. (A watch session logs the same per bake instead.)
+    #[arg(long, value_name = "JSON", conflicts_with = "watch")]
     report: Option<PathBuf>,
 
     /// Container of batch outputs.
