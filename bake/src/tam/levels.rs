@@ -179,7 +179,17 @@ pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
         .collect();
     let mut sums: Vec<f64> = images.iter().map(|i| i.len() as f64).collect();
     let mut strokes = Vec::new();
-    let mut layers: Vec<Vec<Vec<f32>>> = Vec::with_capacity(params.tones.len());
+    let mut texture = Ktx2Texture {
+        format: TexelFormat::R8Unorm,
+        width: params.size,
+        height: params.size,
+        layers: params.tones.len() as u32,
+        levels: vec![Vec::new(); levels as usize],
+        key_values: BTreeMap::from([(
+            "SKETCHparams".to_owned(),
+            format!("{}\0", serde_json::to_string(params).unwrap_or_default()).into_bytes(),
+        )]),
+    };
 
     for (tone, &target) in params.tones.iter().enumerate() {
         for mip in (0..drawn).rev() {
@@ -236,36 +246,9 @@ pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
                     .map(|stroke| PlacedStroke { stroke, tone, mip }),
             );
         }
-        layers.push(images.clone());
+        append_layer(&mut texture, &images, params.size);
     }
 
-    // Quantise (monotone, so nesting survives) and box-filter the levels too small to draw on.
-    let mut texture = Ktx2Texture {
-        format: TexelFormat::R8Unorm,
-        width: params.size,
-        height: params.size,
-        layers: params.tones.len() as u32,
-        levels: vec![Vec::new(); levels as usize],
-        key_values: BTreeMap::from([(
-            "SKETCHparams".to_owned(),
-            format!("{}\0", serde_json::to_string(params).unwrap_or_default()).into_bytes(),
-        )]),
-    };
-    for layer in &layers {
-        let mut level: Vec<f32> = Vec::new();
-        for m in 0..levels {
-            if m < drawn {
-                level = layer[m as usize].clone();
-            } else {
-                level = box_filter(&level, params.size >> (m - 1));
-            }
-            texture.levels[m as usize].extend(
-                level
-                    .iter()
-                    .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8),
-            );
-        }
-    }
     let tones = (0..texture.layers)
         .map(|layer| {
             let bytes = texture.layer(0, layer);
@@ -277,6 +260,27 @@ pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
         tones,
         strokes,
     })
+}
+
+/// Adds a finished tone to `texture` as its next layer: the drawn levels quantised (monotone,
+/// so nesting survives), the levels too small to draw on box-filtered from the smallest drawn.
+fn append_layer(texture: &mut Ktx2Texture, drawn: &[Vec<f32>], size: u32) {
+    let quantise = |level: &[f32], bytes: &mut Vec<u8>| {
+        bytes.extend(
+            level
+                .iter()
+                .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8),
+        )
+    };
+    let (drawn_levels, small_levels) = texture.levels.split_at_mut(drawn.len());
+    for (image, bytes) in drawn.iter().zip(drawn_levels) {
+        quantise(image, bytes);
+    }
+    let mut level = drawn.last().cloned().unwrap_or_default();
+    for (i, bytes) in small_levels.iter_mut().enumerate() {
+        level = box_filter(&level, size >> (drawn.len() + i - 1));
+        quantise(&level, bytes);
+    }
 }
 
 fn random_stroke(rng: &mut Rng, params: &TamParams, tone: usize) -> Stroke {
