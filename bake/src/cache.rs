@@ -10,7 +10,8 @@
 //! does not decode counts as a miss and is replaced. The directory is kept under [`SIZE_LIMIT`] by removing the entries
 //! used least recently.
 //!
-//! A watch session also keeps the last bake's entries in memory, so a rebake reads nothing back.
+//! A watch session also keeps entries in memory (up to [`MEMORY_LIMIT`], the least recently used
+//! going first), so a rebake reads nothing back, with or without the directory.
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -23,6 +24,10 @@ pub const SCHEMA: u32 = 2;
 
 /// The cache directory is pruned to this many bytes after each bake.
 pub const SIZE_LIMIT: u64 = 2 << 30;
+
+/// A watch session's memory keeps this many bytes of entries at most (but always those of the
+/// latest bake).
+pub const MEMORY_LIMIT: usize = 512 << 20;
 
 /// A stage whose result is cached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -98,11 +103,12 @@ pub struct Cache {
     memory: Option<Mutex<Memory>>,
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct Memory {
     entries: HashMap<(Stage, Key), Remembered>,
-    /// Counts bakes; an entry not used by the latest one is forgotten.
+    /// Counts bakes, to know which entries were used least recently.
     generation: u64,
+    limit: usize,
 }
 
 #[derive(Debug)]
@@ -125,9 +131,17 @@ impl Cache {
         }
     }
 
-    /// Also keeps the entries of the latest bake in memory (for watch sessions).
-    pub fn in_memory(mut self) -> Self {
-        self.memory = Some(Mutex::default());
+    /// Also keeps entries in memory, up to [`MEMORY_LIMIT`] (for watch sessions).
+    pub fn in_memory(self) -> Self {
+        self.in_memory_up_to(MEMORY_LIMIT)
+    }
+
+    fn in_memory_up_to(mut self, limit: usize) -> Self {
+        self.memory = Some(Mutex::new(Memory {
+            entries: HashMap::new(),
+            generation: 0,
+            limit,
+        }));
         self
     }
 
@@ -248,12 +262,24 @@ impl Cache {
         }
     }
 
-    /// Ends a bake: forgets the in-memory entries it did not use and prunes the directory.
+    /// Ends a bake: brings the memory back under its limit, forgetting the entries used least
+    /// recently (never those of this bake), and prunes the directory.
     pub fn finish_bake(&self) {
         if let Some(memory) = &self.memory {
             let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
+            let mut total: usize = memory.entries.values().map(|e| e.encoded.len()).sum();
+            let mut by_age: Vec<(u64, (Stage, Key))> =
+                memory.entries.iter().map(|(k, e)| (e.used, *k)).collect();
+            by_age.sort_by_key(|(used, _)| *used);
             let generation = memory.generation;
-            memory.entries.retain(|_, entry| entry.used == generation);
+            for (used, key) in by_age {
+                if total <= memory.limit || used == generation {
+                    break;
+                }
+                if let Some(entry) = memory.entries.remove(&key) {
+                    total -= entry.encoded.len();
+                }
+            }
             memory.generation += 1;
         }
         if let Some(dir) = &self.dir {
@@ -339,15 +365,22 @@ mod tests {
     }
 
     #[test]
-    fn the_memory_keeps_only_the_latest_bakes_entries() {
-        let cache = Cache::disabled().in_memory();
-        let (a, b) = (Key::new(Stage::Tam, &[b"a"]), Key::new(Stage::Tam, &[b"b"]));
-        cache.put(Stage::Tam, &a, &1u8);
+    fn the_memory_forgets_the_least_recently_used_entries_beyond_its_limit() {
+        // Each entry: 32 bytes of hash and 9 of payload (u64::MAX, varint); room for two.
+        let cache = Cache::disabled().in_memory_up_to(100);
+        let key = |name: &[u8]| Key::new(Stage::Tam, &[name]);
+        let (a, b, c) = (key(b"a"), key(b"b"), key(b"c"));
+        let get = |k: &Key| cache.get::<u64>(Stage::Tam, k, |_| true);
+        cache.put(Stage::Tam, &a, &u64::MAX);
         cache.finish_bake();
-        cache.put(Stage::Tam, &b, &2u8);
+        cache.put(Stage::Tam, &b, &u64::MAX);
         cache.finish_bake();
-        assert_eq!(cache.get::<u8>(Stage::Tam, &b, |_| true), Some(2));
-        assert_eq!(cache.get::<u8>(Stage::Tam, &a, |_| true), None);
+        assert!(get(&a).is_some(), "a is used again, b is now the oldest");
+        cache.finish_bake();
+        cache.put(Stage::Tam, &c, &u64::MAX);
+        cache.finish_bake();
+        assert!(get(&a).is_some() && get(&c).is_some());
+        assert_eq!(get(&b), None);
     }
 
     #[test]
