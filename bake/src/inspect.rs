@@ -1,8 +1,6 @@
 //! `sketch-bake inspect`: what the import and weld stages make of a file.
 
-use crate::mesh::{
-    bounds, load_model, topology, weld_surface, SourceFormat, SourceModel, SurfaceMesh, Topology,
-};
+use crate::mesh::{bounds, load_model, topology, SourceFormat, SourceModel, SurfaceMesh, Topology};
 use crate::{BakeError, Params, Progress};
 use serde::Serialize;
 use std::fmt;
@@ -62,7 +60,7 @@ pub fn inspect(path: &Path, params: &Params, progress: Progress) -> Result<FileR
 }
 
 fn mesh_report(model: &SourceModel, mesh: &SurfaceMesh, params: &Params) -> MeshReport {
-    let welded = weld_surface(&mesh.positions, &mesh.triangles, params.weld.tolerance);
+    let welded = mesh.welded(params.weld.tolerance);
     let (lo, hi) = bounds(&mesh.positions);
     let nodes = model.document.json.get("nodes").and_then(|n| n.as_array());
     MeshReport {

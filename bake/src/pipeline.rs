@@ -2,7 +2,7 @@
 
 use crate::cache::{self, Cache, Key, Reuse, Stage};
 use crate::curvature::Curvature;
-use crate::mesh::{load_model, weld_surface, SurfaceMesh};
+use crate::mesh::{load_model, SurfaceMesh};
 use crate::params::TamPlacement;
 use crate::{curvature, field, tam, BakeError, Params, Progress, GENERATOR};
 use sketch_formats::asset::PrimitiveKey;
@@ -93,7 +93,7 @@ fn bake_mesh(
     input: &Path,
     cache: &Cache,
 ) -> Result<MeshBake, BakeError> {
-    let welded = weld_surface(&mesh.positions, &mesh.triangles, params.weld.tolerance);
+    let welded = mesh.welded(params.weld.tolerance);
     // Keyed by the welded surface itself, so a renamed source or an unrelated edit elsewhere in
     // the file still finds it (the normals are a function of positions and triangles).
     let surface = match cache.enabled() {

@@ -1,6 +1,7 @@
 //! One [`SurfaceMesh`] per glTF mesh: the vertices of all its triangle primitives side by side,
 //! read with every index and value checked.
 
+use super::WeldedSurface;
 use glam::Vec3;
 use sketch_formats::{accessor, DataError, GltfDocument};
 
@@ -24,6 +25,24 @@ pub struct SurfaceMesh {
     pub primitives: Vec<PrimitiveRange>,
     /// Primitives that are not triangles (points, lines), which the bake leaves as they are.
     pub skipped_primitives: usize,
+    /// The weld at a tolerance, when loading already made it (to compute the missing normals
+    /// of an OBJ or PLY): see [`SurfaceMesh::welded`].
+    pub(crate) weld: Option<(f64, WeldedSurface)>,
+}
+
+impl SurfaceMesh {
+    /// The weld stage for this surface at `tolerance` (relative to the bounding box), reusing
+    /// the one loading made when it used the same tolerance.
+    pub fn welded(&self, tolerance: f64) -> std::borrow::Cow<'_, WeldedSurface> {
+        match &self.weld {
+            Some((t, welded)) if *t == tolerance => std::borrow::Cow::Borrowed(welded),
+            _ => std::borrow::Cow::Owned(super::weld_surface(
+                &self.positions,
+                &self.triangles,
+                tolerance,
+            )),
+        }
+    }
 }
 
 /// Reads every mesh of `doc`. Meshes without any triangle are left out.
@@ -39,6 +58,7 @@ pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError>
             triangles: Vec::new(),
             primitives: Vec::new(),
             skipped_primitives: 0,
+            weld: None,
         };
         for primitive in mesh.primitives() {
             let at = |e: DataError| {

@@ -1,6 +1,8 @@
 //! The load stage: any supported file in, a glTF document and its surfaces out.
 
-use super::{parse_obj, parse_ply, surface_meshes, weld_surface, RawMesh, SurfaceMesh};
+use super::{
+    parse_obj, parse_ply, surface_meshes, weld_surface, RawMesh, SurfaceMesh, WeldedSurface,
+};
 use crate::BakeError;
 use glam::Vec3;
 use sketch_formats::{GltfDocument, Located};
@@ -56,8 +58,8 @@ pub struct SourceModel {
 pub fn load_model(path: &Path, weld_tolerance: f64) -> Result<SourceModel, BakeError> {
     let format = SourceFormat::of(path)?;
     let bytes = std::fs::read(path).map_err(|e| BakeError::input(path, e.to_string()))?;
-    let (document, normals_computed) = match format {
-        SourceFormat::Glb | SourceFormat::Gltf => (GltfDocument::parse(&bytes, path)?, false),
+    let (document, welded) = match format {
+        SourceFormat::Glb | SourceFormat::Gltf => (GltfDocument::parse(&bytes, path)?, None),
         SourceFormat::Obj => {
             let text = std::str::from_utf8(&bytes)
                 .map_err(|_| BakeError::input(path, "OBJ file is not UTF-8 text"))?;
@@ -65,9 +67,17 @@ pub fn load_model(path: &Path, weld_tolerance: f64) -> Result<SourceModel, BakeE
         }
         SourceFormat::Ply => raw_to_document(path, parse_ply(&bytes), weld_tolerance)?,
     };
-    let meshes = surface_meshes(&document).at(path)?;
+    let normals_computed = welded.is_some();
+    let mut meshes = surface_meshes(&document).at(path)?;
     if meshes.is_empty() {
         return Err(BakeError::input(path, "contains no triangles"));
+    }
+    // The weld made for the normals is the bake's weld stage of the one mesh, if the mesh
+    // read back is the one welded: keep it.
+    if let (Some((welded, triangles)), [mesh]) = (welded, meshes.as_mut_slice()) {
+        if welded.remap.len() == mesh.positions.len() && triangles == mesh.triangles {
+            mesh.weld = Some((weld_tolerance, welded));
+        }
     }
     Ok(SourceModel {
         format,
@@ -78,17 +88,21 @@ pub fn load_model(path: &Path, weld_tolerance: f64) -> Result<SourceModel, BakeE
     })
 }
 
-/// Converts an OBJ / PLY mesh to glTF; also says whether normals had to be computed.
+/// A welded surface and the triangles it was welded from.
+type WeldedFrom = (WeldedSurface, Vec<[u32; 3]>);
+
+/// Converts an OBJ / PLY mesh to glTF; when it has no normals, they are computed on the welded
+/// surface, which is returned too.
 fn raw_to_document(
     path: &Path,
     raw: Result<RawMesh, String>,
     weld_tolerance: f64,
-) -> Result<(GltfDocument, bool), BakeError> {
+) -> Result<(GltfDocument, Option<WeldedFrom>), BakeError> {
     let raw = raw.map_err(|message| BakeError::input(path, message))?;
     if raw.triangles.is_empty() {
         return Err(BakeError::input(path, "contains no triangles"));
     }
-    let computed = raw.normals.is_none();
+    let mut welded_surface = None;
     let normals: Vec<[f32; 3]> = match raw.normals {
         // glTF requires unit normals; files often store them unnormalised.
         Some(n) => n
@@ -99,11 +113,13 @@ fn raw_to_document(
             // Smooth normals over the welded surface, so seams introduced by UV splits do not show.
             let positions: Vec<Vec3> = raw.positions.iter().copied().map(Vec3::from).collect();
             let welded = weld_surface(&positions, &raw.triangles, weld_tolerance);
-            welded
+            let normals = welded
                 .remap
                 .iter()
                 .map(|&w| welded.normals[w as usize].to_array())
-                .collect()
+                .collect();
+            welded_surface = Some(welded);
+            normals
         }
     };
     let indices: Vec<u32> = raw.triangles.iter().flatten().copied().collect();
@@ -119,5 +135,34 @@ fn raw_to_document(
         raw.texcoords.as_deref(),
         &indices,
     );
-    Ok((document, computed))
+    Ok((document, welded_surface.map(|w| (w, raw.triangles))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::borrow::Cow;
+
+    #[test]
+    fn the_weld_made_for_missing_normals_is_the_weld_stage() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("quad.obj");
+        // Two triangles with a split seam (vertices 2/4 and 3/5 coincide).
+        let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 5 6\n";
+        std::fs::write(&path, obj).unwrap();
+        let model = load_model(&path, 1e-4).unwrap();
+        assert!(model.normals_computed);
+        let mesh = &model.meshes[0];
+        let kept = mesh.welded(1e-4);
+        assert!(
+            matches!(kept, Cow::Borrowed(_)),
+            "reused at the same tolerance"
+        );
+        assert_eq!(
+            *kept,
+            weld_surface(&mesh.positions, &mesh.triangles, 1e-4),
+            "and it is what welding again gives"
+        );
+        assert!(matches!(mesh.welded(1e-3), Cow::Owned(_)));
+    }
 }

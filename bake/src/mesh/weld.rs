@@ -117,7 +117,7 @@ impl std::hash::Hasher for CellHasher {
 type BuildCellHasher = std::hash::BuildHasherDefault<CellHasher>;
 
 /// A mesh after welding: the surface the curvature stage works on.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct WeldedSurface {
     pub positions: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
