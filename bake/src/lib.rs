@@ -3,7 +3,9 @@
 //! The bake ([`bake`], in `pipeline.rs`) is a pipeline of stages, each a function of its inputs and
 //! parameters: load ([`mesh::load_model`]) → weld ([`mesh::weld_surface`]) → curvature
 //! ([`curvature::estimate`]) → stroke field ([`field::line_field`]) → TAM and paper
-//! ([`tam::textures`]) → write (`sketch_formats::write_baked`).
+//! ([`tam::textures`]) → write (`sketch_formats::write_baked`). The curvature, field, TAM and
+//! paper go through the [`cache`], so a rebake recomputes only what its inputs changed; [`jobs`]
+//! says what a run bakes and [`watch`] rebakes on change.
 
 pub mod cache;
 pub mod curvature;

@@ -4,10 +4,10 @@
 //! temporary file and renaming it, or by deleting and re-creating, are seen; events are
 //! debounced (a burst of them within [`QUIET`] is one rebake). A changed source rebakes its own
 //! output, a changed parameter file every output, a mesh file that appears under a watched
-//! directory is baked too; the [`Cache`] (kept in memory as well as on
-//! disk) makes each rebake recompute only the stages whose inputs changed. A source or parameter
-//! file that fails to read is reported and the last good output stays untouched (outputs are
-//! only ever replaced whole, by rename).
+//! directory is baked too; the [`Cache`] (kept in memory as well as on disk) makes each rebake
+//! recompute only the stages whose inputs changed. A source or parameter file that fails to
+//! read is reported and the last good output stays untouched (outputs are only ever replaced
+//! whole, by rename).
 
 use crate::jobs::Sources;
 use crate::{bake, bake_batch, BakeError, BakeReport, BatchJob, Cache, Params, Progress};
