@@ -1,7 +1,7 @@
 //! The import stages: read a source file, turn each glTF mesh into one triangle surface, weld it,
 //! and describe its topology.
 //!
-//! Every source becomes a [`GltfDocument`] (OBJ and PLY are converted on reading), so that the
+//! Every source becomes a [`GltfDocument`](sketch_formats::GltfDocument) (OBJ and PLY are converted on reading), so that the
 //! rest of the bake and the output writer see one kind of input.
 
 mod gltf_meshes;
