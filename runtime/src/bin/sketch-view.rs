@@ -450,7 +450,8 @@ impl ApplicationHandler for Viewer {
     }
 
     fn about_to_wait(&mut self, _: &ActiveEventLoop) {
-        if self.last_poll.elapsed() > Duration::from_millis(300) {
+        // A few stat calls; often enough that a rebake shows up about as soon as it is written.
+        if self.last_poll.elapsed() > Duration::from_millis(100) {
             self.last_poll = Instant::now();
             self.poll_files();
         }
