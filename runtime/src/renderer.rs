@@ -159,7 +159,12 @@ impl SketchRenderer {
                 p.contour_normal_threshold,
                 p.contour_darkness,
             ],
-            clip: [camera.near, camera.far, p.contour_wobble, 40.0],
+            clip: [
+                camera.near,
+                camera.far,
+                p.contour_wobble,
+                crate::passes::composite::WOBBLE_WAVELENGTH,
+            ],
             ao: [
                 scene.bounds().map_or(1.0, |(lo, hi)| (hi - lo).length()) * p.occlusion_radius,
                 p.occlusion_strength,

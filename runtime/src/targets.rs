@@ -54,7 +54,7 @@ pub struct Targets {
     pub normal: Target,
     /// Object id (low 16 bits, 1-based; 0 = background) and facet normal (high 16 bits).
     pub ids: Target,
-    /// The corners' stroke angles, barycentrics and texture coordinates, packed (gbuffer.wgsl).
+    /// The corners' stroke lines, barycentrics and texture coordinates, packed (gbuffer.wgsl).
     pub strokes: Target,
     /// Corner 2's texture coordinates.
     pub strokes_uv2: Target,
@@ -65,6 +65,8 @@ pub struct Targets {
     /// Ambient occlusion at half resolution (1 = open), before and after the blur.
     pub occlusion_raw: Target,
     pub occlusion: Target,
+    /// The contour copies' sine displacements per pixel row and column (composite pass).
+    pub wobble: wgpu::Buffer,
 }
 
 impl Targets {
@@ -82,6 +84,7 @@ impl Targets {
             contours: Target::new(device, "sketch contours", size, CONTOUR_FORMAT),
             occlusion_raw: Target::new(device, "sketch occlusion (raw)", half, OCCLUSION_FORMAT),
             occlusion: Target::new(device, "sketch occlusion", half, OCCLUSION_FORMAT),
+            wobble: crate::passes::composite::wobble_table(device, size),
         }
     }
 }

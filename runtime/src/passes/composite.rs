@@ -3,6 +3,30 @@
 
 use super::Layouts;
 use crate::targets::Targets;
+use wgpu::util::DeviceExt;
+
+/// Wavelength, in pixels, of the sine waves that displace the contour copies (thesis 3.2).
+pub const WOBBLE_WAVELENGTH: f32 = 40.0;
+
+/// The displacements of the three contour copies, in units of the wobble amplitude: for each
+/// pixel row (first `height` entries) the x shifts, then for each column the y shifts. A table,
+/// because six sines a pixel were a quarter of this pass on the software rasteriser.
+pub fn wobble_table(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu::Buffer {
+    let k = std::f32::consts::TAU / WOBBLE_WAVELENGTH;
+    let centre = |i: u32| i as f32 + 0.5;
+    let copies = |f: &dyn Fn(f32, f32) -> f32, p: f32| [f(p, 0.0), f(p, 1.0), f(p, 2.0), 0.0];
+    let along_rows = |y: f32, c: f32| (y * k * (0.7 + 0.35 * c) + 1.7 * c).sin();
+    let along_columns = |x: f32, c: f32| (x * k * (0.9 - 0.25 * c) + 2.9 * c + 0.5).sin();
+    let table: Vec<[f32; 4]> = (0..height)
+        .map(|y| copies(&along_rows, centre(y)))
+        .chain((0..width).map(|x| copies(&along_columns, centre(x))))
+        .collect();
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("sketch contour wobble"),
+        contents: bytemuck::cast_slice(&table),
+        usage: wgpu::BufferUsages::STORAGE,
+    })
+}
 
 pub struct CompositePass {
     pipeline: wgpu::RenderPipeline,
@@ -28,6 +52,16 @@ impl CompositePass {
                     count: None,
                 },
                 super::texture_entry(3, wgpu::TextureViewDimension::D2, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
         let module = super::shader(device, "sketch composite", include_str!("composite.wgsl"));
@@ -71,6 +105,10 @@ impl CompositePass {
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: wgpu::BindingResource::TextureView(&targets.occlusion.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: targets.wobble.as_entire_binding(),
                 },
             ],
         })

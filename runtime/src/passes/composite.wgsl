@@ -7,19 +7,19 @@
 @group(1) @binding(1) var contour_map: texture_2d<f32>;
 @group(1) @binding(2) var clamp_sampler: sampler;
 @group(1) @binding(3) var occlusion_map: texture_2d<f32>;
+// The copies' sine displacements (composite.rs, wobble_table): x shifts per pixel row, then
+// y shifts per pixel column.
+@group(1) @binding(4) var<storage, read> wobble: array<vec4<f32>>;
 
-// Darkness of the graphite outline at `pixel`.
+// Darkness of the graphite outline at `pixel` (a pixel centre).
 fn outline(pixel: vec2<f32>) -> f32 {
     let amplitude = frame.clip.z;
-    let k = 6.2831853 / frame.clip.w;
+    let along_rows = wobble[u32(pixel.y)];
+    let along_columns = wobble[u32(frame.viewport.y) + u32(pixel.x)];
     let greys = vec3<f32>(1.0, 0.7, 0.45);
     var light = 1.0;
     for (var i = 0; i < 3; i++) {
-        let f = f32(i);
-        let shift = amplitude * vec2<f32>(
-            sin(pixel.y * k * (0.7 + 0.35 * f) + 1.7 * f),
-            sin(pixel.x * k * (0.9 - 0.25 * f) + 2.9 * f + 0.5),
-        );
+        let shift = amplitude * vec2<f32>(along_rows[i], along_columns[i]);
         let edge = textureSampleLevel(contour_map, clamp_sampler, (pixel + shift) * frame.viewport.zw, 0.0).r;
         light *= 1.0 - greys[i] * edge;
     }
