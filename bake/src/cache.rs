@@ -57,20 +57,13 @@ pub enum Reuse {
     Computed,
 }
 
-impl Reuse {
-    pub fn of(reused: bool) -> Self {
-        if reused {
-            Reuse::Reused
-        } else {
-            Reuse::Computed
-        }
-    }
-}
-
-/// The hash of a stage's inputs: source bytes, earlier stages' keys, parameter sections (as
-/// [`json`]).
+/// A stage and the hash of its inputs: source bytes, earlier stages' keys, parameter sections
+/// (as [`json`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Key(blake3::Hash);
+pub struct Key {
+    stage: Stage,
+    hash: blake3::Hash,
+}
 
 impl Key {
     pub fn new(stage: Stage, inputs: &[&[u8]]) -> Key {
@@ -83,11 +76,14 @@ impl Key {
             hasher.update(&(input.len() as u64).to_le_bytes());
             hasher.update(input);
         }
-        Key(hasher.finalize())
+        Key {
+            stage,
+            hash: hasher.finalize(),
+        }
     }
 
     pub fn as_bytes(&self) -> &[u8; 32] {
-        self.0.as_bytes()
+        self.hash.as_bytes()
     }
 }
 
@@ -105,7 +101,7 @@ pub struct Cache {
 
 #[derive(Debug)]
 struct Memory {
-    entries: HashMap<(Stage, Key), Remembered>,
+    entries: HashMap<Key, Remembered>,
     /// Counts bakes, to know which entries were used least recently.
     generation: u64,
     limit: usize,
@@ -170,18 +166,13 @@ impl Cache {
         self.dir.as_deref()
     }
 
-    fn file(&self, stage: Stage, key: &Key) -> Option<PathBuf> {
-        let name = format!("{}-{}.bin", stage.name(), key.0.to_hex());
+    fn file(&self, key: &Key) -> Option<PathBuf> {
+        let name = format!("{}-{}.bin", key.stage.name(), key.hash.to_hex());
         self.dir.as_ref().map(|d| d.join(name))
     }
 
     /// The entry for `key`, if there is one that decodes and that `valid` accepts.
-    pub fn get<T: DeserializeOwned>(
-        &self,
-        stage: Stage,
-        key: &Key,
-        valid: impl Fn(&T) -> bool,
-    ) -> Option<T> {
+    fn get<T: DeserializeOwned>(&self, key: &Key, valid: impl Fn(&T) -> bool) -> Option<T> {
         let decode = |bytes: &[u8]| -> Option<T> {
             let (hash, payload) = bytes.split_at_checked(32)?;
             if blake3::hash(payload).as_bytes() != hash {
@@ -194,7 +185,7 @@ impl Cache {
         if let Some(memory) = &self.memory {
             let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
             let generation = memory.generation;
-            if let Some(entry) = memory.entries.get_mut(&(stage, *key)) {
+            if let Some(entry) = memory.entries.get_mut(key) {
                 entry.used = generation;
                 let bytes = entry.encoded.clone();
                 drop(memory);
@@ -203,14 +194,14 @@ impl Cache {
                 }
             }
         }
-        let path = self.file(stage, key)?;
+        let path = self.file(key)?;
         let bytes = std::fs::read(&path).ok()?;
         let value = decode(&bytes)?;
         // Mark it as recently used, for pruning.
         if let Ok(file) = std::fs::File::options().append(true).open(&path) {
             let _ = file.set_modified(std::time::SystemTime::now());
         }
-        self.remember(stage, key, Arc::new(bytes));
+        self.remember(key, Arc::new(bytes));
         Some(value)
     }
 
@@ -218,21 +209,20 @@ impl Cache {
     /// is then stored; says which.
     pub fn cached<T: Serialize + DeserializeOwned, E>(
         &self,
-        stage: Stage,
         key: &Key,
         valid: impl Fn(&T) -> bool,
         compute: impl FnOnce() -> Result<T, E>,
     ) -> Result<(T, Reuse), E> {
-        if let Some(value) = self.get(stage, key, valid) {
+        if let Some(value) = self.get(key, valid) {
             return Ok((value, Reuse::Reused));
         }
         let value = compute()?;
-        self.put(stage, key, &value);
+        self.put(key, &value);
         Ok((value, Reuse::Computed))
     }
 
     /// Stores `value` under `key`. A cache that cannot be written is not an error for the bake.
-    pub fn put<T: Serialize>(&self, stage: Stage, key: &Key, value: &T) {
+    fn put<T: Serialize>(&self, key: &Key, value: &T) {
         if !self.enabled() {
             return;
         }
@@ -242,15 +232,15 @@ impl Cache {
         let mut bytes = Vec::with_capacity(32 + payload.len());
         bytes.extend_from_slice(blake3::hash(&payload).as_bytes());
         bytes.extend_from_slice(&payload);
-        if let (Some(dir), Some(path)) = (&self.dir, self.file(stage, key)) {
+        if let (Some(dir), Some(path)) = (&self.dir, self.file(key)) {
             if std::fs::create_dir_all(dir).is_ok() {
                 let _ = sketch_formats::write_atomic_unsynced(&path, &bytes);
             }
         }
-        self.remember(stage, key, Arc::new(bytes));
+        self.remember(key, Arc::new(bytes));
     }
 
-    fn remember(&self, stage: Stage, key: &Key, bytes: Arc<Vec<u8>>) {
+    fn remember(&self, key: &Key, bytes: Arc<Vec<u8>>) {
         if let Some(memory) = &self.memory {
             let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
             let generation = memory.generation;
@@ -258,7 +248,7 @@ impl Cache {
                 encoded: bytes,
                 used: generation,
             };
-            memory.entries.insert((stage, *key), entry);
+            memory.entries.insert(*key, entry);
         }
     }
 
@@ -268,7 +258,7 @@ impl Cache {
         if let Some(memory) = &self.memory {
             let mut memory = memory.lock().unwrap_or_else(|e| e.into_inner());
             let mut total: usize = memory.entries.values().map(|e| e.encoded.len()).sum();
-            let mut by_age: Vec<(u64, (Stage, Key))> =
+            let mut by_age: Vec<(u64, Key)> =
                 memory.entries.iter().map(|(k, e)| (e.used, *k)).collect();
             by_age.sort_by_key(|(used, _)| *used);
             let generation = memory.generation;
@@ -322,31 +312,20 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let cache = Cache::on_disk(dir.path());
         let key = Key::new(Stage::Field, &[b"source", &json(&1u32)]);
-        assert!(cache
-            .get::<Vec<u32>>(Stage::Field, &key, |_| true)
-            .is_none());
-        cache.put(Stage::Field, &key, &vec![1u32, 2, 3]);
-        assert_eq!(
-            cache.get::<Vec<u32>>(Stage::Field, &key, |_| true),
-            Some(vec![1, 2, 3])
-        );
+        assert!(cache.get::<Vec<u32>>(&key, |_| true).is_none());
+        cache.put(&key, &vec![1u32, 2, 3]);
+        assert_eq!(cache.get::<Vec<u32>>(&key, |_| true), Some(vec![1, 2, 3]));
         assert!(
-            cache
-                .get::<Vec<u32>>(Stage::Field, &key, |v| v.len() == 4)
-                .is_none(),
+            cache.get::<Vec<u32>>(&key, |v| v.len() == 4).is_none(),
             "an entry the caller rejects is a miss"
         );
-        let file = cache.file(Stage::Field, &key).unwrap();
+        let file = cache.file(&key).unwrap();
         let mut bytes = std::fs::read(&file).unwrap();
         *bytes.last_mut().unwrap() ^= 1; // still decodes, as [1, 2, 2]: the hash catches it
         std::fs::write(&file, &bytes).unwrap();
-        assert!(cache
-            .get::<Vec<u32>>(Stage::Field, &key, |_| true)
-            .is_none());
+        assert!(cache.get::<Vec<u32>>(&key, |_| true).is_none());
         std::fs::write(&file, b"\xff\xff\xff").unwrap();
-        assert!(cache
-            .get::<Vec<u32>>(Stage::Field, &key, |_| true)
-            .is_none());
+        assert!(cache.get::<Vec<u32>>(&key, |_| true).is_none());
     }
 
     #[test]
@@ -370,14 +349,14 @@ mod tests {
         let cache = Cache::disabled().in_memory_up_to(100);
         let key = |name: &[u8]| Key::new(Stage::Tam, &[name]);
         let (a, b, c) = (key(b"a"), key(b"b"), key(b"c"));
-        let get = |k: &Key| cache.get::<u64>(Stage::Tam, k, |_| true);
-        cache.put(Stage::Tam, &a, &u64::MAX);
+        let get = |k: &Key| cache.get::<u64>(k, |_| true);
+        cache.put(&a, &u64::MAX);
         cache.finish_bake();
-        cache.put(Stage::Tam, &b, &u64::MAX);
+        cache.put(&b, &u64::MAX);
         cache.finish_bake();
         assert!(get(&a).is_some(), "a is used again, b is now the oldest");
         cache.finish_bake();
-        cache.put(Stage::Tam, &c, &u64::MAX);
+        cache.put(&c, &u64::MAX);
         cache.finish_bake();
         assert!(get(&a).is_some() && get(&c).is_some());
         assert_eq!(get(&b), None);

@@ -1,7 +1,7 @@
 //! What a run bakes: one source to one file, or a batch of sources and directories into an
 //! output directory that mirrors their trees.
 
-use crate::BatchJob;
+use crate::{bake, bake_batch, BakeError, BatchJob, BatchReport, Cache, Params, Progress};
 use std::path::{Path, PathBuf};
 
 /// The sources of a run.
@@ -29,6 +29,24 @@ impl Sources {
                 root,
                 extension,
             } => batch_jobs(inputs, root, extension),
+        }
+    }
+
+    /// Bakes `jobs` (some or all of [`Sources::jobs`]): one model with [`bake`], a batch with
+    /// [`bake_batch`] into its root.
+    pub fn bake(
+        &self,
+        jobs: &[BatchJob],
+        params: &Params,
+        cache: &Cache,
+        progress: Progress,
+    ) -> Result<BatchReport, BakeError> {
+        match self {
+            Sources::One(job) => Ok(BatchReport {
+                sidecar: None,
+                results: vec![bake(&job.input, &job.output, params, cache, progress)],
+            }),
+            Sources::Batch { root, .. } => bake_batch(jobs, root, params, cache, progress),
         }
     }
 

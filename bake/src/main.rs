@@ -197,16 +197,12 @@ macro_rules! outln {
     ($($arg:tt)*) => { write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
 }
 
-fn load_params(config: Option<&Path>) -> Result<Params, BakeError> {
-    config.map_or_else(|| Ok(Params::default()), Params::from_file)
-}
-
 fn run(cli: Cli) -> Result<(), BakeError> {
     if cli.print_default_config {
         out!("{DEFAULT_CONFIG}");
         return Ok(());
     }
-    let params = load_params(cli.common.config.as_deref())?;
+    let params = Params::load(cli.common.config.as_deref())?;
     let progress = Progress::new(cli.common.quiet);
     match cli.command {
         Some(Command::Inspect { inputs, json }) => {
@@ -261,20 +257,13 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             let Some(output) = cli.output else {
                 unreachable!("clap requires --output");
             };
-            let cache = match (cli.no_cache, cli.cache, cli.watch) {
-                (true, _, false) => Cache::disabled(),
-                (true, _, true) => Cache::disabled().in_memory(),
-                (false, dir, watch) => {
-                    let cache = dir
-                        .or_else(Cache::default_dir)
-                        .map_or_else(Cache::disabled, Cache::on_disk);
-                    if watch {
-                        cache.in_memory()
-                    } else {
-                        cache
-                    }
-                }
+            let dir = match cli.no_cache {
+                true => None,
+                false => cli.cache.or_else(Cache::default_dir),
             };
+            let cache = dir.map_or_else(Cache::disabled, Cache::on_disk);
+            // A watch session also keeps what it computed in memory, with or without a directory.
+            let cache = if cli.watch { cache.in_memory() } else { cache };
             // One input file bakes to the output file, unless the output is a directory.
             let single = cli.inputs.len() == 1 && !cli.inputs[0].is_dir() && !output.is_dir();
             let sources = if single {
@@ -315,23 +304,11 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                 eprintln!("error: {problem}");
             }
             let not_started = problems.len();
-            let batch_root = (!single).then_some(output.as_path());
-            let results = match batch_root {
-                None => vec![sketch_bake::bake(
-                    &jobs[0].input,
-                    &jobs[0].output,
-                    &params,
-                    &cache,
-                    progress,
-                )],
-                Some(root) => {
-                    let batch = sketch_bake::bake_batch(&jobs, root, &params, &cache, progress)?;
-                    if let Some(path) = batch.sidecar {
-                        outln!("wrote {}", path.display());
-                    }
-                    batch.results
-                }
-            };
+            let batch = sources.bake(&jobs, &params, &cache, progress)?;
+            if let Some(path) = &batch.sidecar {
+                outln!("wrote {}", path.display());
+            }
+            let results = batch.results;
             if let Some(path) = &cli.report {
                 write_report(path, &jobs, &results, cache.dir())?;
             }

@@ -174,6 +174,11 @@ tam = "embedded"
 "#;
 
 impl Params {
+    /// The parameters of a run: from the file when one is given, else the defaults.
+    pub fn load(config: Option<&Path>) -> Result<Self, BakeError> {
+        config.map_or_else(|| Ok(Params::default()), Params::from_file)
+    }
+
     /// Reads a parameter file; an unknown key or a bad value is an error naming file, key and line.
     pub fn from_file(path: &Path) -> Result<Self, BakeError> {
         let text = std::fs::read_to_string(path).map_err(|e| BakeError::Config {

@@ -114,7 +114,6 @@ fn bake_mesh(
     let graph =
         || graph.get_or_init(|| curvature::edge_graph(&welded.positions, &welded.triangles));
     let (curv, curvature_reuse) = cache.cached(
-        Stage::Curvature,
         &curvature_key,
         |c: &Curvature| c.principal.len() == n && c.weights.len() == n,
         || {
@@ -128,7 +127,6 @@ fn bake_mesh(
         },
     )?;
     let (field, field_reuse) = cache.cached(
-        Stage::Field,
         &field_key,
         |f: &LineField| f.directions.len() == n,
         || {
@@ -241,9 +239,8 @@ pub fn bake(
         let (storage, sidecar) = match params.output.tam {
             TamPlacement::Embedded => (TamStorage::Embedded, None),
             TamPlacement::Sidecar => {
-                let (name, bytes) = sidecar_tam(&textures.0, output)?;
-                let path = output.with_file_name(&name);
-                sketch_formats::write_atomic(&path, &bytes)?;
+                let beside = output.parent().unwrap_or(Path::new(""));
+                let (name, path) = write_sidecar(&textures.0, beside)?;
                 (TamStorage::Sidecar(name), Some(path))
             }
         };
@@ -279,12 +276,7 @@ pub fn bake_batch(
     })?;
     let shared = match params.output.tam {
         TamPlacement::Embedded => None,
-        TamPlacement::Sidecar => {
-            let (name, bytes) = sidecar_tam(&textures.0, &root.join("x.glb"))?;
-            let path = root.join(&name);
-            sketch_formats::write_atomic(&path, &bytes)?;
-            Some(path)
-        }
+        TamPlacement::Sidecar => Some(write_sidecar(&textures.0, root)?.1),
     };
     let results = jobs
         .par_iter()
@@ -328,17 +320,17 @@ pub struct BatchReport {
     pub results: Vec<Result<BakeReport, BakeError>>,
 }
 
-/// The sidecar TAM's file name (named by content, so bakes with the same TAM parameters share
-/// one file) and bytes.
-fn sidecar_tam(tam: &tam::Tam, output: &Path) -> Result<(String, Vec<u8>), BakeError> {
+/// Writes the sidecar TAM into `dir`, atomically, named by its content (so bakes with the same
+/// TAM parameters share one file); returns its name and path.
+fn write_sidecar(tam: &tam::Tam, dir: &Path) -> Result<(String, PathBuf), BakeError> {
     let bytes = tam
         .texture
         .to_bytes()
-        .map_err(|e| BakeError::input(output, e.0))?;
-    Ok((
-        format!("tam-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]),
-        bytes,
-    ))
+        .map_err(|e| BakeError::input(dir, e.0))?;
+    let name = format!("tam-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]);
+    let path = dir.join(&name);
+    sketch_formats::write_atomic(&path, &bytes)?;
+    Ok((name, path))
 }
 
 /// A relative URI from `dir` to `file` (both under one root), with forward slashes.

@@ -10,7 +10,7 @@
 //! whole, by rename).
 
 use crate::jobs::Sources;
-use crate::{bake, bake_batch, BakeError, BakeReport, BatchJob, Cache, Params, Progress};
+use crate::{BakeError, BakeReport, BatchJob, Cache, Params, Progress};
 use notify::{RecursiveMode, Watcher};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -174,20 +174,16 @@ fn rebake(
         return;
     }
     let start = Instant::now();
-    let params = match config.map_or_else(|| Ok(Params::default()), Params::from_file) {
+    let params = match Params::load(config) {
         Ok(p) => p,
         Err(e) => return log(format!("error: {e}; the last good outputs stay")),
     };
-    let results: Vec<Result<BakeReport, BakeError>> = match sources {
-        Sources::One(job) => vec![bake(&job.input, &job.output, &params, cache, progress)],
-        Sources::Batch { root, .. } => {
-            let jobs: Vec<BatchJob> = which.iter().map(|&i| jobs[i].clone()).collect();
-            match bake_batch(&jobs, root, &params, cache, progress) {
-                Ok(batch) => batch.results,
-                Err(e) => vec![Err(e)],
-            }
-        }
-    };
+    let jobs: Vec<BatchJob> = which.iter().map(|&i| jobs[i].clone()).collect();
+    let results: Vec<Result<BakeReport, BakeError>> =
+        match sources.bake(&jobs, &params, cache, progress) {
+            Ok(batch) => batch.results,
+            Err(e) => vec![Err(e)],
+        };
     let seconds = start.elapsed().as_secs_f64();
     for result in results {
         match result {

@@ -26,7 +26,6 @@ pub fn textures(
     let key = Key::new(Stage::Tam, &[&json(&params.tam)]);
     let layers = params.tam.tones.len();
     let (tam, tam_reuse) = cache.cached(
-        Stage::Tam,
         &key,
         |t: &Tam| t.tones.len() == layers,
         || {
@@ -52,7 +51,7 @@ pub fn textures(
             inputs.extend(files);
             let inputs: Vec<&[u8]> = inputs.iter().map(Vec::as_slice).collect();
             let key = Key::new(Stage::Paper, &inputs);
-            cache.cached(Stage::Paper, &key, |_: &Paper| true, generate)?
+            cache.cached(&key, |_: &Paper| true, generate)?
         }
         None => (generate()?, Reuse::Computed),
     };
