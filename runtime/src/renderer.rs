@@ -159,12 +159,7 @@ impl SketchRenderer {
                 p.contour_normal_threshold,
                 p.contour_darkness,
             ],
-            clip: [
-                camera.near,
-                camera.far,
-                p.contour_wobble,
-                crate::passes::composite::WOBBLE_WAVELENGTH,
-            ],
+            clip: [camera.near, camera.far, p.contour_wobble, 0.0],
             ao: [
                 scene.bounds().map_or(1.0, |(lo, hi)| (hi - lo).length()) * p.occlusion_radius,
                 p.occlusion_strength,

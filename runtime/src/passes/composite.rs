@@ -6,7 +6,7 @@ use crate::targets::Targets;
 use wgpu::util::DeviceExt;
 
 /// Wavelength, in pixels, of the sine waves that displace the contour copies (thesis 3.2).
-pub const WOBBLE_WAVELENGTH: f32 = 40.0;
+const WOBBLE_WAVELENGTH: f32 = 40.0;
 
 /// The displacements of the three contour copies, in units of the wobble amplitude: for each
 /// pixel row (first `height` entries) the x shifts, then for each column the y shifts. A table,

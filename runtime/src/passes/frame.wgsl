@@ -12,7 +12,8 @@ struct Frame {
     tam: vec4<f32>,
     // contour width (px), depth threshold (relative), normal threshold, contour darkness
     contour: vec4<f32>,
-    // near and far clip distances, contour wobble amplitude (px), wobble wavelength (px)
+    // near and far clip distances, contour wobble amplitude (px), unused (the wobble's
+    // wavelength is in the composite's table)
     clip: vec4<f32>,
     // occlusion radius (view units), strength, what the composite shows (0 final, 1 contours,
     // 2 strokes, 3 occlusion, 4 tone), 1 for Crytek's sphere kernel
