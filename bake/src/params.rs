@@ -102,8 +102,10 @@ max_iterations = 2000
 [tam]
 # Seed of every random choice: the same seed and parameters give the same bytes.
 seed = 1
-# Width and height of the finest level in pixels (a power of two).
-size = 1024
+# Width and height of the finest level in pixels (a power of two). The runtime samples about one
+# texel per screen pixel, so 512 serves strokes drawn up to 512 px per tile (the runtime's default
+# stroke_scale is 384); 1024 is sharper for larger strokes, and 4x the work and the file size.
+size = 512
 # Target mean brightness of each tone level, lightest first (1 = white paper). Each level is
 # hatched until it reaches its target within 0.01, at every mip level.
 tones = [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3]

@@ -84,34 +84,29 @@ fn coarse_strokes_are_in_every_finer_mip_and_darker_tone() {
     assert_eq!(count(0, 0), 0, "tone 0 is white paper");
 }
 
-/// Mean absolute difference across the wrap-around seam and between interior neighbours.
+/// Per axis: the mean absolute difference between the two lines of pixels that meet at the
+/// wrap-around seam, and the largest of the same over every pair of neighbouring interior lines.
+/// A seam shows as an outlier among the lines; one that is not is as invisible as any line.
 fn seam_statistics(pixels: &[u8], size: usize) -> [(f64, f64); 2] {
     let at = |x: usize, y: usize| pixels[y * size + x] as f64;
     let mut result = [(0.0, 0.0); 2];
     for (axis, result) in result.iter_mut().enumerate() {
-        let pair = |i: usize, j: usize| {
-            if axis == 0 {
-                (at(i, j), at((i + 1) % size, j))
-            } else {
-                (at(j, i), at(j, (i + 1) % size))
-            }
+        // Mean difference between line i and line i + 1 (wrapping) along `axis`.
+        let line = |i: usize| {
+            (0..size)
+                .map(|j| {
+                    let (a, b) = if axis == 0 {
+                        (at(i, j), at((i + 1) % size, j))
+                    } else {
+                        (at(j, i), at(j, (i + 1) % size))
+                    };
+                    (a - b).abs()
+                })
+                .sum::<f64>()
+                / size as f64
         };
-        let seam: f64 = (0..size)
-            .map(|j| {
-                let (a, b) = pair(size - 1, j);
-                (a - b).abs()
-            })
-            .sum::<f64>()
-            / size as f64;
-        let interior: f64 = (0..size - 1)
-            .flat_map(|i| (0..size).map(move |j| (i, j)))
-            .map(|(i, j)| {
-                let (a, b) = pair(i, j);
-                (a - b).abs()
-            })
-            .sum::<f64>()
-            / ((size - 1) * size) as f64;
-        *result = (seam, interior);
+        let interior = (0..size - 1).map(line).fold(0.0, f64::max);
+        *result = (line(size - 1), interior);
     }
     result
 }
@@ -125,10 +120,9 @@ fn the_tam_tiles_without_a_seam() {
             .into_iter()
             .enumerate()
         {
-            let ratio = seam / interior;
             assert!(
-                (0.75..=1.33).contains(&ratio),
-                "tone {layer} axis {axis}: seam {seam:.2} vs interior {interior:.2}"
+                seam <= interior,
+                "tone {layer} axis {axis}: the seam ({seam:.2}) stands out of every interior line (at most {interior:.2})"
             );
         }
     }
@@ -140,7 +134,7 @@ fn the_tam_tiles_without_a_seam() {
         .collect();
     let (seam, interior) = seam_statistics(&window, half)[0];
     assert!(
-        seam / interior > 1.33,
+        seam > 2.0 * interior,
         "a cut along the strokes shows: {seam:.2} vs {interior:.2}"
     );
 }
@@ -166,6 +160,27 @@ fn the_same_seed_gives_the_same_bytes() {
         generate_paper(&paper).unwrap().relief,
         generate_paper(&paper).unwrap().relief
     );
+}
+
+#[test]
+fn a_tam_of_half_the_size_is_the_larger_one_without_its_finest_level() {
+    let half = generate_tam(&TamParams {
+        size: 128,
+        ..small_params()
+    })
+    .unwrap();
+    let full = tam();
+    assert_eq!(half.texture.levels.len() + 1, full.texture.levels.len());
+    for (level, bytes) in half.texture.levels.iter().enumerate() {
+        assert!(
+            bytes == &full.texture.levels[level + 1],
+            "level {level} of the 128² TAM differs from level {} of the 256² one",
+            level + 1
+        );
+    }
+    // ...while the finest level has strokes of its own.
+    let finest: Vec<_> = full.strokes.iter().filter(|s| s.mip == 0).collect();
+    assert!(!finest.is_empty());
 }
 
 #[test]
@@ -258,8 +273,8 @@ fn the_paper_tiles_and_its_normals_follow_its_height() {
     let height: Vec<u8> = relief.chunks(4).map(|p| p[3]).collect();
     for (axis, (seam, interior)) in seam_statistics(&height, size).into_iter().enumerate() {
         assert!(
-            (0.6..=1.6).contains(&(seam / interior)),
-            "paper height axis {axis}: {seam:.2} vs {interior:.2}"
+            seam <= interior,
+            "paper height axis {axis}: the seam ({seam:.2}) stands out of every interior line (at most {interior:.2})"
         );
     }
     // Normals are unit and tilt away from rising height: n.x has the sign of -dh/dx.

@@ -11,7 +11,7 @@
 //! Resolutions below `smallest_drawn` are too small to hold a stroke and are box-filtered from
 //! the smallest drawn one, which keeps their mean exactly.
 
-use super::rng::Rng;
+use super::rng::{mix, Rng};
 use super::stroke::{DarknessParams, Footprint, Stroke, StrokeParams};
 use serde::{Deserialize, Serialize};
 use sketch_formats::ktx2::{full_mip_count, Ktx2Texture, TexelFormat};
@@ -22,7 +22,9 @@ use std::collections::BTreeMap;
 pub struct TamParams {
     /// Seed of every random choice: the same seed gives the same bytes.
     pub seed: u64,
-    /// Width and height of the finest level in pixels (a power of two).
+    /// Width and height of the finest level in pixels (a power of two). The runtime samples the
+    /// level with about one texel per screen pixel: at its default stroke scale (384 px per tile)
+    /// that is the 512² level, so 1024 only adds detail for tiles drawn larger than 512 px.
     pub size: u32,
     /// Target mean brightness of each tone level, lightest first (1 = white paper).
     pub tones: Vec<f32>,
@@ -39,7 +41,7 @@ impl Default for TamParams {
     fn default() -> Self {
         TamParams {
             seed: 1,
-            size: 1024,
+            size: 512,
             tones: vec![1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3],
             smallest_drawn: 32,
             cross_hatch_from: 7,
@@ -170,7 +172,6 @@ pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
     let drawn = (0..levels)
         .filter(|&m| params.size >> m >= params.smallest_drawn)
         .count() as u32;
-    let mut rng = Rng::new(params.seed);
     let grain: Vec<Vec<f32>> = (0..drawn)
         .map(|m| super::grain::field(params.seed, params.size >> m, params.stroke.grain_size))
         .collect();
@@ -199,6 +200,7 @@ pub fn generate_tam(params: &TamParams) -> Result<Tam, String> {
             let gap = |sum: f64| sum / pixels - target as f64;
             let mut last_drop = 0.0f64;
             let mut placed: Vec<Stroke> = Vec::new();
+            let mut rng = level_rng(params.seed, tone, size);
             while gap(sums[m]) > 0.0005 {
                 // The next strokes, as many as can be drawn together: while the bounds on their
                 // darkening say that none of them can be the one that reaches the target or that
@@ -281,6 +283,13 @@ fn append_layer(texture: &mut Ktx2Texture, drawn: &[Vec<f32>], size: u32) {
         level = box_filter(&level, size >> (drawn.len() + i - 1));
         quantise(&level, bytes);
     }
+}
+
+/// The random stream of the strokes introduced at one tone and level size. It depends on the
+/// level's size, not on its mip index, so the levels of a TAM are those of a TAM twice its size
+/// without that one's finest level: a smaller `tam.size` drops detail, nothing else changes.
+fn level_rng(seed: u64, tone: usize, size: u32) -> Rng {
+    Rng::new(mix(seed ^ mix((tone as u64) << 32 | size as u64)))
 }
 
 fn random_stroke(rng: &mut Rng, params: &TamParams, tone: usize) -> Stroke {

@@ -131,12 +131,24 @@ fn ceil_f32(x: f32) -> f32 {
     -floor_f32(-x)
 }
 
-fn smoothstep(edge: f32, x: f32) -> f32 {
-    if edge <= 0.0 {
-        return 1.0;
+/// A smoothstep from 0 at x = 0 to 1 at x = `edge` (always 1 for an edge of 0), with the
+/// division done once.
+struct Ramp(Option<f32>);
+
+impl Ramp {
+    fn new(edge: f32) -> Ramp {
+        Ramp((edge > 0.0).then(|| 1.0 / edge))
     }
-    let t = (x / edge).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
+
+    fn at(&self, x: f32) -> f32 {
+        match self.0 {
+            None => 1.0,
+            Some(inverse) => {
+                let t = (x * inverse).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            }
+        }
+    }
 }
 
 /// A stroke at one resolution: for each pixel column along its major axis that the curve
@@ -191,52 +203,51 @@ impl Stroke {
         // A quadratic Bézier's control point sits twice the sagitta away from the chord.
         let offset = 2.0 * self.bend * self.length * size_f;
         let p1 = [c[0] + normal[0] * offset, c[1] + normal[1] * offset];
-        let major = |p: [f32; 2]| if x_major { p[0] } else { p[1] };
-        let minor = |p: [f32; 2]| if x_major { p[1] } else { p[0] };
+        // From here on, points are (major, minor) pairs, and the curve is in power form,
+        // P(s) = p0 + s·A + s²·B, its tangent A + 2s·B.
+        let axes = |p: [f32; 2]| if x_major { p } else { [p[1], p[0]] };
+        let (p0, p1, p2) = (axes(p0), axes(p1), axes(p2));
+        let a = [2.0 * (p1[0] - p0[0]), 2.0 * (p1[1] - p0[1])];
+        let b = [p0[0] - 2.0 * p1[0] + p2[0], p0[1] - 2.0 * p1[1] + p2[1]];
 
         // Sample the curve every ~0.5 px; keep, per major-axis pixel column, the sample nearest
         // its centre: (distance, minor, s), an infinite distance where no sample fell.
         let samples = (4.0 * half).ceil().max(2.0) as usize;
-        let first = floor_f32(major(p0).min(major(p2))) - 1.0;
-        let count = (major(p0) - major(p2)).abs().ceil() as usize + 3;
+        let step = 1.0 / samples as f32;
+        let first = floor_f32(p0[0].min(p2[0])) - 1.0;
+        let count = (p0[0] - p2[0]).abs().ceil() as usize + 3;
         let mut best = vec![(f32::INFINITY, 0.0f32, 0.0f32); count];
         for i in 0..=samples {
-            let s = i as f32 / samples as f32;
-            let (a, b, w) = ((1.0 - s) * (1.0 - s), 2.0 * (1.0 - s) * s, s * s);
-            let p = [
-                a * p0[0] + b * p1[0] + w * p2[0],
-                a * p0[1] + b * p1[1] + w * p2[1],
-            ];
-            let col = floor_f32(major(p));
+            let s = i as f32 * step;
+            let major = p0[0] + s * (a[0] + s * b[0]);
+            let col = floor_f32(major);
             let slot = (col - first) as usize;
             if slot >= count {
                 continue;
             }
-            let dist = (major(p) - (col + 0.5)).abs();
-            if dist < best[slot].0 {
-                best[slot] = (dist, minor(p), s);
-            }
+            let dist = (major - (col + 0.5)).abs();
+            // Which of a column's two or so samples is nearer is a coin toss: select, not branch.
+            let sample = (dist, p0[1] + s * (a[1] + s * b[1]), s);
+            let kept = best[slot];
+            best[slot] = if dist < kept.0 { sample } else { kept };
         }
 
-        let reach_of = |cos_slope: f32| (pencil.width * 0.5 + 1.0) / cos_slope.max(0.2);
+        let reach_numerator = pencil.width * 0.5 + 1.0;
+        let (land, lift) = (Ramp::new(pencil.land), Ramp::new(pencil.lift));
         let mut columns = Vec::with_capacity(count);
         let mut rows = (i64::MAX, i64::MIN);
         for (slot, &(dist, centre, s)) in best.iter().enumerate() {
             if dist == f32::INFINITY {
                 continue;
             }
-            let pressure =
-                self.pressure * smoothstep(pencil.land, s) * smoothstep(pencil.lift, 1.0 - s);
+            let pressure = self.pressure * land.at(s) * lift.at(1.0 - s);
             if pressure <= 0.0 {
                 continue;
             }
-            let d = [
-                2.0 * (1.0 - s) * (p1[0] - p0[0]) + 2.0 * s * (p2[0] - p1[0]),
-                2.0 * (1.0 - s) * (p1[1] - p0[1]) + 2.0 * s * (p2[1] - p1[1]),
-            ];
+            let d = [a[0] + 2.0 * s * b[0], a[1] + 2.0 * s * b[1]];
             let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-6);
-            let cos_slope = major(d).abs() / len;
-            let reach = reach_of(cos_slope);
+            let cos_slope = d[0].abs() / len;
+            let reach = reach_numerator / cos_slope.max(0.2);
             let column = Column {
                 at: first as i64 + slot as i64,
                 centre,
