@@ -34,9 +34,9 @@ struct Cli {
     #[arg(short, long, required_unless_present = "print_default_config")]
     output: Option<PathBuf>,
 
-    /// Keep running: bake again whenever a source mesh or the parameter file changes (a source
-    /// rebakes its own output, the parameter file all of them), recomputing only the stages
-    /// whose inputs changed. Ctrl-C stops it.
+    /// Keep running: bake again whenever a source mesh, the parameter file or a paper image it
+    /// names changes (a source rebakes its own output, the others all of them), recomputing
+    /// only the stages whose inputs changed. Ctrl-C stops it.
     #[arg(long)]
     watch: bool,
 

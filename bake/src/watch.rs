@@ -1,4 +1,5 @@
-//! `sketch-bake --watch`: rebake when a source mesh or the parameter file changes.
+//! `sketch-bake --watch`: rebake when a source mesh, the parameter file or a paper image it
+//! names changes.
 //!
 //! The parent directories are watched, not the files, so that editors that save by writing a
 //! temporary file and renaming it, or by deleting and re-creating, are seen; events are
@@ -26,6 +27,9 @@ struct Watched {
     /// The jobs' sources, absolute, in job order.
     sources: Vec<PathBuf>,
     config: Option<PathBuf>,
+    /// The paper image and height map the parameter file names, absolute: a change to one is a
+    /// change of the parameters.
+    paper: Vec<PathBuf>,
     /// A batch's directory inputs, absolute: a mesh file appearing or vanishing under one
     /// changes the jobs.
     directories: Vec<PathBuf>,
@@ -41,13 +45,14 @@ impl Watched {
             sources: jobs.iter().map(|j| absolute(&j.input)).collect(),
             jobs,
             config: config.map(absolute),
+            paper: paper_files(config),
             directories: sources.directories().iter().map(|d| absolute(d)).collect(),
         }
     }
 
     /// Whether `path` (absolute) is something this session watches; notes what in `changes`.
     fn note(&self, path: &Path, changes: &mut Changes) -> bool {
-        if self.config.as_deref() == Some(path) {
+        if self.config.as_deref() == Some(path) || self.paper.iter().any(|p| p == path) {
             changes.config = true;
         } else if let Some(i) = self.sources.iter().position(|s| s == path) {
             changes.sources.insert(i);
@@ -89,23 +94,29 @@ pub fn watch(
     })
     .map_err(|e| BakeError::Unfinished(format!("cannot watch files: {e}")))?;
     let recursive: BTreeSet<PathBuf> = watched.directories.iter().cloned().collect();
-    let flat: BTreeSet<PathBuf> = watched
-        .sources
-        .iter()
-        .chain(&watched.config)
-        .map(|p| p.parent().unwrap_or(Path::new(".")).to_owned())
-        .filter(|d| !recursive.iter().any(|r| d.starts_with(r)))
-        .collect();
-    for (dirs, mode) in [
-        (&recursive, RecursiveMode::Recursive),
-        (&flat, RecursiveMode::NonRecursive),
-    ] {
-        for dir in dirs {
-            watcher
-                .watch(dir, mode)
-                .map_err(|e| BakeError::input(dir, format!("cannot watch: {e}")))?;
-        }
+    for dir in &recursive {
+        watcher
+            .watch(dir, RecursiveMode::Recursive)
+            .map_err(|e| BakeError::input(dir, format!("cannot watch: {e}")))?;
     }
+    // The folders of single files; the paper's may change with the parameter file.
+    let mut flat = BTreeSet::new();
+    let mut watch_folders_of = |watched: &Watched, log: &mut dyn FnMut(String)| {
+        let files = watched.sources.iter().chain(&watched.config);
+        for file in files.chain(&watched.paper) {
+            let dir = file.parent().unwrap_or(Path::new(".")).to_owned();
+            if recursive.iter().any(|r| dir.starts_with(r)) || flat.contains(&dir) {
+                continue;
+            }
+            match watcher.watch(&dir, RecursiveMode::NonRecursive) {
+                Ok(()) => {
+                    flat.insert(dir);
+                }
+                Err(e) => log(format!("error: {}: cannot watch: {e}", dir.display())),
+            }
+        }
+    };
+    watch_folders_of(&watched, log);
 
     let all: Vec<usize> = (0..watched.jobs.len()).collect();
     rebake(sources, &watched.jobs, &all, config, cache, progress, log);
@@ -155,9 +166,26 @@ pub fn watch(
         }
         if changes.config {
             which = (0..watched.jobs.len()).collect();
+            watched.paper = paper_files(config);
+            watch_folders_of(&watched, log);
         }
         rebake(sources, &watched.jobs, &which, config, cache, progress, log);
     }
+}
+
+/// The paper image and height map named by the parameter file, absolute (none when it does not
+/// read: the bake reports that).
+fn paper_files(config: Option<&Path>) -> Vec<PathBuf> {
+    Params::load(config).map_or_else(
+        |_| Vec::new(),
+        |p| {
+            [p.paper.image, p.paper.height_map]
+                .into_iter()
+                .flatten()
+                .map(|f| absolute(&f))
+                .collect()
+        },
+    )
 }
 
 /// Bakes the jobs `which` and logs what each bake did.

@@ -266,3 +266,55 @@ fn ctrl_c_stops_the_watcher_cleanly() {
         .collect();
     assert!(stray.is_empty(), "temporary files left: {stray:?}");
 }
+
+/// A `size`² grey paper image whose pixels depend on `seed`.
+fn write_paper_image(path: &Path, seed: u32) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    let image = image::RgbImage::from_fn(64, 64, |x, y| {
+        let v = (200 + (x * 7 + y * 13 + seed * 31) % 50) as u8;
+        image::Rgb([v, v, v])
+    });
+    let temporary = path.with_extension("tmp.png");
+    image.save(&temporary).unwrap();
+    std::fs::rename(temporary, path).unwrap();
+}
+
+#[test]
+fn an_edited_paper_image_named_by_the_parameter_file_rebakes_the_paper() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    std::fs::copy(meshes.join("bunny.obj"), d.join("source.obj")).unwrap();
+    write_paper_image(&d.join("paper/tooth.png"), 1);
+    let config = |image: &str| {
+        std::fs::write(
+            d.join("bake.toml"),
+            format!("[tam]\nsize = 64\n[paper]\nimage = \"{image}\"\n"),
+        )
+        .unwrap()
+    };
+    config("paper/tooth.png");
+    let watching = start(d);
+    let first = watching.next();
+    assert!(first.starts_with("baked"), "{first}");
+
+    // The image is in a folder of its own, which the watcher has to watch for it.
+    write_paper_image(&d.join("paper/tooth.png"), 2);
+    let line = watching.next();
+    assert!(
+        line.contains("reused: curvature, field, tam; computed: paper"),
+        "{line}"
+    );
+
+    // The parameter file now names an image elsewhere: its folder is watched from then on.
+    write_paper_image(&d.join("other/grain.png"), 3);
+    config("other/grain.png");
+    let line = watching.next();
+    assert!(line.contains("computed: paper"), "{line}");
+    write_paper_image(&d.join("other/grain.png"), 4);
+    let line = watching.next();
+    assert!(
+        line.contains("reused: curvature, field, tam; computed: paper"),
+        "{line}"
+    );
+}
