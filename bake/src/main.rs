@@ -134,6 +134,9 @@ mod interrupt {
         fixed.extend(cache.map(Path::to_owned));
         let suffix = format!(".tmp-{}", std::process::id());
         let result = ctrlc::set_handler(move || {
+            // Let the writes in flight finish (their outputs are then whole and new) and start
+            // no others, so no temporary file can appear after the sweep below.
+            let _held = sketch_formats::hold_writes();
             let dirs: BTreeSet<PathBuf> = fixed
                 .iter()
                 .cloned()

@@ -3,6 +3,20 @@
 use crate::FormatError;
 use std::io::Write;
 use std::path::Path;
+use std::sync::{RwLock, RwLockWriteGuard};
+
+/// Held for reading by every write from its temporary file's creation to its rename, so that
+/// [`hold_writes`] can wait for the writes in flight and keep new ones from starting.
+static WRITES: RwLock<()> = RwLock::new(());
+
+/// Waits until no write is between creating its temporary file and renaming it, then keeps new
+/// writes waiting until the guard is dropped. For a process that is about to exit (Ctrl-C):
+/// afterwards no temporary file of its writes is on disk or can appear.
+pub fn hold_writes() -> RwLockWriteGuard<'static, ()> {
+    WRITES
+        .write()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 /// Writes `bytes` to a temporary file beside `path`, flushes it, then renames it over `path`.
 /// On failure the temporary file is removed and `path` is left as it was.
@@ -30,6 +44,9 @@ fn replace(path: &Path, bytes: &[u8], durable: bool) -> Result<(), FormatError> 
         name.to_string_lossy(),
         std::process::id()
     ));
+    let _writing = WRITES
+        .read()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;
@@ -56,6 +73,23 @@ mod tests {
         write_atomic(&path, b"second").unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"second");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn writes_wait_while_they_are_held() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.bin");
+        let held = hold_writes();
+        let writer = {
+            let path = path.clone();
+            std::thread::spawn(move || write_atomic(&path, b"later").unwrap())
+        };
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        // Neither the output nor a temporary file: the write has not started.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        drop(held);
+        writer.join().unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"later");
     }
 
     #[test]

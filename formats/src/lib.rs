@@ -18,7 +18,7 @@ pub mod ktx2;
 pub use asset::{
     read_baked, write_baked, Bake, BakedAsset, BakedTextures, PrimitiveBake, TamStorage,
 };
-pub use atomic::{write_atomic, write_atomic_unsynced};
+pub use atomic::{hold_writes, write_atomic, write_atomic_unsynced};
 pub use document::{Container, GltfDocument};
 pub use error::{DataError, FormatError, Located};
 pub use extension::{PrincipalDirection, EXTENSION_NAME, FORMAT_VERSION};
