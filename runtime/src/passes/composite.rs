@@ -70,8 +70,14 @@ impl CompositePass {
             "sketch composite",
             &[&layouts.frame, &inputs_layout, &layouts.style],
         );
-        let pipeline =
-            super::fullscreen_pipeline(device, "sketch composite", &module, &layout, target_format);
+        let pipeline = super::fullscreen_pipeline(
+            device,
+            "sketch composite",
+            &module,
+            &layout,
+            target_format,
+            super::Cover::Screen,
+        );
         let clamp = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sketch composite clamp"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -125,7 +131,8 @@ impl CompositePass {
         super::draw_fullscreen(
             encoder,
             "sketch composite",
-            target,
+            (target, wgpu::Color::BLACK),
+            None,
             &self.pipeline,
             &[frame, inputs, style],
         );

@@ -37,6 +37,7 @@ impl ContourPass {
             &module,
             &layout,
             targets::CONTOUR_FORMAT,
+            super::Cover::Screen,
         );
         ContourPass {
             pipeline,
@@ -63,7 +64,8 @@ impl ContourPass {
         super::draw_fullscreen(
             encoder,
             "sketch contours",
-            &targets.contours.view,
+            (&targets.contours.view, wgpu::Color::BLACK),
+            None,
             &self.pipeline,
             &[frame, inputs],
         );

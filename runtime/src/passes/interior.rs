@@ -6,6 +6,15 @@
 use super::Layouts;
 use crate::targets::{self, Targets};
 
+/// What the pass leaves where no surface was drawn: bare paper (r), full light (g), no
+/// coverage (b).
+const BACKGROUND: wgpu::Color = wgpu::Color {
+    r: 1.0,
+    g: 1.0,
+    b: 0.0,
+    a: 0.0,
+};
+
 pub struct InteriorPass {
     pipeline: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
@@ -35,6 +44,7 @@ impl InteriorPass {
             &module,
             &layout,
             targets::INTERIOR_FORMAT,
+            super::Cover::Surface,
         );
         InteriorPass {
             pipeline,
@@ -68,7 +78,8 @@ impl InteriorPass {
         super::draw_fullscreen(
             encoder,
             "sketch interior",
-            &targets.interior.view,
+            (&targets.interior.view, BACKGROUND),
+            Some(&targets.depth.view),
             &self.pipeline,
             &[frame, inputs, style],
         );

@@ -190,6 +190,18 @@ pub fn pipeline_layout(
     })
 }
 
+/// Which pixels a full-screen pass shades.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Cover {
+    /// Every pixel.
+    Screen,
+    /// Only where the G-buffer drew a surface (a depth test against its depth buffer); the rest
+    /// keeps the clear colour. The software rasteriser runs a shader's every branch for every
+    /// pixel, so an early return for the background saves nothing there; a failed depth test
+    /// skips the shader.
+    Surface,
+}
+
 /// A pipeline that draws the full-screen triangle into one colour target.
 pub fn fullscreen_pipeline(
     device: &wgpu::Device,
@@ -197,18 +209,30 @@ pub fn fullscreen_pipeline(
     module: &wgpu::ShaderModule,
     layout: &wgpu::PipelineLayout,
     format: wgpu::TextureFormat,
+    cover: Cover,
 ) -> wgpu::RenderPipeline {
+    let surface = cover == Cover::Surface;
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
         layout: Some(layout),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_fullscreen"),
+            entry_point: Some(if surface {
+                "vs_fullscreen_far"
+            } else {
+                "vs_fullscreen"
+            }),
             compilation_options: Default::default(),
             buffers: &[],
         },
         primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
+        depth_stencil: surface.then(|| wgpu::DepthStencilState {
+            format: crate::targets::DEPTH_FORMAT,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(wgpu::CompareFunction::Greater),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
             module,
@@ -221,11 +245,13 @@ pub fn fullscreen_pipeline(
     })
 }
 
-/// Records one full-screen pass into `target`.
+/// Records one full-screen pass into `target`, cleared to `clear` first. `depth` is the
+/// G-buffer's depth for a [`Cover::Surface`] pipeline, read only.
 pub fn draw_fullscreen(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
-    target: &wgpu::TextureView,
+    (target, clear): (&wgpu::TextureView, wgpu::Color),
+    depth: Option<&wgpu::TextureView>,
     pipeline: &wgpu::RenderPipeline,
     groups: &[&wgpu::BindGroup],
 ) {
@@ -236,11 +262,15 @@ pub fn draw_fullscreen(
             depth_slice: None,
             resolve_target: None,
             ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                load: wgpu::LoadOp::Clear(clear),
                 store: wgpu::StoreOp::Store,
             },
         })],
-        depth_stencil_attachment: None,
+        depth_stencil_attachment: depth.map(|view| wgpu::RenderPassDepthStencilAttachment {
+            view,
+            depth_ops: None,
+            stencil_ops: None,
+        }),
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,

@@ -92,14 +92,16 @@ impl SsaoPass {
         super::draw_fullscreen(
             encoder,
             "sketch ssao",
-            &targets.occlusion_raw.view,
+            (&targets.occlusion_raw.view, wgpu::Color::BLACK),
+            None,
             &self.occlusion,
             &[frame, &inputs[0]],
         );
         super::draw_fullscreen(
             encoder,
             "sketch ssao blur",
-            &targets.occlusion.view,
+            (&targets.occlusion.view, wgpu::Color::BLACK),
+            None,
             &self.blur,
             &[frame, &inputs[1]],
         );
