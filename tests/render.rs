@@ -229,3 +229,67 @@ fn the_same_inputs_give_the_same_pixels() {
     let b = render(&torus, (256, 256), camera, RenderParams::default());
     assert!(a.frame.rgba == b.frame.rgba, "frames differ between runs");
 }
+
+#[test]
+fn limiting_the_screen_passes_to_the_models_rectangle_changes_no_pixel() {
+    // The screen passes shade only the rectangle that the models' boxes project to, grown by
+    // the reach of the lines (runtime/src/cover.rs). Two specks in opposite corners widen that
+    // rectangle to the whole frame; away from them the frame must be the same, with the widest
+    // and most wobbly lines the parameters allow.
+    let sphere = bake(&sphere(32, 16), "sphere");
+    let params = RenderParams {
+        contour_width: 8.0,
+        contour_wobble: 8.0,
+        // Occlusion's radius follows the scene's size, which the specks change.
+        occlusion_strength: 0.0,
+        ..RenderParams::default()
+    };
+    let size = (256, 128);
+    let camera = Camera::orbit(Vec3::ZERO, 6.0, 0.0, 0.0, 0.7);
+    let specks = [Vec3::new(-4.2, 2.0, 0.0), Vec3::new(4.2, -2.0, 0.0)];
+    let gpu = gpu();
+    let frame = |with_specks: bool| {
+        let mut renderer = gpu.renderer(size);
+        renderer.set_params(params.clone()).unwrap();
+        let mut scene = sketch_runtime::Scene::new();
+        let mut add = |transform| {
+            scene
+                .add(&gpu.device, &gpu.queue, &renderer, &sphere, transform)
+                .unwrap()
+        };
+        add(glam::Mat4::IDENTITY);
+        if with_specks {
+            for at in specks {
+                add(glam::Mat4::from_scale_rotation_translation(
+                    Vec3::splat(0.02),
+                    glam::Quat::IDENTITY,
+                    at,
+                ));
+            }
+        }
+        gpu.render(&renderer, &camera, &scene).unwrap()
+    };
+    let (alone, widened) = (frame(false), frame(true));
+    let near_a_speck = |x: u32, y: u32| {
+        specks.iter().any(|&at| {
+            let (p, _) = project(&camera, size, at).unwrap();
+            (p - glam::Vec2::new(x as f32, y as f32)).length() < 24.0
+        })
+    };
+    let mut compared = 0;
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            if near_a_speck(x, y) {
+                continue;
+            }
+            let i = ((y * size.0 + x) * 4) as usize;
+            assert_eq!(
+                alone.rgba[i..i + 4],
+                widened.rgba[i..i + 4],
+                "pixel ({x}, {y}) changed"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 30_000, "{compared}");
+}

@@ -23,6 +23,7 @@
 pub mod asset;
 pub mod camera;
 mod corners;
+pub mod cover;
 mod error;
 pub mod headless;
 pub mod params;

@@ -3,6 +3,7 @@
 //! intermediate textures, and records its passes into the host's encoder.
 
 use crate::camera::Camera;
+use crate::cover::{covered_rect, PixelRect};
 use crate::params::OcclusionKernel;
 use crate::passes::{
     composite::CompositePass, contours::ContourPass, gbuffer::GBufferPass, interior::InteriorPass,
@@ -29,6 +30,9 @@ pub struct SketchRenderer {
     frame_group: wgpu::BindGroup,
     params: RenderParams,
     target_format: wgpu::TextureFormat,
+    /// The pixels the prepared scene can draw on (see `cover`); the screen passes are limited
+    /// to them. Set by `prepare`, which takes `&self` like the rest of the drawing API.
+    covered: std::sync::Mutex<(PixelRect, (u32, u32))>,
 }
 
 impl SketchRenderer {
@@ -76,6 +80,7 @@ impl SketchRenderer {
             frame_group,
             params: RenderParams::default(),
             target_format,
+            covered: std::sync::Mutex::new((PixelRect::full(size), size)),
         }
     }
 
@@ -173,6 +178,16 @@ impl SketchRenderer {
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
+        // Contour lines reach their width (the Sobel taps' spread) beyond the silhouette, and
+        // the composite's wobbling copies of them the wobble's amplitude further.
+        let reach = p.contour_width.round().max(1.0) + p.contour_wobble.abs() + 4.0;
+        let rect = covered_rect(
+            projection * view,
+            scene.model_boxes(),
+            (width, height),
+            reach,
+        );
+        *self.covered.lock().unwrap_or_else(|e| e.into_inner()) = (rect, (width, height));
         for (draw, transform) in scene.draws_with_transforms() {
             let mut object = object_uniform(view, transform, draw.id);
             object.strokes[0] = (draw.size * p.stroke_coherence).max(1e-12);
@@ -224,12 +239,20 @@ impl SketchRenderer {
             return;
         };
         let (t, frame) = (&self.targets, &self.frame_group);
+        // For the frame size it was made for: a resize since `prepare` covers everything.
+        let covered = match *self.covered.lock().unwrap_or_else(|e| e.into_inner()) {
+            (rect, size) if size == t.size => rect,
+            _ => PixelRect::full(t.size),
+        };
         match pass {
             Pass::GBuffer => self.gbuffer.record(encoder, t, frame, scene),
-            Pass::Contours => self
-                .contours
-                .record(encoder, t, frame, &self.contour_inputs),
-            Pass::Occlusion => self.ssao.record(encoder, t, frame, &self.ssao_inputs),
+            Pass::Contours => {
+                self.contours
+                    .record(encoder, t, (frame, &self.contour_inputs), covered)
+            }
+            Pass::Occlusion => self
+                .ssao
+                .record(encoder, t, frame, &self.ssao_inputs, covered),
             Pass::Interior => {
                 self.interior
                     .record(encoder, t, frame, &self.interior_inputs, &style.bind_group)
@@ -237,9 +260,9 @@ impl SketchRenderer {
             Pass::Composite => self.composite.record(
                 encoder,
                 target,
-                frame,
-                &self.composite_inputs,
-                &style.bind_group,
+                (frame, &self.composite_inputs, &style.bind_group),
+                self.params.show,
+                covered,
             ),
         }
     }

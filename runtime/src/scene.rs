@@ -114,6 +114,14 @@ impl Scene {
         }
     }
 
+    /// Each model's bounds (model space) with its transform to world space.
+    pub(crate) fn model_boxes(&self) -> impl Iterator<Item = ((Vec3, Vec3), Mat4)> + '_ {
+        self.models
+            .iter()
+            .flatten()
+            .map(|m| (m.bounds, m.transform))
+    }
+
     /// World-space bounds of everything in the scene.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut out: Option<(Vec3, Vec3)> = None;

@@ -2,6 +2,8 @@
 //! target (composite.wgsl), with the contours drawn as graphite lines on top.
 
 use super::Layouts;
+use crate::cover::PixelRect;
+use crate::params::Show;
 use crate::targets::Targets;
 use wgpu::util::DeviceExt;
 
@@ -30,6 +32,8 @@ pub fn wobble_table(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu:
 
 pub struct CompositePass {
     pipeline: wgpu::RenderPipeline,
+    /// Bare paper, for the pixels the scene does not cover.
+    paper: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
     clamp: wgpu::Sampler,
 }
@@ -70,14 +74,17 @@ impl CompositePass {
             "sketch composite",
             &[&layouts.frame, &inputs_layout, &layouts.style],
         );
-        let pipeline = super::fullscreen_pipeline(
-            device,
-            "sketch composite",
-            &module,
-            &layout,
-            target_format,
-            super::Cover::Screen,
-        );
+        let pipeline = |entry| {
+            super::fullscreen_pipeline(
+                device,
+                ("sketch composite", entry),
+                &module,
+                &layout,
+                target_format,
+                super::Cover::Screen,
+            )
+        };
+        let (paper, pipeline) = (pipeline("fs_paper"), pipeline("fs_main"));
         let clamp = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sketch composite clamp"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -86,6 +93,7 @@ impl CompositePass {
         });
         CompositePass {
             pipeline,
+            paper,
             inputs_layout,
             clamp,
         }
@@ -120,20 +128,28 @@ impl CompositePass {
         })
     }
 
+    /// Records the pass: the whole sketch over `covered` (the pixels the scene's strokes and
+    /// lines can reach), bare paper around it; the whole frame when one image is shown alone.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::TextureView,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        style: &wgpu::BindGroup,
+        (frame, inputs, style): (&wgpu::BindGroup, &wgpu::BindGroup, &wgpu::BindGroup),
+        show: Show,
+        covered: PixelRect,
     ) {
+        let paper_around = [(&self.paper, None), (&self.pipeline, Some(covered))];
+        let alone = [(&self.pipeline, None)];
         super::draw_fullscreen(
             encoder,
             "sketch composite",
             (target, wgpu::Color::BLACK),
             None,
-            &self.pipeline,
+            if show == Show::Final {
+                &paper_around
+            } else {
+                &alone
+            },
             &[frame, inputs, style],
         );
     }

@@ -31,11 +31,26 @@ fn outline(pixel: vec2<f32>) -> f32 {
 @group(2) @binding(2) var paper_relief: texture_2d<f32>;
 @group(2) @binding(3) var repeat_sampler: sampler;
 
+// The paper's albedo at a pixel; the texture is sRGB, so this is linear.
+fn paper_at(pixel: vec2<f32>) -> vec3<f32> {
+    return textureSampleLevel(paper_albedo, repeat_sampler, pixel / frame.stroke.w, 0.0).rgb;
+}
+
+// Bare paper, where neither strokes nor contour lines can reach (composite.rs draws fs_main
+// over the part of the frame the scene covers): what fs_main gives there.
+@fragment
+fn fs_paper(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let paper = paper_at(position.xy);
+    if (frame.tam.y > 0.5) {
+        return vec4<f32>(paper, 1.0);
+    }
+    return vec4<f32>(pow(paper, vec3<f32>(1.0 / 2.2)), 1.0);
+}
+
 @fragment
 fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let interior = textureLoad(interior_map, vec2<i32>(position.xy), 0);
-    // The albedo texture is sRGB, so this is linear.
-    let paper = textureSampleLevel(paper_albedo, repeat_sampler, position.xy / frame.stroke.w, 0.0).rgb;
+    let paper = paper_at(position.xy);
     // TAM values are greys as drawn on paper, i.e. display values: they darken the paper in
     // display space. With display ≈ linear^(1/2.2) that is one power in either space.
     var strokes = 1.0;

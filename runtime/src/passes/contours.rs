@@ -3,6 +3,7 @@
 //! The composite draws the graphite lines from it.
 
 use super::Layouts;
+use crate::cover::PixelRect;
 use crate::targets::{self, Targets};
 
 pub struct ContourPass {
@@ -33,7 +34,7 @@ impl ContourPass {
             super::pipeline_layout(device, "sketch contours", &[&layouts.frame, &inputs_layout]);
         let pipeline = super::fullscreen_pipeline(
             device,
-            "sketch contours",
+            ("sketch contours", "fs_main"),
             &module,
             &layout,
             targets::CONTOUR_FORMAT,
@@ -54,19 +55,21 @@ impl ContourPass {
         )
     }
 
+    /// Records the pass over `covered` (the pixels the scene can draw on, with room for the
+    /// lines' width); the rest of the contour image stays empty.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &Targets,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
+        (frame, inputs): (&wgpu::BindGroup, &wgpu::BindGroup),
+        covered: PixelRect,
     ) {
         super::draw_fullscreen(
             encoder,
             "sketch contours",
             (&targets.contours.view, wgpu::Color::BLACK),
             None,
-            &self.pipeline,
+            &[(&self.pipeline, Some(covered))],
             &[frame, inputs],
         );
     }

@@ -40,7 +40,7 @@ impl InteriorPass {
         );
         let pipeline = super::fullscreen_pipeline(
             device,
-            "sketch interior",
+            ("sketch interior", "fs_main"),
             &module,
             &layout,
             targets::INTERIOR_FORMAT,
@@ -80,7 +80,7 @@ impl InteriorPass {
             "sketch interior",
             (&targets.interior.view, BACKGROUND),
             Some(&targets.depth.view),
-            &self.pipeline,
+            &[(&self.pipeline, None)],
             &[frame, inputs, style],
         );
     }

@@ -13,6 +13,7 @@ pub mod interior;
 pub mod lambert;
 pub mod ssao;
 
+use crate::cover::PixelRect;
 use bytemuck::{Pod, Zeroable};
 
 /// WGSL shared by every pass: the frame uniform and the full-screen triangle.
@@ -205,7 +206,7 @@ pub enum Cover {
 /// A pipeline that draws the full-screen triangle into one colour target.
 pub fn fullscreen_pipeline(
     device: &wgpu::Device,
-    label: &str,
+    (label, fragment_entry): (&str, &str),
     module: &wgpu::ShaderModule,
     layout: &wgpu::PipelineLayout,
     format: wgpu::TextureFormat,
@@ -236,7 +237,7 @@ pub fn fullscreen_pipeline(
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(fragment_entry),
             compilation_options: Default::default(),
             targets: &[Some(format.into())],
         }),
@@ -245,14 +246,15 @@ pub fn fullscreen_pipeline(
     })
 }
 
-/// Records one full-screen pass into `target`, cleared to `clear` first. `depth` is the
-/// G-buffer's depth for a [`Cover::Surface`] pipeline, read only.
+/// Records one full-screen pass into `target`, cleared to `clear` first: each of `draws` is a
+/// pipeline and the pixels it is limited to (all of them for `None`; an empty rectangle skips
+/// it). `depth` is the G-buffer's depth for [`Cover::Surface`] pipelines, read only.
 pub fn draw_fullscreen(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
     (target, clear): (&wgpu::TextureView, wgpu::Color),
     depth: Option<&wgpu::TextureView>,
-    pipeline: &wgpu::RenderPipeline,
+    draws: &[(&wgpu::RenderPipeline, Option<PixelRect>)],
     groups: &[&wgpu::BindGroup],
 ) {
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -275,9 +277,17 @@ pub fn draw_fullscreen(
         occlusion_query_set: None,
         multiview_mask: None,
     });
-    pass.set_pipeline(pipeline);
     for (i, group) in groups.iter().enumerate() {
         pass.set_bind_group(i as u32, *group, &[]);
     }
-    pass.draw(0..3, 0..1);
+    for &(pipeline, rect) in draws {
+        match rect {
+            Some(rect) if rect.is_empty() => continue,
+            Some(rect) => rect.set_scissor(&mut pass),
+            None => PixelRect::full((target.texture().width(), target.texture().height()))
+                .set_scissor(&mut pass),
+        }
+        pass.set_pipeline(pipeline);
+        pass.draw(0..3, 0..1);
+    }
 }

@@ -2,6 +2,7 @@
 //! interior pass darkens the tone with it, so creases get more strokes.
 
 use super::Layouts;
+use crate::cover::PixelRect;
 use crate::targets::{self, Targets};
 
 pub struct SsaoPass {
@@ -82,27 +83,38 @@ impl SsaoPass {
         ]
     }
 
+    /// Records the occlusion and its blur over `covered` (full-resolution pixels the scene can
+    /// draw on); elsewhere both stay unoccluded (1), which is what the background gets.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &Targets,
         frame: &wgpu::BindGroup,
         inputs: &[wgpu::BindGroup; 2],
+        covered: PixelRect,
     ) {
+        let half = (
+            targets.occlusion_raw.texture.width(),
+            targets.occlusion_raw.texture.height(),
+        );
+        // Each half-resolution pixel reads the full-resolution one at twice its coordinates;
+        // the blur reads two pixels either side.
+        let raw = covered.scaled_down(2, 1, half);
+        let blurred = raw.scaled_down(1, 2, half);
         super::draw_fullscreen(
             encoder,
             "sketch ssao",
-            (&targets.occlusion_raw.view, wgpu::Color::BLACK),
+            (&targets.occlusion_raw.view, wgpu::Color::WHITE),
             None,
-            &self.occlusion,
+            &[(&self.occlusion, Some(raw))],
             &[frame, &inputs[0]],
         );
         super::draw_fullscreen(
             encoder,
             "sketch ssao blur",
-            (&targets.occlusion.view, wgpu::Color::BLACK),
+            (&targets.occlusion.view, wgpu::Color::WHITE),
             None,
-            &self.blur,
+            &[(&self.blur, Some(blurred))],
             &[frame, &inputs[1]],
         );
     }
