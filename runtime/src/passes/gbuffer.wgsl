@@ -6,7 +6,7 @@
 // every vertex has a colour k in {0, 1, 2}, the three corners of a triangle always differing
 // (vertices are copied where needed, see corners.rs), and writes its values into slot k, scaled
 // by its barycentric weight: interpolation then gives slot k = b_k · value_k at every fragment,
-// from which value_k is recovered exactly (normalising a direction, dividing by b_k otherwise).
+// from which value_k is recovered by dividing by b_k, itself the slot's w (its value is 1).
 // A vertex writes the same in every triangle, so the draw is indexed and each vertex is shaded
 // once, not once per triangle. No flat varyings of other corners needed.
 
@@ -30,15 +30,30 @@ struct Vertex {
 @group(1) @binding(0) var<uniform> object: Object;
 @group(1) @binding(1) var<storage, read> vertices: array<Vertex>;
 
+// Four interpolated vectors: the software rasteriser's cost goes with their number.
 struct Varyings {
     @builtin(position) clip: vec4<f32>,
     @location(0) normal: vec3<f32>,
-    @location(1) bary: vec3<f32>,
     // Per corner k, scaled by its barycentric weight b_k (zero in the other corners' slots):
-    // xy = unit screen direction of the stroke, zw = the phase q_k of its texture coordinates.
-    @location(2) corner0: vec4<f32>,
-    @location(3) corner1: vec4<f32>,
-    @location(4) corner2: vec4<f32>,
+    // x = the stroke's screen direction as one number (direction_code), yz = the phase q_k of
+    // its texture coordinates, w = 1, so that w interpolates to b_k itself.
+    @location(1) corner0: vec4<f32>,
+    @location(2) corner1: vec4<f32>,
+    @location(3) corner2: vec4<f32>,
+}
+
+// A unit direction as one number that survives interpolation and division by b_k: its diamond
+// angle t = y / (|x| + |y|) in -1..1 for x >= 0, and t + 4 for x < 0 (in 3..5).
+fn direction_code(d: vec2<f32>) -> f32 {
+    let t = d.y / max(abs(d.x) + abs(d.y), 1e-6);
+    return select(t, t + 4.0, d.x < 0.0);
+}
+
+fn direction_of(code: f32) -> vec2<f32> {
+    let flipped = code > 2.0;
+    let t = clamp(select(code, code - 4.0, flipped), -1.0, 1.0);
+    let d = normalize(vec2<f32>(1.0 - abs(t), t));
+    return select(d, vec2<f32>(-d.x, d.y), flipped);
 }
 
 // Unit direction, in pixels (y down), in which the projection of p moves along d.
@@ -98,11 +113,10 @@ fn vs_main(@builtin(vertex_index) vertex: u32) -> Varyings {
     let q = vec2<f32>(dot(pivot, dir), dot(pivot, vec2<f32>(-dir.y, dir.x))) * scale - cell_offset(cell);
     var bary = vec3<f32>(0.0);
     bary[corner] = 1.0;
-    let slot = vec4<f32>(dir, q);
+    let slot = vec4<f32>(direction_code(dir), q, 1.0);
     var out: Varyings;
     out.clip = clip;
     out.normal = (object.normal_view * vec4<f32>(v.normal.xyz, 0.0)).xyz;
-    out.bary = bary;
     out.corner0 = slot * bary.x;
     out.corner1 = slot * bary.y;
     out.corner2 = slot * bary.z;
@@ -156,7 +170,7 @@ fn pack_octahedral(n: vec3<f32>) -> u32 {
 // sign), then its diamond angle y / (x + |y|), in -1..1, monotone in the angle. The interior pass
 // decodes it as normalize(1 - |t|, t).
 fn packed_line(d: vec2<f32>) -> u32 {
-    var line = normalize(d);
+    var line = d;
     if (line.x < 0.0) {
         line = -line;
     }
@@ -164,15 +178,21 @@ fn packed_line(d: vec2<f32>) -> u32 {
     return min(u32(round((t * 0.5 + 0.5) * 1023.0)), 1023u);
 }
 
-// Corner k's texture coordinates at this pixel, wrapped into the tile.
-fn corner_uv(slot: vec4<f32>, b: f32, pixel: vec2<f32>) -> vec2<f32> {
-    if (b < 1e-5) {
-        return vec2<f32>(0.0);
+// Corner k's stroke direction and texture coordinates at this pixel (wrapped into the tile),
+// from its slot; none where its weight b_k = slot.w vanishes.
+struct Corner {
+    dir: vec2<f32>,
+    uv: vec2<f32>,
+}
+
+fn corner_at(slot: vec4<f32>, pixel: vec2<f32>) -> Corner {
+    if (slot.w < 1e-5) {
+        return Corner(vec2<f32>(1.0, 0.0), vec2<f32>(0.0));
     }
-    let dir = normalize(slot.xy);
-    let q = slot.zw / b;
-    let uv = vec2<f32>(dot(pixel, dir), dot(pixel, vec2<f32>(-dir.y, dir.x))) / frame.stroke.x - q;
-    return fract(uv);
+    let value = slot.xyz / slot.w;
+    let dir = direction_of(value.x);
+    let uv = vec2<f32>(dot(pixel, dir), dot(pixel, vec2<f32>(-dir.y, dir.x))) / frame.stroke.x - value.yz;
+    return Corner(dir, fract(uv));
 }
 
 @fragment
@@ -186,12 +206,15 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
     var out: Targets;
     out.normal = vec4<f32>(n * 0.5 + 0.5, 1.0);
     out.id = (object.id.x & 0xffffu) | (pack_octahedral(facet_normal(in.clip)) << 16u);
+    let c0 = corner_at(in.corner0, pixel);
+    let c1 = corner_at(in.corner1, pixel);
+    let c2 = corner_at(in.corner2, pixel);
     out.strokes = vec4<u32>(
-        packed_line(in.corner0.xy) | (packed_line(in.corner1.xy) << 10u) | (packed_line(in.corner2.xy) << 20u),
-        pack2x16unorm(in.bary.xy),
-        pack2x16unorm(corner_uv(in.corner0, in.bary.x, pixel)),
-        pack2x16unorm(corner_uv(in.corner1, in.bary.y, pixel)),
+        packed_line(c0.dir) | (packed_line(c1.dir) << 10u) | (packed_line(c2.dir) << 20u),
+        pack2x16unorm(vec2<f32>(in.corner0.w, in.corner1.w)),
+        pack2x16unorm(c0.uv),
+        pack2x16unorm(c1.uv),
     );
-    out.strokes_uv2 = pack2x16unorm(corner_uv(in.corner2, in.bary.z, pixel));
+    out.strokes_uv2 = pack2x16unorm(c2.uv);
     return out;
 }
