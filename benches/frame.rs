@@ -11,7 +11,7 @@ use std::f32::consts::TAU;
 use std::io::Write;
 use std::time::Instant;
 
-const FRAMES: usize = 12;
+const FRAMES: usize = 20;
 
 /// A torus of about `triangles` triangles as a binary PLY.
 fn torus_ply(path: &std::path::Path, triangles: usize) {
@@ -165,7 +165,22 @@ fn main() {
             passes[i].1.push(start.elapsed().as_secs_f64() * 1e3);
         }
     }
-    let (l, s) = (median(lambert_ms), median(sketch_ms));
+    // Ratios frame by frame (each sketch frame against the Lambert frame just before it), so a
+    // slow drift of the shared machine's speed cancels out.
+    let ratio = |sketch: &dyn Fn(usize) -> f64| {
+        median((0..FRAMES).map(|i| sketch(i) / lambert_ms[i]).collect())
+    };
+    let frame_ratio = ratio(&|i| sketch_ms[i]);
+    let pass_ms = |name: &str, i: usize| {
+        passes
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or(0.0, |(_, ms)| ms[i])
+    };
+    // Issue #5's budget covers these passes, issue #6's the whole frame.
+    let core_ratio =
+        ratio(&|i| pass_ms("gbuffer", i) + pass_ms("interior", i) + pass_ms("composite", i));
+    let (l, s) = (median(lambert_ms.clone()), median(sketch_ms.clone()));
     println!(
         "adapter: {} ({:?}, {:?})",
         gpu.adapter.name, gpu.adapter.backend, gpu.adapter.device_type
@@ -190,4 +205,5 @@ fn main() {
         s,
         s / l
     );
+    println!("frame by frame, median: sketch frame {frame_ratio:.2}x lambert, g-buffer + interior + composite {core_ratio:.2}x");
 }
