@@ -40,7 +40,8 @@ pub struct Aovs {
     pub contours: Vec<f32>,
     /// Ambient occlusion at half resolution, (width + 1) / 2 × (height + 1) / 2, 1 = open.
     pub occlusion: Vec<f32>,
-    /// Screen angle (radians mod π, y down) of the stroke direction of the pixel's nearest corner.
+    /// Screen angle (radians mod π, y down) of the stroke direction of the pixel's nearest corner;
+    /// 0 where the model does not cover the pixel.
     pub stroke_angle: Vec<f32>,
 }
 
@@ -144,9 +145,15 @@ impl Headless {
                 .collect();
         let interior = halves(self.read_texture(&t.interior.texture, wgpu::TextureAspect::All)?);
         let strokes = words(self.read_texture(&t.strokes.texture, wgpu::TextureAspect::All)?);
+        let covered: Vec<bool> = interior.chunks_exact(4).map(|c| c[2] > 0.0).collect();
+        // The G-buffer leaves its stroke targets as they were where it draws nothing.
         let stroke_angle = strokes
             .chunks_exact(4)
-            .map(|w| {
+            .zip(&covered)
+            .map(|(w, &covered)| {
+                if !covered {
+                    return 0.0;
+                }
                 let (b0, b1) = (
                     (w[1] & 0xffff) as f32 / 65535.0,
                     (w[1] >> 16) as f32 / 65535.0,

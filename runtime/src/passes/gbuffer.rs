@@ -69,13 +69,26 @@ impl GBufferPass {
                 },
             })
         };
+        // The stroke targets are only ever read where a surface was drawn this frame (the
+        // interior pass's depth test), so they are not cleared: 41 MB of writes a 1080p frame.
+        let keep = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("sketch gbuffer"),
             color_attachments: &[
                 clear(&targets.normal.view),
                 clear(&targets.ids.view),
-                clear(&targets.strokes.view),
-                clear(&targets.strokes_uv2.view),
+                keep(&targets.strokes.view),
+                keep(&targets.strokes_uv2.view),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth.view,
