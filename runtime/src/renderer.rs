@@ -147,11 +147,8 @@ impl SketchRenderer {
             ],
             tam: [
                 style_tones.len().min(MAX_TONES) as f32,
-                if self.target_format.is_srgb() {
-                    1.0
-                } else {
-                    0.0
-                },
+                // Unused: whether the target is sRGB is a constant of the composite's pipelines.
+                0.0,
                 // TAM texels per screen pixel, as a mip level.
                 scene.style().map_or(0.0, |s| {
                     (s.tam_size as f32 / p.stroke_scale).log2().max(0.0)

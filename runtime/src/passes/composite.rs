@@ -34,6 +34,8 @@ pub struct CompositePass {
     pipeline: wgpu::RenderPipeline,
     /// Bare paper, for the pixels the scene does not cover.
     paper: wgpu::RenderPipeline,
+    /// One intermediate image alone (RenderParams::show).
+    one_image: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
     clamp: wgpu::Sampler,
 }
@@ -74,7 +76,8 @@ impl CompositePass {
             "sketch composite",
             &[&layouts.frame, &inputs_layout, &layouts.style],
         );
-        let pipeline = |entry| {
+        let srgb = if target_format.is_srgb() { 1.0 } else { 0.0 };
+        let pipeline = |entry, one_image: f64| {
             super::fullscreen_pipeline(
                 device,
                 ("sketch composite", entry),
@@ -82,9 +85,12 @@ impl CompositePass {
                 &layout,
                 target_format,
                 super::Cover::Screen,
+                &[("SRGB_TARGET", srgb), ("SHOWS_ONE_IMAGE", one_image)],
             )
         };
-        let (paper, pipeline) = (pipeline("fs_paper"), pipeline("fs_main"));
+        let paper = pipeline("fs_paper", 0.0);
+        let one_image = pipeline("fs_main", 1.0);
+        let pipeline = pipeline("fs_main", 0.0);
         let clamp = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sketch composite clamp"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -94,6 +100,7 @@ impl CompositePass {
         CompositePass {
             pipeline,
             paper,
+            one_image,
             inputs_layout,
             clamp,
         }
@@ -139,11 +146,11 @@ impl CompositePass {
         covered: PixelRect,
     ) {
         let paper_around = [(&self.paper, None), (&self.pipeline, Some(covered))];
-        let alone = [(&self.pipeline, None)];
+        let alone = [(&self.one_image, None)];
         super::draw_fullscreen(
             encoder,
             "sketch composite",
-            (target, wgpu::Color::BLACK),
+            (target, None),
             None,
             if show == Show::Final {
                 &paper_around

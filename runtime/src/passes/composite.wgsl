@@ -31,6 +31,12 @@ fn outline(pixel: vec2<f32>) -> f32 {
 @group(2) @binding(2) var paper_relief: texture_2d<f32>;
 @group(2) @binding(3) var repeat_sampler: sampler;
 
+// Pipeline constants (composite.rs): whether the target is sRGB, and whether this pipeline
+// shows one intermediate image alone (frame.ao.z says which). Constants, not uniforms, because
+// the software rasteriser runs the code under every branch, even one never taken.
+override SRGB_TARGET: bool = true;
+override SHOWS_ONE_IMAGE: bool = false;
+
 // The paper's albedo at a pixel; the texture is sRGB, so this is linear.
 fn paper_at(pixel: vec2<f32>) -> vec3<f32> {
     return textureSampleLevel(paper_albedo, repeat_sampler, pixel / frame.stroke.w, 0.0).rgb;
@@ -41,7 +47,7 @@ fn paper_at(pixel: vec2<f32>) -> vec3<f32> {
 @fragment
 fn fs_paper(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let paper = paper_at(position.xy);
-    if (frame.tam.y > 0.5) {
+    if (SRGB_TARGET) {
         return vec4<f32>(paper, 1.0);
     }
     return vec4<f32>(pow(paper, vec3<f32>(1.0 / 2.2)), 1.0);
@@ -61,8 +67,8 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let height = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0).a;
     strokes *= 1.0 - outline(position.xy) * (0.6 + 0.8 * height);
     // One intermediate image alone, as grey, for tuning (RenderParams::show).
-    let show = u32(frame.ao.z);
-    if (show != 0u) {
+    if (SHOWS_ONE_IMAGE) {
+        let show = u32(frame.ao.z);
         var grey = interior.g;
         if (show == 1u) {
             grey = 1.0 - outline(position.xy);
@@ -71,10 +77,10 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
         } else if (show == 3u) {
             grey = textureLoad(occlusion_map, vec2<i32>(position.xy) / 2, 0).r;
         }
-        return vec4<f32>(vec3<f32>(select(grey, pow(grey, 2.2), frame.tam.y > 0.5)), 1.0);
+        return vec4<f32>(vec3<f32>(select(grey, pow(grey, 2.2), SRGB_TARGET)), 1.0);
     }
     // Display values multiply, so in linear space it is one power of the strokes.
-    if (frame.tam.y > 0.5) {
+    if (SRGB_TARGET) {
         return vec4<f32>(paper * pow(strokes, 2.2 * frame.stroke.z), 1.0);
     }
     return vec4<f32>(pow(paper, vec3<f32>(1.0 / 2.2)) * pow(strokes, frame.stroke.z), 1.0);

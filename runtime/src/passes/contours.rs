@@ -39,6 +39,7 @@ impl ContourPass {
             &layout,
             targets::CONTOUR_FORMAT,
             super::Cover::Screen,
+            &[],
         );
         ContourPass {
             pipeline,
@@ -67,7 +68,7 @@ impl ContourPass {
         super::draw_fullscreen(
             encoder,
             "sketch contours",
-            (&targets.contours.view, wgpu::Color::BLACK),
+            (&targets.contours.view, Some(wgpu::Color::BLACK)),
             None,
             &[(&self.pipeline, Some(covered))],
             &[frame, inputs],

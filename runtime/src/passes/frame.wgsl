@@ -8,7 +8,7 @@ struct Frame {
     light: vec4<f32>,
     // stroke scale (px per TAM tile), paper strength, contrast exponent, paper scale (px per tile)
     stroke: vec4<f32>,
-    // TAM layer count, 1 when the output target is sRGB, TAM mip level for the stroke scale, unused
+    // TAM layer count, unused, TAM mip level for the stroke scale, unused
     tam: vec4<f32>,
     // contour width (px), depth threshold (relative), normal threshold, contour darkness
     contour: vec4<f32>,

@@ -45,6 +45,7 @@ impl InteriorPass {
             &layout,
             targets::INTERIOR_FORMAT,
             super::Cover::Surface,
+            &[],
         );
         InteriorPass {
             pipeline,
@@ -78,7 +79,7 @@ impl InteriorPass {
         super::draw_fullscreen(
             encoder,
             "sketch interior",
-            (&targets.interior.view, BACKGROUND),
+            (&targets.interior.view, Some(BACKGROUND)),
             Some(&targets.depth.view),
             &[(&self.pipeline, None)],
             &[frame, inputs, style],

@@ -211,6 +211,7 @@ pub fn fullscreen_pipeline(
     layout: &wgpu::PipelineLayout,
     format: wgpu::TextureFormat,
     cover: Cover,
+    constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
     let surface = cover == Cover::Surface;
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -238,7 +239,10 @@ pub fn fullscreen_pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some(fragment_entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
             targets: &[Some(format.into())],
         }),
         multiview_mask: None,
@@ -246,13 +250,14 @@ pub fn fullscreen_pipeline(
     })
 }
 
-/// Records one full-screen pass into `target`, cleared to `clear` first: each of `draws` is a
+/// Records one full-screen pass into `target`, cleared to `clear` first (kept as it is for
+/// `None`, when the draws cover every pixel): each of `draws` is a
 /// pipeline and the pixels it is limited to (all of them for `None`; an empty rectangle skips
 /// it). `depth` is the G-buffer's depth for [`Cover::Surface`] pipelines, read only.
 pub fn draw_fullscreen(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
-    (target, clear): (&wgpu::TextureView, wgpu::Color),
+    (target, clear): (&wgpu::TextureView, Option<wgpu::Color>),
     depth: Option<&wgpu::TextureView>,
     draws: &[(&wgpu::RenderPipeline, Option<PixelRect>)],
     groups: &[&wgpu::BindGroup],
@@ -264,7 +269,7 @@ pub fn draw_fullscreen(
             depth_slice: None,
             resolve_target: None,
             ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(clear),
+                load: clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
                 store: wgpu::StoreOp::Store,
             },
         })],

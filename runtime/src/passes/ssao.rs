@@ -104,7 +104,7 @@ impl SsaoPass {
         super::draw_fullscreen(
             encoder,
             "sketch ssao",
-            (&targets.occlusion_raw.view, wgpu::Color::WHITE),
+            (&targets.occlusion_raw.view, Some(wgpu::Color::WHITE)),
             None,
             &[(&self.occlusion, Some(raw))],
             &[frame, &inputs[0]],
@@ -112,7 +112,7 @@ impl SsaoPass {
         super::draw_fullscreen(
             encoder,
             "sketch ssao blur",
-            (&targets.occlusion.view, wgpu::Color::WHITE),
+            (&targets.occlusion.view, Some(wgpu::Color::WHITE)),
             None,
             &[(&self.blur, Some(blurred))],
             &[frame, &inputs[1]],
