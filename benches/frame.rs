@@ -196,8 +196,13 @@ fn main() {
         size.1
     );
     println!("{:<22} {:>9.1} ms", "lambert (reference)", l);
-    for (name, ms) in passes {
-        println!("{:<22} {:>9.1} ms", format!("  pass: {name}"), median(ms));
+    for (name, ms) in &passes {
+        println!(
+            "{:<22} {:>9.1} ms  ({:.2}x lambert frame by frame)",
+            format!("  pass: {name}"),
+            median(ms.clone()),
+            ratio(&|i| ms[i])
+        );
     }
     println!(
         "{:<22} {:>9.1} ms  ({:.2}x lambert)",
