@@ -251,9 +251,9 @@ pub fn fullscreen_pipeline(
 }
 
 /// Records one full-screen pass into `target`, cleared to `clear` first (kept as it is for
-/// `None`, when the draws cover every pixel): each of `draws` is a
-/// pipeline and the pixels it is limited to (all of them for `None`; an empty rectangle skips
-/// it). `depth` is the G-buffer's depth for [`Cover::Surface`] pipelines, read only.
+/// `None`, when the draws cover every pixel). Each of `draws` is a pipeline and the pixels it is
+/// limited to (all of them for `None`; an empty rectangle skips it). `depth` is the G-buffer's
+/// depth for [`Cover::Surface`] pipelines, read only.
 pub fn draw_fullscreen(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
