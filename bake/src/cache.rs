@@ -13,6 +13,8 @@
 //! A watch session also keeps entries in memory (up to [`MEMORY_LIMIT`], the least recently used
 //! going first), so a rebake reads nothing back, with or without the directory.
 
+use crate::mesh::{load_model, SourceFormat, SourceModel};
+use crate::BakeError;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -97,7 +99,19 @@ pub fn json<T: Serialize>(section: &T) -> Vec<u8> {
 pub struct Cache {
     dir: Option<PathBuf>,
     memory: Option<Mutex<Memory>>,
+    /// Watch sessions only: the source models read lately, most recent last.
+    sources: Option<Mutex<Vec<RememberedSource>>>,
 }
+
+#[derive(Debug)]
+struct RememberedSource {
+    path: PathBuf,
+    weld_tolerance: f64,
+    model: Arc<SourceModel>,
+}
+
+/// How many source models a watch session keeps (each is its mesh, welded, and its document).
+const REMEMBERED_SOURCES: usize = 8;
 
 #[derive(Debug)]
 struct Memory {
@@ -124,6 +138,7 @@ impl Cache {
         Cache {
             dir: Some(dir.into()),
             memory: None,
+            sources: None,
         }
     }
 
@@ -138,7 +153,57 @@ impl Cache {
             generation: 0,
             limit,
         }));
+        self.sources = Some(Mutex::new(Vec::new()));
         self
+    }
+
+    /// `path` loaded with `weld_tolerance`. A watch session keeps the last few: when the file's
+    /// bytes are those loaded before, it skips parsing and welding (a TAM-only rebake then does
+    /// not read the mesh again). Only OBJ and PLY, which are the whole source: a glTF's buffers
+    /// and images may lie in other files.
+    pub fn source_model(
+        &self,
+        path: &Path,
+        weld_tolerance: f64,
+    ) -> Result<Arc<SourceModel>, BakeError> {
+        let load = || load_model(path, weld_tolerance).map(Arc::new);
+        let Some(sources) = &self.sources else {
+            return load();
+        };
+        if !matches!(
+            SourceFormat::of(path),
+            Ok(SourceFormat::Obj | SourceFormat::Ply)
+        ) {
+            return load();
+        }
+        let bytes = std::fs::read(path).map_err(|e| BakeError::input(path, e.to_string()))?;
+        let hash = blake3::hash(&bytes);
+        let lock = || sources.lock().unwrap_or_else(|e| e.into_inner());
+        {
+            let mut sources = lock();
+            let same = |s: &RememberedSource| {
+                s.path == path && s.weld_tolerance == weld_tolerance && s.model.hash == hash
+            };
+            if let Some(i) = sources.iter().position(same) {
+                // Most recent last.
+                let known = sources.remove(i);
+                let model = known.model.clone();
+                sources.push(known);
+                return Ok(model);
+            }
+        }
+        let model = load()?;
+        let mut sources = lock();
+        sources.retain(|s| s.path != path);
+        if sources.len() == REMEMBERED_SOURCES {
+            sources.remove(0);
+        }
+        sources.push(RememberedSource {
+            path: path.to_owned(),
+            weld_tolerance,
+            model: model.clone(),
+        });
+        Ok(model)
     }
 
     /// The default directory: `$SKETCH_BAKE_CACHE`, else `$XDG_CACHE_HOME/sketch-bake`, else
@@ -306,6 +371,37 @@ fn prune(dir: &Path, limit: u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_watch_session_reads_a_source_again_only_when_its_bytes_change() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("tri.obj");
+        let write = |z: f32| {
+            std::fs::write(&path, format!("v 0 0 0\nv 1 0 0\nv 0 1 {z}\nf 1 2 3\n")).unwrap()
+        };
+        write(0.0);
+        let watching = Cache::disabled().in_memory();
+        let first = watching.source_model(&path, 1e-6).unwrap();
+        assert!(Arc::ptr_eq(
+            &first,
+            &watching.source_model(&path, 1e-6).unwrap()
+        ));
+        // Another weld tolerance, or new bytes: read again.
+        assert!(!Arc::ptr_eq(
+            &first,
+            &watching.source_model(&path, 1e-3).unwrap()
+        ));
+        write(0.5);
+        let edited = watching.source_model(&path, 1e-6).unwrap();
+        assert!(!Arc::ptr_eq(&first, &edited));
+        assert_ne!(first.hash, edited.hash);
+        // A plain bake keeps nothing.
+        let plain = Cache::disabled();
+        assert!(!Arc::ptr_eq(
+            &plain.source_model(&path, 1e-6).unwrap(),
+            &plain.source_model(&path, 1e-6).unwrap()
+        ));
+    }
 
     #[test]
     fn an_entry_comes_back_and_a_corrupt_one_is_a_miss() {

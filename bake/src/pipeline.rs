@@ -2,7 +2,7 @@
 
 use crate::cache::{self, Cache, Key, Reuse, Stage};
 use crate::curvature::Curvature;
-use crate::mesh::{load_model, SurfaceMesh};
+use crate::mesh::SurfaceMesh;
 use crate::params::TamPlacement;
 use crate::{curvature, field, tam, BakeError, Params, Progress, GENERATOR};
 use sketch_formats::asset::PrimitiveKey;
@@ -353,9 +353,9 @@ fn mesh_stages(
     params: &Params,
     cache: &Cache,
     progress: Progress,
-) -> Result<(crate::mesh::SourceModel, Vec<MeshBake>), BakeError> {
+) -> Result<(std::sync::Arc<crate::mesh::SourceModel>, Vec<MeshBake>), BakeError> {
     let model = progress.stage(&format!("loading {}", input.display()), || {
-        load_model(input, params.weld.tolerance)
+        cache.source_model(input, params.weld.tolerance)
     })?;
     let baked = progress.stage("curvature and stroke field", || {
         model
