@@ -13,7 +13,7 @@
 //! A watch session also keeps entries in memory (up to [`MEMORY_LIMIT`], the least recently used
 //! going first), so a rebake reads nothing back, with or without the directory.
 
-use crate::mesh::{load_model, SourceFormat, SourceModel};
+use crate::mesh::{load_model, load_model_from, SourceFormat, SourceModel};
 use crate::BakeError;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -192,7 +192,8 @@ impl Cache {
                 return Ok(model);
             }
         }
-        let model = load()?;
+        // Loaded from the bytes just hashed: the file is read once.
+        let model = Arc::new(load_model_from(path, &bytes, weld_tolerance)?);
         let mut sources = lock();
         sources.retain(|s| s.path != path);
         if sources.len() == REMEMBERED_SOURCES {

@@ -56,16 +56,27 @@ pub struct SourceModel {
 /// Reads `path`: GLB / glTF kept whole, OBJ / PLY converted to a one-mesh glTF. Fails with the file
 /// name and the problem on anything unreadable, out of range or without triangles.
 pub fn load_model(path: &Path, weld_tolerance: f64) -> Result<SourceModel, BakeError> {
-    let format = SourceFormat::of(path)?;
+    SourceFormat::of(path)?;
     let bytes = std::fs::read(path).map_err(|e| BakeError::input(path, e.to_string()))?;
+    load_model_from(path, &bytes, weld_tolerance)
+}
+
+/// [`load_model`] of `bytes` already read from `path` (which names the format and the file
+/// in errors; a glTF's other files are read beside it).
+pub fn load_model_from(
+    path: &Path,
+    bytes: &[u8],
+    weld_tolerance: f64,
+) -> Result<SourceModel, BakeError> {
+    let format = SourceFormat::of(path)?;
     let (document, welded) = match format {
-        SourceFormat::Glb | SourceFormat::Gltf => (GltfDocument::parse(&bytes, path)?, None),
+        SourceFormat::Glb | SourceFormat::Gltf => (GltfDocument::parse(bytes, path)?, None),
         SourceFormat::Obj => {
-            let text = std::str::from_utf8(&bytes)
+            let text = std::str::from_utf8(bytes)
                 .map_err(|_| BakeError::input(path, "OBJ file is not UTF-8 text"))?;
             raw_to_document(path, parse_obj(text), weld_tolerance)?
         }
-        SourceFormat::Ply => raw_to_document(path, parse_ply(&bytes), weld_tolerance)?,
+        SourceFormat::Ply => raw_to_document(path, parse_ply(bytes), weld_tolerance)?,
     };
     let normals_computed = welded.is_some();
     let mut meshes = surface_meshes(&document).at(path)?;
@@ -81,7 +92,7 @@ pub fn load_model(path: &Path, weld_tolerance: f64) -> Result<SourceModel, BakeE
     }
     Ok(SourceModel {
         format,
-        hash: blake3::hash(&bytes),
+        hash: blake3::hash(bytes),
         document,
         meshes,
         normals_computed,
