@@ -50,6 +50,17 @@ impl PixelRect {
     }
 }
 
+/// The eight corners of the axis-aligned box `lo`..`hi`.
+pub(crate) fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// The pixels that the boxes (model-space bounds, each with its model-to-world transform) cover
 /// on a `size` frame under `view_projection`, grown by `margin` pixels. A box that reaches behind
 /// the camera could cover anything: then the whole frame.
@@ -66,12 +77,7 @@ pub fn covered_rect(
     );
     for ((min, max), transform) in boxes {
         let to_clip = view_projection * transform;
-        for i in 0..8 {
-            let corner = Vec3::new(
-                if i & 1 == 0 { min.x } else { max.x },
-                if i & 2 == 0 { min.y } else { max.y },
-                if i & 4 == 0 { min.z } else { max.z },
-            );
+        for corner in box_corners(min, max) {
             let clip = to_clip * corner.extend(1.0);
             if clip.w <= 1e-6 {
                 return PixelRect::full(size);

@@ -125,15 +125,9 @@ impl Scene {
     /// World-space bounds of everything in the scene.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut out: Option<(Vec3, Vec3)> = None;
-        for m in self.models.iter().flatten() {
-            let (lo, hi) = m.bounds;
-            for i in 0..8 {
-                let corner = Vec3::new(
-                    if i & 1 == 0 { lo.x } else { hi.x },
-                    if i & 2 == 0 { lo.y } else { hi.y },
-                    if i & 4 == 0 { lo.z } else { hi.z },
-                );
-                let p = m.transform.transform_point3(corner);
+        for ((lo, hi), transform) in self.model_boxes() {
+            for corner in crate::cover::box_corners(lo, hi) {
+                let p = transform.transform_point3(corner);
                 out = Some(out.map_or((p, p), |(a, b)| (a.min(p), b.max(p))));
             }
         }

@@ -58,30 +58,21 @@ impl GBufferPass {
         frame: &wgpu::BindGroup,
         scene: &Scene,
     ) {
-        let clear = |view| {
+        let attachment = |view, load| {
             Some(wgpu::RenderPassColorAttachment {
                 view,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    load,
                     store: wgpu::StoreOp::Store,
                 },
             })
         };
+        let clear = |view| attachment(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
         // The stroke targets are only ever read where a surface was drawn this frame (the
         // interior pass's depth test), so they are not cleared: 41 MB of writes a 1080p frame.
-        let keep = |view| {
-            Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })
-        };
+        let keep = |view| attachment(view, wgpu::LoadOp::Load);
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("sketch gbuffer"),
             color_attachments: &[
