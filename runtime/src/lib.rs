@@ -1,9 +1,10 @@
 //! `sketch-runtime`: draws baked sketch assets with wgpu, as a library a host embeds.
 //!
 //! It never computes curvature or textures: everything comes from the baked asset, through
-//! `sketch-formats`. A frame is three passes ([`passes`]): the G-buffer (depth, normals, ids and
-//! the screen directions of the baked strokes), the interior strokes (tone n·l onto the TAM,
-//! rotated along the strokes), and the composite on paper.
+//! `sketch-formats`. A frame is five passes ([`passes`]): the G-buffer (depth, normals, ids, the
+//! screen directions of the baked strokes and their cells), the contours, the ambient occlusion,
+//! the interior strokes (tone n·l onto the TAM, rotated along the strokes), and the composite on
+//! paper.
 //!
 //! ```no_run
 //! # fn host(device: &wgpu::Device, queue: &wgpu::Queue, view: &wgpu::TextureView) -> Result<(), sketch_runtime::RuntimeError> {

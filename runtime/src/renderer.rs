@@ -6,8 +6,12 @@ use crate::camera::Camera;
 use crate::cover::{covered_rect, PixelRect};
 use crate::params::OcclusionKernel;
 use crate::passes::{
-    composite::CompositePass, contours::ContourPass, gbuffer::GBufferPass, interior::InteriorPass,
-    ssao::SsaoPass, FrameUniform, Layouts, ObjectUniform, MAX_TONES,
+    composite::CompositePass,
+    contours::ContourPass,
+    gbuffer::GBufferPass,
+    interior::{InteriorPass, ObjectCells},
+    ssao::SsaoPass,
+    FrameUniform, Layouts, ObjectUniform, MAX_TONES,
 };
 use crate::scene::Scene;
 use crate::targets::Targets;
@@ -185,10 +189,22 @@ impl SketchRenderer {
             reach,
         );
         *self.covered.lock().unwrap_or_else(|e| e.into_inner()) = (rect, (width, height));
-        for (draw, transform) in scene.draws_with_transforms() {
-            let mut object = object_uniform(view, transform, draw.id);
-            object.strokes[0] = (draw.size * p.stroke_coherence).max(1e-12);
+        // Object ids are the draws' places in this frame, so that the interior pass finds each
+        // one's cells at its id.
+        let mut cells = Vec::new();
+        for (i, (draw, transform)) in scene.draws_with_transforms().enumerate() {
+            let mut object = object_uniform(view, transform, i as u32 + 1);
+            // Cells at least as long as the longest edge: a triangle then spans at most two
+            // cells along any axis, as the cells' residues need (stroke_frame.wgsl).
+            let cell_size = (draw.size * p.stroke_coherence)
+                .max(draw.longest_edge)
+                .max(1e-12);
+            object.strokes[0] = cell_size;
             queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
+            cells.push(ObjectCells::new(projection, view * transform, cell_size));
+        }
+        if let Some(objects) = scene.objects() {
+            queue.write_buffer(&objects.buffer, 0, bytemuck::cast_slice(&cells));
         }
     }
 
@@ -232,7 +248,7 @@ impl SketchRenderer {
         target: &wgpu::TextureView,
         scene: &Scene,
     ) {
-        let Some(style) = scene.style() else {
+        let (Some(style), Some(objects)) = (scene.style(), scene.objects()) else {
             return;
         };
         let (t, frame) = (&self.targets, &self.frame_group);
@@ -250,10 +266,16 @@ impl SketchRenderer {
             Pass::Occlusion => self
                 .ssao
                 .record(encoder, t, frame, &self.ssao_inputs, covered),
-            Pass::Interior => {
-                self.interior
-                    .record(encoder, t, frame, &self.interior_inputs, &style.bind_group)
-            }
+            Pass::Interior => self.interior.record(
+                encoder,
+                t,
+                frame,
+                (
+                    &self.interior_inputs,
+                    &style.bind_group,
+                    &objects.bind_group,
+                ),
+            ),
             Pass::Composite => self.composite.record(
                 encoder,
                 target,

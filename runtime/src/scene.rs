@@ -1,12 +1,14 @@
 //! Models on the GPU: each primitive's corner-coloured vertex copies (see `corners`) in a
-//! storage buffer and its triangles over them in an index buffer, one draw per (node instance,
-//! primitive), and the style (TAM and paper textures) the passes sample.
+//! vertex buffer and its triangles over them in an index buffer, one draw per (node instance,
+//! primitive), a storage buffer of what the interior pass needs of each draw, and the style
+//! (TAM and paper textures) the passes sample.
 //!
 //! A scene holds several models, each with its own transform on top of its glTF node hierarchy.
 //! The style comes from the first model added (models baked with the same TAM parameters share
 //! it anyway); [`Scene::set_style`] picks another.
 
 use crate::asset::ModelData;
+use crate::passes::interior::ObjectCells;
 use crate::passes::{Layouts, ObjectUniform, MAX_TONES};
 use crate::{RuntimeError, SketchRenderer};
 use glam::{Mat4, Vec3};
@@ -25,11 +27,13 @@ pub struct Draw {
     pub(crate) bind_group: wgpu::BindGroup,
     /// Triangles over the primitive's coloured vertex copies (see `corners`).
     pub(crate) indices: wgpu::Buffer,
+    /// The coloured vertex copies (`GpuVertex`), shared by the primitive's instances.
+    pub(crate) vertices: wgpu::Buffer,
     pub(crate) index_count: u32,
-    /// 1-based, unique in the scene (0 is the background in the id buffer).
-    pub(crate) id: u32,
     /// Diagonal of the primitive's bounds (mesh space): the unit of the stroke-pattern cells.
     pub(crate) size: f32,
+    /// Its longest triangle edge (mesh space): cells are at least as long (renderer.rs, prepare).
+    pub(crate) longest_edge: f32,
 }
 
 struct SceneModel {
@@ -51,13 +55,20 @@ pub struct Style {
 pub struct Scene {
     models: Vec<Option<SceneModel>>,
     style: Option<Style>,
-    next_id: u32,
+    objects: Option<Objects>,
+}
+
+/// Room for the interior pass's `ObjectCells` of every draw, written by `prepare`.
+pub(crate) struct Objects {
+    pub(crate) buffer: wgpu::Buffer,
+    pub(crate) bind_group: wgpu::BindGroup,
+    capacity: usize,
 }
 
 /// The vertex record of gbuffer.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct GpuVertex {
+pub(crate) struct GpuVertex {
     position: [f32; 4],
     normal: [f32; 4],
     direction: [f32; 4],
@@ -82,6 +93,7 @@ impl Scene {
         }
         let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
         self.models.push(Some(uploaded));
+        self.make_room_for_objects(device, renderer.layouts());
         Ok(ModelId(self.models.len() - 1))
     }
 
@@ -96,6 +108,7 @@ impl Scene {
         let transform = self.model(id)?.transform;
         let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
         self.models[id.0] = Some(uploaded);
+        self.make_room_for_objects(device, renderer.layouts());
         Ok(())
     }
 
@@ -112,6 +125,38 @@ impl Scene {
         if let Some(slot) = self.models.get_mut(id.0) {
             *slot = None;
         }
+    }
+
+    /// A new objects buffer when the draws outgrow the current one (at least 16 entries).
+    fn make_room_for_objects(&mut self, device: &wgpu::Device, layouts: &Layouts) {
+        let draws = self.draws().count();
+        if self.objects.as_ref().is_some_and(|o| o.capacity >= draws) {
+            return;
+        }
+        let capacity = draws.next_power_of_two().max(16);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sketch objects"),
+            size: (capacity * std::mem::size_of::<ObjectCells>()) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sketch objects"),
+            layout: &layouts.objects,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        });
+        self.objects = Some(Objects {
+            buffer,
+            bind_group,
+            capacity,
+        });
+    }
+
+    pub(crate) fn objects(&self) -> Option<&Objects> {
+        self.objects.as_ref()
     }
 
     /// Each model's bounds (model space) with its transform to world space.
@@ -281,19 +326,17 @@ impl Scene {
                     }
                 })
                 .collect();
-            let storage = |label, contents: &[u8]| {
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents,
-                    usage: wgpu::BufferUsages::STORAGE,
-                })
-            };
             let (lo, hi) = primitive.positions.iter().fold(
                 (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
                 |(a, b), p| (a.min(Vec3::from(*p)), b.max(Vec3::from(*p))),
             );
             let size = (hi - lo).length();
-            let vertex_buffer = storage("sketch vertices", bytemuck::cast_slice(&vertices));
+            let longest_edge = longest_edge(&primitive.positions, &primitive.indices);
+            let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sketch vertices"),
+                contents: bytemuck::cast_slice(&vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
             let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("sketch indices"),
                 contents: bytemuck::cast_slice(&colours.indices),
@@ -313,26 +356,20 @@ impl Scene {
                 let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("sketch object"),
                     layout: &layouts.object,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: object.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: vertex_buffer.as_entire_binding(),
-                        },
-                    ],
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: object.as_entire_binding(),
+                    }],
                 });
-                self.next_id += 1;
                 draws.push(Draw {
                     node_world: instance.world,
                     object,
                     bind_group,
                     indices: index_buffer.clone(),
+                    vertices: vertex_buffer.clone(),
                     index_count: colours.indices.len() as u32,
-                    id: self.next_id,
                     size,
+                    longest_edge,
                 });
             }
         }
@@ -432,4 +469,13 @@ fn upload_texture(
         );
     }
     gpu
+}
+
+/// The longest edge of the triangles `indices` over `positions`.
+fn longest_edge(positions: &[[f32; 3]], indices: &[u32]) -> f32 {
+    indices
+        .chunks_exact(3)
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .map(|(a, b)| Vec3::from(positions[a as usize]).distance(Vec3::from(positions[b as usize])))
+        .fold(0.0, f32::max)
 }

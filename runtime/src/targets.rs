@@ -2,12 +2,11 @@
 //! for the headless renderer's AOVs and the tests.
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-// The G-buffer's colour targets cost 8 + 4 + 16 + 4 = 32 bytes a pixel, the most wgpu's default
-// limits allow (a host's device may have no more).
+// The G-buffer's colour targets cost 8 + 8 + 16 = 32 bytes a pixel in wgpu's count, the most its
+// default limits allow (a host's device may have no more).
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgb10a2Unorm;
 pub const IDS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const STROKES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
-pub const STROKES_UV2_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const INTERIOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const CONTOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 pub const OCCLUSION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
@@ -52,12 +51,10 @@ pub struct Targets {
     pub depth: Target,
     /// View-space normal as n · 0.5 + 0.5, a = coverage.
     pub normal: Target,
-    /// Object id (low 16 bits, 1-based; 0 = background) and facet normal (high 16 bits).
+    /// Object id (r, 1-based; 0 = background) and the facet's plane (g, two f16; gbuffer.wgsl).
     pub ids: Target,
-    /// The corners' stroke lines, barycentrics and texture coordinates, packed (gbuffer.wgsl).
+    /// The corners' stroke directions and cells, and the barycentrics, packed (gbuffer.wgsl).
     pub strokes: Target,
-    /// Corner 2's texture coordinates.
-    pub strokes_uv2: Target,
     /// Stroke brightness, shade, coverage.
     pub interior: Target,
     /// Contour strength, 0..1.
@@ -79,7 +76,6 @@ impl Targets {
             normal: Target::new(device, "sketch normal", size, NORMAL_FORMAT),
             ids: Target::new(device, "sketch ids", size, IDS_FORMAT),
             strokes: Target::new(device, "sketch stroke frames", size, STROKES_FORMAT),
-            strokes_uv2: Target::new(device, "sketch stroke uv2", size, STROKES_UV2_FORMAT),
             interior: Target::new(device, "sketch interior", size, INTERIOR_FORMAT),
             contours: Target::new(device, "sketch contours", size, CONTOUR_FORMAT),
             occlusion_raw: Target::new(device, "sketch occlusion (raw)", half, OCCLUSION_FORMAT),

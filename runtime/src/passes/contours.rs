@@ -15,19 +15,7 @@ impl ContourPass {
     pub fn new(device: &wgpu::Device, layouts: &Layouts) -> ContourPass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch contour inputs"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                super::uint_texture_entry(1),
-            ],
+            entries: &[super::depth_texture_entry(0), super::uint_texture_entry(1)],
         });
         let module = super::shader(device, "sketch contours", include_str!("contours.wgsl"));
         let layout =

@@ -38,3 +38,24 @@ fn vs_fullscreen_far(@builtin(vertex_index) index: u32) -> @builtin(position) ve
     let corner = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u));
     return vec4<f32>(corner * 2.0 - 1.0, 1.0, 1.0);
 }
+
+// Linear (view-space) depth of a depth-buffer value (perspective, wgpu's 0..1 range).
+fn linear_depth(d: f32) -> f32 {
+    let near = frame.clip.x;
+    let far = frame.clip.y;
+    return near * far / (far - d * (far - near));
+}
+
+// View-space position at window coordinates `window` (pixels) and depth-buffer value d.
+fn view_position_at(window: vec2<f32>, d: f32) -> vec3<f32> {
+    let linear = linear_depth(d);
+    let ndc = vec2<f32>(window.x * frame.viewport.z * 2.0 - 1.0, 1.0 - window.y * frame.viewport.w * 2.0);
+    return vec3<f32>(ndc.x * linear / frame.projection[0][0], ndc.y * linear / frame.projection[1][1], -linear);
+}
+
+// An integer hash (PCG's output permutation).
+fn hash(x: u32) -> u32 {
+    var h = x * 747796405u + 2891336453u;
+    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    return (h >> 22u) ^ h;
+}

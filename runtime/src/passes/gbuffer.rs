@@ -1,6 +1,6 @@
-//! The G-buffer pass: one indexed draw per object over its corner-coloured vertex copies, pulled
-//! from a storage buffer (see gbuffer.wgsl), writing depth, normals, ids, stroke angles and
-//! barycentrics.
+//! The G-buffer pass: one indexed draw per object over its corner-coloured vertex copies (see
+//! gbuffer.wgsl), writing depth, normals, ids, and each corner's stroke direction and cell with
+//! the barycentrics.
 
 use super::Layouts;
 use crate::scene::Scene;
@@ -12,7 +12,12 @@ pub struct GBufferPass {
 
 impl GBufferPass {
     pub fn new(device: &wgpu::Device, layouts: &Layouts) -> GBufferPass {
-        let module = super::shader(device, "sketch gbuffer", include_str!("gbuffer.wgsl"));
+        let source = format!(
+            "{}\n{}",
+            super::STROKE_FRAME_WGSL,
+            include_str!("gbuffer.wgsl")
+        );
+        let module = super::shader(device, "sketch gbuffer", &source);
         let layout =
             super::pipeline_layout(device, "sketch gbuffer", &[&layouts.frame, &layouts.object]);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -22,7 +27,11 @@ impl GBufferPass {
                 module: &module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
-                buffers: &[],
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<crate::scene::GpuVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4],
+                })],
             },
             // No culling: open meshes show their inside.
             primitive: wgpu::PrimitiveState::default(),
@@ -42,7 +51,6 @@ impl GBufferPass {
                     Some(targets::NORMAL_FORMAT.into()),
                     Some(targets::IDS_FORMAT.into()),
                     Some(targets::STROKES_FORMAT.into()),
-                    Some(targets::STROKES_UV2_FORMAT.into()),
                 ],
             }),
             multiview_mask: None,
@@ -70,8 +78,8 @@ impl GBufferPass {
             })
         };
         let clear = |view| attachment(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
-        // The stroke targets are only ever read where a surface was drawn this frame (the
-        // interior pass's depth test), so they are not cleared: 41 MB of writes a 1080p frame.
+        // The stroke target is only ever read where a surface was drawn this frame (the
+        // interior pass's depth test), so it is not cleared: 33 MB of writes a 1080p frame.
         let keep = |view| attachment(view, wgpu::LoadOp::Load);
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("sketch gbuffer"),
@@ -79,7 +87,6 @@ impl GBufferPass {
                 clear(&targets.normal.view),
                 clear(&targets.ids.view),
                 keep(&targets.strokes.view),
-                keep(&targets.strokes_uv2.view),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth.view,
@@ -97,6 +104,7 @@ impl GBufferPass {
         pass.set_bind_group(0, frame, &[]);
         for draw in scene.draws() {
             pass.set_bind_group(1, &draw.bind_group, &[]);
+            pass.set_vertex_buffer(0, draw.vertices.slice(..));
             pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..draw.index_count, 0, 0..1);
         }

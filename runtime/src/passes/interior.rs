@@ -5,6 +5,39 @@
 
 use super::Layouts;
 use crate::targets::{self, Targets};
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec4};
+
+/// The `ObjectCells` struct of interior.wgsl: what the pass needs of one draw this frame to
+/// find its pixels' stroke cells and their pivots.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ObjectCells {
+    mesh_from_view: [[f32; 4]; 4],
+    centre: [f32; 4],
+    step_x: [f32; 4],
+    step_y: [f32; 4],
+    step_z: [f32; 4],
+    cell: [f32; 4],
+}
+
+impl ObjectCells {
+    /// For a draw whose mesh space reaches clip space by `projection * model_view`, with cells
+    /// of edge `cell_size` (mesh units).
+    pub fn new(projection: Mat4, model_view: Mat4, cell_size: f32) -> ObjectCells {
+        let to_clip = projection * model_view;
+        let step = |axis: Vec4| (to_clip * axis * cell_size).to_array();
+        ObjectCells {
+            mesh_from_view: model_view.inverse().to_cols_array_2d(),
+            centre: (to_clip * Vec4::new(0.5 * cell_size, 0.5 * cell_size, 0.5 * cell_size, 1.0))
+                .to_array(),
+            step_x: step(Vec4::X),
+            step_y: step(Vec4::Y),
+            step_z: step(Vec4::Z),
+            cell: [cell_size, 0.0, 0.0, 0.0],
+        }
+    }
+}
 
 /// What the pass leaves where no surface was drawn: bare paper (r), full light (g), no
 /// coverage (b).
@@ -29,14 +62,25 @@ impl InteriorPass {
                 super::texture_entry(0, d2, false),
                 super::uint_texture_entry(1),
                 super::uint_texture_entry(2),
-                super::texture_entry(3, d2, false),
+                super::depth_texture_entry(3),
+                super::texture_entry(4, d2, false),
             ],
         });
-        let module = super::shader(device, "sketch interior", include_str!("interior.wgsl"));
+        let source = format!(
+            "{}\n{}",
+            super::STROKE_FRAME_WGSL,
+            include_str!("interior.wgsl")
+        );
+        let module = super::shader(device, "sketch interior", &source);
         let layout = super::pipeline_layout(
             device,
             "sketch interior",
-            &[&layouts.frame, &inputs_layout, &layouts.style],
+            &[
+                &layouts.frame,
+                &inputs_layout,
+                &layouts.style,
+                &layouts.objects,
+            ],
         );
         let pipeline = super::fullscreen_pipeline(
             device,
@@ -62,7 +106,8 @@ impl InteriorPass {
             &[
                 &targets.normal.view,
                 &targets.strokes.view,
-                &targets.strokes_uv2.view,
+                &targets.ids.view,
+                &targets.depth.view,
                 &targets.occlusion.view,
             ],
         )
@@ -73,8 +118,7 @@ impl InteriorPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &Targets,
         frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        style: &wgpu::BindGroup,
+        (inputs, style, objects): (&wgpu::BindGroup, &wgpu::BindGroup, &wgpu::BindGroup),
     ) {
         super::draw_fullscreen(
             encoder,
@@ -82,7 +126,40 @@ impl InteriorPass {
             (&targets.interior.view, Some(BACKGROUND)),
             Some(&targets.depth.view),
             &[(&self.pipeline, None)],
-            &[frame, inputs, style],
+            &[frame, inputs, style, objects],
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn a_cells_clip_centre_is_its_centre_projected() {
+        let projection = Mat4::perspective_rh(0.8, 1.5, 0.1, 100.0);
+        let model_view = Mat4::look_at_rh(Vec3::new(3.0, 2.0, 5.0), Vec3::ZERO, Vec3::Y)
+            * Mat4::from_scale_rotation_translation(
+                Vec3::splat(2.0),
+                glam::Quat::from_rotation_y(0.7),
+                Vec3::new(100.0, -4.0, 2.0),
+            );
+        let size = 0.25;
+        let cells = ObjectCells::new(projection, model_view, size);
+        for cell in [[0, 0, 0], [3, -2, 7], [-5, 1, -1]] {
+            let c = Vec3::from(cell.map(|i| i as f32));
+            let got = Vec4::from(cells.centre)
+                + c.x * Vec4::from(cells.step_x)
+                + c.y * Vec4::from(cells.step_y)
+                + c.z * Vec4::from(cells.step_z);
+            let want = projection * model_view * ((c + 0.5) * size).extend(1.0);
+            assert!((got - want).abs().max_element() < 1e-3 * want.abs().max_element());
+        }
+        // And view space goes back to mesh space.
+        let p = Vec3::new(1.0, -2.0, 0.5);
+        let back = Mat4::from_cols_array_2d(&cells.mesh_from_view)
+            .transform_point3(model_view.transform_point3(p));
+        assert!((back - p).length() < 1e-3);
     }
 }

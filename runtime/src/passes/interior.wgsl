@@ -1,17 +1,33 @@
 // Interior strokes (thesis 2.2.3–2.2.4, 3.3, 2.4.2), in screen space over the G-buffer: the tone
 // n·l picks two neighbouring TAM layers; each corner's stroke direction rotates the TAM's +u onto
-// it; the three rotated lookups are blended by the barycentric coordinates. Strokes darken where
-// they run up the paper's slope.
+// it, about its cell's pivot (stroke_frame.wgsl); the three rotated lookups are blended by the
+// barycentric coordinates. Strokes darken where they run up the paper's slope.
 
 @group(1) @binding(0) var normal_map: texture_2d<f32>;
 @group(1) @binding(1) var stroke_map: texture_2d<u32>;
-@group(1) @binding(2) var stroke_uv2_map: texture_2d<u32>;
-@group(1) @binding(3) var occlusion_map: texture_2d<f32>;
+@group(1) @binding(2) var id_map: texture_2d<u32>;
+@group(1) @binding(3) var depth_map: texture_depth_2d;
+@group(1) @binding(4) var occlusion_map: texture_2d<f32>;
 
 @group(2) @binding(0) var tam: texture_2d_array<f32>;
 @group(2) @binding(1) var paper_albedo: texture_2d<f32>;
 @group(2) @binding(2) var paper_relief: texture_2d<f32>;
 @group(2) @binding(3) var repeat_sampler: sampler;
+
+// What the pass needs of each object this frame (renderer.rs, ObjectCells), by object id - 1.
+struct ObjectCells {
+    // view space -> mesh space
+    mesh_from_view: mat4x4<f32>,
+    // clip-space centre of cell (0, 0, 0), and its change per cell along mesh x, y and z
+    centre: vec4<f32>,
+    step_x: vec4<f32>,
+    step_y: vec4<f32>,
+    step_z: vec4<f32>,
+    // x: cell edge (mesh units)
+    cell: vec4<f32>,
+}
+
+@group(3) @binding(0) var<storage, read> objects: array<ObjectCells>;
 
 fn tone(i: u32) -> f32 {
     return frame.tones[i / 4u][i % 4u];
@@ -33,11 +49,29 @@ fn tone_layer(shade: f32) -> f32 {
     return f32(count - 1u);
 }
 
-// The unit direction of a stroke line packed by the G-buffer (gbuffer.wgsl, packed_line): x >= 0,
-// that is, drawn left to right, as a hand would, so the paper effect has a side.
-fn unpack_line(code: u32) -> vec2<f32> {
-    let t = f32(code) / 1023.0 * 2.0 - 1.0;
-    return normalize(vec2<f32>(1.0 - abs(t), t));
+// A cell's pivot, in tiles (pixels / stroke scale). A centre behind the camera is taken at the
+// near plane's distance, so that the cell still has one pivot.
+fn cell_pivot(o: ObjectCells, cell: vec3<i32>) -> vec2<f32> {
+    let c = vec3<f32>(cell);
+    var clip = o.centre + c.x * o.step_x + c.y * o.step_y + c.z * o.step_z;
+    clip.w = max(clip.w, frame.clip.x);
+    let ndc = clip.xy / clip.w;
+    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * frame.viewport.xy / frame.stroke.x;
+}
+
+// Corner k's stroke direction and texture coordinates at `pixel`: the TAM turned onto the
+// direction about its cell's pivot, uv = R·(pixel / scale − pivot) + the cell's offset.
+struct Corner {
+    dir: vec2<f32>,
+    uv: vec2<f32>,
+}
+
+fn corner_at(code: f32, residue: u32, o: ObjectCells, near: vec3<i32>, pixel: vec2<f32>) -> Corner {
+    let dir = direction_of(code * 4.0);
+    let cell = cell_near(residue, near);
+    let p = pixel / frame.stroke.x - cell_pivot(o, cell);
+    let uv = vec2<f32>(dot(p, dir), dot(p, vec2<f32>(-dir.y, dir.x))) + cell_offset(cell);
+    return Corner(dir, uv);
 }
 
 // Brightness of the TAM at texture coordinates `uv` of a corner whose strokes run along `dir`
@@ -52,7 +86,8 @@ fn stroke_sample(uv: vec2<f32>, dir: vec2<f32>, layer: f32, paper_normal: vec2<f
     let pair = textureSampleLevel(tam, repeat_sampler, uv, i32(lower), lod).rg;
     let value = mix(pair.r, pair.g, layer - lower);
     // The paper normal points downhill: a stroke against it climbs and leaves more graphite.
-    let against = -dot(paper_normal, dir);
+    // Strokes are drawn left to right, as a hand would, so the effect has a side.
+    let against = -dot(paper_normal, select(dir, -dir, dir.x < 0.0));
     let darkness = (1.0 - value) * clamp(1.0 + frame.stroke.y * against, 0.0, 2.0);
     return clamp(1.0 - darkness, 0.0, 1.0);
 }
@@ -75,17 +110,18 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let packed = textureLoad(stroke_map, pixel, 0);
     let b = unpack2x16unorm(packed.y);
     let bary = vec3<f32>(b, max(1.0 - b.x - b.y, 0.0));
-    let uvs = array<vec2<f32>, 3>(
-        unpack2x16unorm(packed.z),
-        unpack2x16unorm(packed.w),
-        unpack2x16unorm(textureLoad(stroke_uv2_map, pixel, 0).x),
-    );
+    let codes = vec3<f32>(unpack2x16unorm(packed.x), unpack2x16unorm(packed.z).x);
+    // The pixel's own cell: its corners' cells are within two of it along every axis.
+    let o = objects[(textureLoad(id_map, pixel, 0).x & 0xffffu) - 1u];
+    let centre = position.xy;
+    let p_view = view_position_at(centre, textureLoad(depth_map, pixel, 0));
+    let near = cell_of((o.mesh_from_view * vec4<f32>(p_view, 1.0)).xyz, o.cell.x);
     let relief = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0);
     let paper_normal = relief.xy * 2.0 - 1.0;
     var brightness = 0.0;
     for (var k = 0u; k < 3u; k++) {
-        let dir = unpack_line((packed.x >> (10u * k)) & 1023u);
-        brightness += bary[k] * stroke_sample(uvs[k], dir, layer, paper_normal);
+        let corner = corner_at(codes[k], (packed.w >> (8u * k)) & 0xffu, o, near, centre);
+        brightness += bary[k] * stroke_sample(corner.uv, corner.dir, layer, paper_normal);
     }
     return vec4<f32>(brightness / max(bary.x + bary.y + bary.z, 1e-6), shade, 1.0, 0.0);
 }

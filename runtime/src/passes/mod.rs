@@ -4,7 +4,7 @@
 //! reference frame of the benchmark.
 //!
 //! Bind groups: 0 = the frame uniform (every pass), 1 = the pass's own inputs, 2 = the style
-//! (TAM, paper) where a pass samples it.
+//! (TAM, paper) where a pass samples it, 3 = the scene's objects (interior pass).
 
 pub mod composite;
 pub mod contours;
@@ -18,6 +18,9 @@ use bytemuck::{Pod, Zeroable};
 
 /// WGSL shared by every pass: the frame uniform and the full-screen triangle.
 pub const FRAME_WGSL: &str = include_str!("frame.wgsl");
+
+/// WGSL of the stroke frames the G-buffer hands the interior pass (directions, cells).
+pub const STROKE_FRAME_WGSL: &str = include_str!("stroke_frame.wgsl");
 
 /// Most TAM layers the frame uniform can describe.
 pub const MAX_TONES: usize = 16;
@@ -52,10 +55,12 @@ pub struct ObjectUniform {
 /// Bind-group layouts that scenes and passes share; created once per renderer.
 pub struct Layouts {
     pub frame: wgpu::BindGroupLayout,
-    /// An object's uniform and its vertex storage buffer (G-buffer pass).
+    /// An object's uniform (G-buffer pass).
     pub object: wgpu::BindGroupLayout,
     /// TAM array, paper albedo, paper relief, repeating sampler.
     pub style: wgpu::BindGroupLayout,
+    /// What the interior pass needs of each draw (interior.rs, `ObjectCells`), a storage buffer.
+    pub objects: wgpu::BindGroupLayout,
 }
 
 impl Layouts {
@@ -65,19 +70,9 @@ impl Layouts {
             label: Some("sketch frame"),
             entries: &[uniform_entry(0, S::VERTEX | S::FRAGMENT)],
         });
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: S::VERTEX,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
         let object = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch object"),
-            entries: &[uniform_entry(0, S::VERTEX | S::FRAGMENT), storage(1)],
+            entries: &[uniform_entry(0, S::VERTEX | S::FRAGMENT)],
         });
         let style = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch style"),
@@ -93,10 +88,24 @@ impl Layouts {
                 },
             ],
         });
+        let objects = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch objects"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: S::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
         Layouts {
             frame,
             object,
             style,
+            objects,
         }
     }
 }
@@ -127,6 +136,20 @@ pub fn texture_entry(
         ty: wgpu::BindingType::Texture {
             sample_type: wgpu::TextureSampleType::Float { filterable },
             view_dimension: dimension,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A fragment-stage depth texture read with `textureLoad`.
+pub fn depth_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Depth,
+            view_dimension: wgpu::TextureViewDimension::D2,
             multisampled: false,
         },
         count: None,

@@ -17,16 +17,7 @@ impl SsaoPass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch ssao inputs"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: d2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                super::depth_texture_entry(0),
                 super::texture_entry(1, d2, false),
                 super::texture_entry(2, d2, false),
             ],

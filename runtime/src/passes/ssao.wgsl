@@ -9,24 +9,9 @@
 
 const SAMPLES: u32 = 16u;
 
-fn linear_depth(d: f32) -> f32 {
-    let near = frame.clip.x;
-    let far = frame.clip.y;
-    return near * far / (far - d * (far - near));
-}
-
 // View-space position at a full-resolution pixel.
 fn view_position(pixel: vec2<i32>) -> vec3<f32> {
-    let linear = linear_depth(textureLoad(depth_map, pixel, 0));
-    let centre = vec2<f32>(pixel) + 0.5;
-    let ndc = vec2<f32>(centre.x * frame.viewport.z * 2.0 - 1.0, 1.0 - centre.y * frame.viewport.w * 2.0);
-    return vec3<f32>(ndc.x * linear / frame.projection[0][0], ndc.y * linear / frame.projection[1][1], -linear);
-}
-
-fn hash(x: u32) -> u32 {
-    var h = x * 747796405u + 2891336453u;
-    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
-    return (h >> 22u) ^ h;
+    return view_position_at(vec2<f32>(pixel) + 0.5, textureLoad(depth_map, pixel, 0));
 }
 
 @fragment
