@@ -66,8 +66,12 @@ fn tone_darkens_with_the_angle_between_normal_and_light() {
 }
 
 /// Median angle between the rendered strokes' orientation (structure tensor of the stroke image,
-/// 16-px windows) and the baked directions projected on the CPU.
-fn stroke_orientation_error(model: &sketch_runtime::ModelData, camera: Camera) -> (f32, usize) {
+/// 16-px windows) and the baked directions projected on the CPU, the number of windows, and the
+/// median angle between those and the stroke-angle AOV at the windows' centres.
+fn stroke_orientation_error(
+    model: &sketch_runtime::ModelData,
+    camera: Camera,
+) -> (f32, usize, f32) {
     let params = RenderParams {
         // Grazing light: mid tones, which are hatched in one direction (the darkest is crossed).
         light_direction: [1.0, -0.3, 0.2],
@@ -114,7 +118,7 @@ fn stroke_orientation_error(model: &sketch_runtime::ModelData, camera: Camera) -
             cell.2 += 1;
         }
     }
-    let mut errors = Vec::new();
+    let (mut errors, mut aov_errors) = (Vec::new(), Vec::new());
     for (c, (cx, cy, n)) in expected.iter().enumerate() {
         let (x0, y0) = ((c % cells) as u32 * window, (c / cells) as u32 * window);
         let covered = (y0..y0 + window)
@@ -126,12 +130,15 @@ fn stroke_orientation_error(model: &sketch_runtime::ModelData, camera: Camera) -
         let want = (0.5 * cy.atan2(*cx)).rem_euclid(std::f32::consts::PI);
         let (got, _) = orientation(&r.aovs.strokes, w, x0, y0, window);
         errors.push(line_difference_degrees(want, got));
+        let centre = ((y0 + window / 2) * w + x0 + window / 2) as usize;
+        aov_errors.push(line_difference_degrees(want, r.aovs.stroke_angle[centre]));
     }
-    errors.sort_by(f32::total_cmp);
-    (
-        errors.get(errors.len() / 2).copied().unwrap_or(180.0),
-        errors.len(),
-    )
+    let median = |mut v: Vec<f32>| {
+        v.sort_by(f32::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(180.0)
+    };
+    let windows = errors.len();
+    (median(errors), windows, median(aov_errors))
 }
 
 #[test]
@@ -142,10 +149,15 @@ fn strokes_follow_the_baked_directions_on_a_cylinder_and_a_torus() {
         ("cylinder", &cylinder, front_camera(&cylinder, 20.0, 25.0)),
         ("torus", &torus, front_camera(&torus, 10.0, 40.0)),
     ] {
-        let (median, windows) = stroke_orientation_error(model, camera);
-        println!("{name}: median orientation error {median:.1}° over {windows} windows");
+        let (median, windows, aov) = stroke_orientation_error(model, camera);
+        println!(
+            "{name}: median orientation error {median:.1}° over {windows} windows \
+             (stroke-angle AOV {aov:.1}°)"
+        );
         assert!(windows >= 40, "{name}: only {windows} windows measured");
         assert!(median <= 15.0, "{name}: median error {median}°");
+        // The AOV is the G-buffer's own direction: much closer than the pixels' estimate.
+        assert!(aov <= 5.0, "{name}: stroke-angle AOV off by {aov}°");
     }
 }
 

@@ -165,8 +165,12 @@ impl Headless {
                 } else {
                     2
                 };
-                // The line's diamond angle t (gbuffer.wgsl, packed_line) back to radians.
-                let t = ((w[0] >> (10 * k)) & 1023) as f32 / 1023.0 * 2.0 - 1.0;
+                // The direction's code (stroke_frame.wgsl, direction_code; stored / 4 in 16
+                // bits) back to the line's angle in radians: the line turned to x >= 0 has the
+                // diamond angle t.
+                let bits = if k == 2 { w[2] } else { w[0] >> (16 * k) };
+                let code = (bits & 0xffff) as f32 / 65535.0 * 4.0;
+                let t = if code > 2.0 { code - 3.0 } else { code - 1.0 };
                 (t.atan2(1.0 - t.abs())).rem_euclid(std::f32::consts::PI)
             })
             .collect();
