@@ -15,8 +15,9 @@ pub struct RenderParams {
     /// strokes.
     pub stroke_scale: f32,
     /// Strokes are continuous over patches of the model this big (a fraction of each mesh's
-    /// bounding-box diagonal): larger gives longer unbroken strokes, smaller lets them turn
-    /// more tightly with the curvature directions without moiré.
+    /// bounding-box diagonal, and never shorter than its longest edge): larger gives longer
+    /// unbroken strokes, smaller lets them turn more tightly with the curvature directions
+    /// without moiré.
     pub stroke_coherence: f32,
     /// Brightness operator of thesis 2.4.1, y = x^exponent applied to the stroke image:
     /// 0.5 is the thesis's square root, 1 leaves the strokes as drawn.
