@@ -200,7 +200,12 @@ impl Scene {
             "sketch TAM pairs",
             &tone_pairs(&textures.tam),
         );
-        let albedo = upload_texture(device, queue, "sketch paper albedo", &textures.paper_albedo);
+        let albedo = upload_texture(
+            device,
+            queue,
+            "sketch paper albedo and height",
+            &albedo_with_height(&textures.paper_albedo, &textures.paper_relief),
+        );
         let relief = upload_texture(device, queue, "sketch paper relief", &textures.paper_relief);
         let view = |t: &wgpu::Texture, dimension| {
             t.create_view(&wgpu::TextureViewDescriptor {
@@ -400,6 +405,28 @@ pub fn side_by_side(models: &[ModelData]) -> Vec<Mat4> {
 /// The TAM as RG pairs of neighbouring tones: layer i holds tone i in R and tone i + 1 in G, so
 /// the interior pass blends two tones with one fetch (half the texture reads; on a software
 /// rasteriser they are most of the pass). The last layer pairs the darkest tone with itself.
+/// The paper albedo with the relief's height in its alpha (the format's A is 255 otherwise, and
+/// stays linear in an sRGB texture): the composite, which needs both at every pixel, then
+/// samples one texture instead of two. Each albedo level takes the relief level of its size, or
+/// the relief's base level repeated where the albedo is larger (both are square powers of two).
+fn albedo_with_height(albedo: &Ktx2Texture, relief: &Ktx2Texture) -> Ktx2Texture {
+    let mut out = albedo.clone();
+    for (level, texels) in out.levels.iter_mut().enumerate() {
+        let (size, _) = sketch_formats::ktx2::mip_size(albedo.width, albedo.height, level as u32);
+        let source_level =
+            ((relief.width / size).max(1).ilog2()).min(relief.levels.len() as u32 - 1);
+        let (source_size, _) =
+            sketch_formats::ktx2::mip_size(relief.width, relief.height, source_level);
+        let source = &relief.levels[source_level as usize];
+        for (i, texel) in texels.chunks_exact_mut(4).enumerate() {
+            let (x, y) = (i as u32 % size, i as u32 / size);
+            let (sx, sy) = (x * source_size / size, y * source_size / size);
+            texel[3] = source[(sy * source_size + sx) as usize * 4 + 3];
+        }
+    }
+    out
+}
+
 fn tone_pairs(tam: &Ktx2Texture) -> Ktx2Texture {
     let layers = tam.layers;
     let levels = (0..tam.levels.len() as u32)
@@ -478,4 +505,65 @@ fn longest_edge(positions: &[[f32; 3]], indices: &[u32]) -> f32 {
         .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
         .map(|(a, b)| Vec3::from(positions[a as usize]).distance(Vec3::from(positions[b as usize])))
         .fold(0.0, f32::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sketch_formats::TexelFormat;
+
+    /// A square RGBA8 texture with a full mip chain whose texel (x, y) of level l is `f(l, x, y)`.
+    fn texture(
+        format: TexelFormat,
+        size: u32,
+        f: impl Fn(u32, u32, u32) -> [u8; 4],
+    ) -> Ktx2Texture {
+        let levels = (0..sketch_formats::ktx2::full_mip_count(size, size))
+            .map(|l| {
+                let s = (size >> l).max(1);
+                (0..s * s).flat_map(|i| f(l, i % s, i / s)).collect()
+            })
+            .collect();
+        Ktx2Texture {
+            format,
+            width: size,
+            height: size,
+            layers: 1,
+            levels,
+            key_values: Default::default(),
+        }
+    }
+
+    #[test]
+    fn the_albedo_carries_the_relief_height_of_its_own_size_in_alpha() {
+        let albedo = texture(TexelFormat::Rgba8Srgb, 8, |l, x, y| {
+            [l as u8, x as u8, y as u8, 255]
+        });
+        // Height encodes its level and texel, so the test sees which relief texel was taken.
+        let height = |l: u32, x: u32, y: u32| (100 * l + 10 * y + x) as u8;
+        for relief_size in [4, 8, 16] {
+            let relief = texture(TexelFormat::Rgba8Unorm, relief_size, |l, x, y| {
+                [0, 0, 255, height(l, x, y)]
+            });
+            let out = albedo_with_height(&albedo, &relief);
+            for (l, texels) in out.levels.iter().enumerate() {
+                let s = (8u32 >> l).max(1);
+                for (i, t) in texels.chunks_exact(4).enumerate() {
+                    let (x, y) = (i as u32 % s, i as u32 / s);
+                    // Albedo untouched.
+                    assert_eq!(&t[..3], &[l as u8, x as u8, y as u8]);
+                    let want = if s <= relief_size {
+                        height(relief_size.ilog2() - s.ilog2(), x, y)
+                    } else {
+                        let scale = s / relief_size;
+                        height(0, x / scale, y / scale)
+                    };
+                    assert_eq!(
+                        t[3], want,
+                        "relief {relief_size}, level {l}, texel ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
 }

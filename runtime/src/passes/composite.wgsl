@@ -37,16 +37,17 @@ fn outline(pixel: vec2<f32>) -> f32 {
 override SRGB_TARGET: bool = true;
 override SHOWS_ONE_IMAGE: bool = false;
 
-// The paper's albedo at a pixel; the texture is sRGB, so this is linear.
-fn paper_at(pixel: vec2<f32>) -> vec3<f32> {
-    return textureSampleLevel(paper_albedo, repeat_sampler, pixel / frame.stroke.w, 0.0).rgb;
+// The paper's albedo at a pixel (rgb; the texture is sRGB, so this is linear) and its height (a:
+// scene.rs packs the relief's height there).
+fn paper_at(pixel: vec2<f32>) -> vec4<f32> {
+    return textureSampleLevel(paper_albedo, repeat_sampler, pixel / frame.stroke.w, 0.0);
 }
 
 // Bare paper, where neither strokes nor contour lines can reach (composite.rs draws fs_main
 // over the part of the frame the scene covers): what fs_main gives there.
 @fragment
 fn fs_paper(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let paper = paper_at(position.xy);
+    let paper = paper_at(position.xy).rgb;
     if (SRGB_TARGET) {
         return vec4<f32>(paper, 1.0);
     }
@@ -56,7 +57,8 @@ fn fs_paper(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
 @fragment
 fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let interior = textureLoad(interior_map, vec2<i32>(position.xy), 0);
-    let paper = paper_at(position.xy);
+    let paper_and_height = paper_at(position.xy);
+    let paper = paper_and_height.rgb;
     // TAM values are greys as drawn on paper, i.e. display values: they darken the paper in
     // display space. With display ≈ linear^(1/2.2) that is one power in either space.
     var strokes = 1.0;
@@ -64,7 +66,7 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
         strokes = clamp(interior.r, 0.0, 1.0);
     }
     // Graphite sits on the paper's peaks: the outline is lighter in its valleys.
-    let height = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0).a;
+    let height = paper_and_height.a;
     strokes *= 1.0 - outline(position.xy) * (0.6 + 0.8 * height);
     // One intermediate image alone, as grey, for tuning (RenderParams::show).
     if (SHOWS_ONE_IMAGE) {
