@@ -90,7 +90,7 @@ struct Targets {
     // low 16 bits: object id; high 16 bits: the facet's own normal, octahedral, 8 + 8 bits
     // (contours find creases with it even where the smooth shading normal hides them)
     @location(1) id: u32,
-    // The corners' stroke frames (interior.wgsl, Corners): x: direction codes of corners 0 and
+    // The corners' stroke frames, for interior.wgsl: x: direction codes of corners 0 and
     // 1, y: barycentrics b0 and b1, z: direction code of corner 2 (unorm16 each, codes / 4);
     // w: the three cell residues, 8 bits each.
     @location(2) strokes: vec4<u32>,
@@ -125,7 +125,8 @@ struct Corner {
 fn corner_at(scaled: f32, b: f32) -> Corner {
     let value = select(0.5, scaled / b, b >= 1e-5);
     let residue = floor(value / CODE_SPAN);
-    return Corner(clamp((value - residue * CODE_SPAN - 0.5) * 0.25, 0.0, 1.0), u32(clamp(residue, 0.0, 124.0)));
+    let code = (value - residue * CODE_SPAN - 0.5) * 0.25;
+    return Corner(clamp(code, 0.0, 1.0), u32(clamp(residue, 0.0, 124.0)));
 }
 
 @fragment
