@@ -54,20 +54,13 @@ impl SketchRenderer {
         let interior = InteriorPass::new(device, &layouts);
         let composite = CompositePass::new(device, &layouts, target_format);
         let targets = Targets::new(device, size);
-        let frame = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sketch frame"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sketch frame"),
-            layout: &layouts.frame,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame.as_entire_binding(),
-            }],
-        });
+        let (frame, frame_group) = crate::passes::buffer_group(
+            device,
+            "sketch frame",
+            &layouts.frame,
+            wgpu::BufferUsages::UNIFORM,
+            std::mem::size_of::<FrameUniform>(),
+        );
         SketchRenderer {
             contour_inputs: contours.inputs(device, &targets),
             ssao_inputs: ssao.inputs(device, &targets),

@@ -134,20 +134,13 @@ impl Scene {
             return;
         }
         let capacity = draws.next_power_of_two().max(16);
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sketch objects"),
-            size: (capacity * std::mem::size_of::<ObjectCells>()) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sketch objects"),
-            layout: &layouts.objects,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
-        });
+        let (buffer, bind_group) = crate::passes::buffer_group(
+            device,
+            "sketch objects",
+            &layouts.objects,
+            wgpu::BufferUsages::STORAGE,
+            capacity * std::mem::size_of::<ObjectCells>(),
+        );
         self.objects = Some(Objects {
             buffer,
             bind_group,
@@ -352,20 +345,13 @@ impl Scene {
                     let q = instance.world.transform_point3(Vec3::from(*p));
                     bounds = Some(bounds.map_or((q, q), |(a, b)| (a.min(q), b.max(q))));
                 }
-                let object = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("sketch object"),
-                    size: std::mem::size_of::<ObjectUniform>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("sketch object"),
-                    layout: &layouts.object,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: object.as_entire_binding(),
-                    }],
-                });
+                let (object, bind_group) = crate::passes::buffer_group(
+                    device,
+                    "sketch object",
+                    &layouts.object,
+                    wgpu::BufferUsages::UNIFORM,
+                    std::mem::size_of::<ObjectUniform>(),
+                );
                 draws.push(Draw {
                     node_world: instance.world,
                     object,

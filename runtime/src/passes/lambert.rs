@@ -86,20 +86,13 @@ impl LambertPass {
             contents: bytemuck::cast_slice(&primitive.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        let object = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lambert object"),
-            size: std::mem::size_of::<ObjectUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lambert object"),
-            layout: &self.object_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: object.as_entire_binding(),
-            }],
-        });
+        let (object, bind_group) = super::buffer_group(
+            device,
+            "lambert object",
+            &self.object_layout,
+            wgpu::BufferUsages::UNIFORM,
+            std::mem::size_of::<ObjectUniform>(),
+        );
         LambertMesh {
             vertices,
             indices,
