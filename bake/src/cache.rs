@@ -13,10 +13,11 @@
 //! A watch session also keeps entries in memory (up to [`MEMORY_LIMIT`], the least recently used
 //! going first), so a rebake reads nothing back, with or without the directory.
 
-use crate::mesh::{load_model, load_model_from, SourceFormat, SourceModel};
+use crate::mesh::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
 use crate::BakeError;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
+use sketch_formats::ReadPolicy;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -107,6 +108,7 @@ pub struct Cache {
 struct RememberedSource {
     path: PathBuf,
     weld_tolerance: f64,
+    limits: sketch_formats::Limits,
     model: Arc<SourceModel>,
 }
 
@@ -165,8 +167,9 @@ impl Cache {
         &self,
         path: &Path,
         weld_tolerance: f64,
+        policy: &ReadPolicy,
     ) -> Result<Arc<SourceModel>, BakeError> {
-        let load = || load_model(path, weld_tolerance).map(Arc::new);
+        let load = || load_model(path, weld_tolerance, policy).map(Arc::new);
         let Some(sources) = &self.sources else {
             return load();
         };
@@ -176,13 +179,16 @@ impl Cache {
         ) {
             return load();
         }
-        let bytes = std::fs::read(path).map_err(|e| BakeError::input(path, e.to_string()))?;
+        let bytes = read_source(path, policy)?;
         let hash = blake3::hash(&bytes);
         let lock = || sources.lock().unwrap_or_else(|e| e.into_inner());
         {
             let mut sources = lock();
             let same = |s: &RememberedSource| {
-                s.path == path && s.weld_tolerance == weld_tolerance && s.model.hash == hash
+                s.path == path
+                    && s.weld_tolerance == weld_tolerance
+                    && s.limits == policy.limits
+                    && s.model.hash == hash
             };
             if let Some(i) = sources.iter().position(same) {
                 // Most recent last.
@@ -193,7 +199,7 @@ impl Cache {
             }
         }
         // Loaded from the bytes just hashed: the file is read once.
-        let model = Arc::new(load_model_from(path, &bytes, weld_tolerance)?);
+        let model = Arc::new(load_model_from(path, &bytes, weld_tolerance, policy)?);
         let mut sources = lock();
         sources.retain(|s| s.path != path);
         if sources.len() == REMEMBERED_SOURCES {
@@ -202,6 +208,7 @@ impl Cache {
         sources.push(RememberedSource {
             path: path.to_owned(),
             weld_tolerance,
+            limits: policy.limits.clone(),
             model: model.clone(),
         });
         Ok(model)
@@ -382,25 +389,37 @@ mod tests {
         };
         write(0.0);
         let watching = Cache::disabled().in_memory();
-        let first = watching.source_model(&path, 1e-6).unwrap();
+        let first = watching
+            .source_model(&path, 1e-6, &ReadPolicy::default())
+            .unwrap();
         assert!(Arc::ptr_eq(
             &first,
-            &watching.source_model(&path, 1e-6).unwrap()
+            &watching
+                .source_model(&path, 1e-6, &ReadPolicy::default())
+                .unwrap()
         ));
         // Another weld tolerance, or new bytes: read again.
         assert!(!Arc::ptr_eq(
             &first,
-            &watching.source_model(&path, 1e-3).unwrap()
+            &watching
+                .source_model(&path, 1e-3, &ReadPolicy::default())
+                .unwrap()
         ));
         write(0.5);
-        let edited = watching.source_model(&path, 1e-6).unwrap();
+        let edited = watching
+            .source_model(&path, 1e-6, &ReadPolicy::default())
+            .unwrap();
         assert!(!Arc::ptr_eq(&first, &edited));
         assert_ne!(first.hash, edited.hash);
         // A plain bake keeps nothing.
         let plain = Cache::disabled();
         assert!(!Arc::ptr_eq(
-            &plain.source_model(&path, 1e-6).unwrap(),
-            &plain.source_model(&path, 1e-6).unwrap()
+            &plain
+                .source_model(&path, 1e-6, &ReadPolicy::default())
+                .unwrap(),
+            &plain
+                .source_model(&path, 1e-6, &ReadPolicy::default())
+                .unwrap()
         ));
     }
 

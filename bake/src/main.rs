@@ -2,7 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use sketch_bake::jobs::Sources;
-use sketch_bake::{inspect, params::DEFAULT_CONFIG, BakeError, Cache, Params, Progress};
+use sketch_bake::params::{ParamsSource, DEFAULT_CONFIG};
+use sketch_bake::{inspect, BakeError, Cache, Progress};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -80,6 +81,13 @@ struct Common {
     /// Parameter file (TOML; see --print-default-config). Unknown keys are an error.
     #[arg(short, long, global = true, value_name = "FILE")]
     config: Option<PathBuf>,
+
+    /// A folder that files named by a source (glTF buffers, images) may also lie under. Without
+    /// it, such a file must be inside the source's own folder: absolute paths, URLs, `..` and
+    /// symbolic links that lead out are refused, so an untrusted glTF cannot make the bake
+    /// embed other files of this machine. Overrides `[input] asset_root`.
+    #[arg(long, global = true, value_name = "DIR")]
+    asset_root: Option<PathBuf>,
 
     /// No progress output (it is also hidden when stderr is not a terminal).
     #[arg(short, long, global = true)]
@@ -205,7 +213,11 @@ fn run(cli: Cli) -> Result<(), BakeError> {
         out!("{DEFAULT_CONFIG}");
         return Ok(());
     }
-    let params = Params::load(cli.common.config.as_deref())?;
+    let source = ParamsSource {
+        config: cli.common.config.clone(),
+        asset_root: cli.common.asset_root.clone(),
+    };
+    let params = source.load()?;
     let progress = Progress::new(cli.common.quiet);
     match cli.command {
         Some(Command::Inspect { inputs, json }) => {
@@ -293,10 +305,9 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             };
             interrupt::clean_up_on_interrupt(&sources, cache.dir(), cli.watch);
             if cli.watch {
-                let config = cli.common.config.as_deref();
                 return sketch_bake::watch::watch(
                     &sources,
-                    config,
+                    &source,
                     &cache,
                     progress,
                     &mut |line| eprintln!("{line}"),

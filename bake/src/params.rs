@@ -19,6 +19,29 @@ pub struct Params {
     pub tam: TamParams,
     pub paper: PaperParams,
     pub output: OutputParams,
+    /// How source files are read. Not written into outputs: it says where this machine keeps
+    /// files and how far it trusts them, not how the output was made.
+    #[serde(skip_serializing)]
+    pub input: InputParams,
+}
+
+/// What a source file may make the bake read (see `sketch_formats::ReadPolicy`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InputParams {
+    /// A folder that files named by a source (glTF buffers, images) may lie under besides the
+    /// source's own folder; relative to the parameter file. `--asset-root` sets it too.
+    pub asset_root: Option<std::path::PathBuf>,
+    pub limits: sketch_formats::Limits,
+}
+
+impl InputParams {
+    pub fn policy(&self) -> sketch_formats::ReadPolicy {
+        sketch_formats::ReadPolicy {
+            asset_root: self.asset_root.clone(),
+            limits: self.limits.clone(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -173,7 +196,55 @@ relief = 2.0
 # Where the tonal art map goes. "embedded": inside the glTF's buffer.
 # "sidecar": a .ktx2 file beside the output, which several models can share.
 tam = "embedded"
+
+# What a source file may make the bake read. A glTF names other files (buffers, images): each must
+# be a relative URI inside the source's own folder (no absolute paths, no file: or other URLs, no
+# "..", no symbolic link, that leads out of it), and a regular file (no device, FIFO or socket).
+[input]
+# A folder the named files may also lie under, for pipelines that keep shared buffers or textures
+# above their models; relative to this file. --asset-root sets it on the command line.
+# asset_root = "../shared"
+
+# Upper bounds on what one file may declare, checked before anything of that size is allocated.
+# Raise them only for files you trust.
+[input.limits]
+# Bytes of one source file and of one glTF buffer (4 GiB).
+max_file_bytes = 4294967296
+# Bytes of one image that a glTF names (256 MiB).
+max_image_bytes = 268435456
+# Vertices, indices or faces in one accessor or one PLY element.
+max_elements = 200000000
+# Nodes of one glTF.
+max_nodes = 1000000
+# Meshes of one glTF, and primitives of all its meshes together.
+max_meshes = 1000000
+# Accessors of one glTF.
+max_accessors = 4000000
+# Images (and buffers) of one glTF.
+max_images = 100000
+# Width and height of one KTX2 texture, and its array layers.
+max_texture_size = 16384
+max_texture_layers = 256
 "#;
+
+/// Where a run's parameters come from: the parameter file (read again by a watch session each
+/// time it changes) and what the command line sets over it.
+#[derive(Debug, Clone, Default)]
+pub struct ParamsSource {
+    pub config: Option<std::path::PathBuf>,
+    /// `--asset-root`, over `[input] asset_root`.
+    pub asset_root: Option<std::path::PathBuf>,
+}
+
+impl ParamsSource {
+    pub fn load(&self) -> Result<Params, BakeError> {
+        let mut params = Params::load(self.config.as_deref())?;
+        if let Some(dir) = &self.asset_root {
+            params.input.asset_root = Some(dir.clone());
+        }
+        Ok(params)
+    }
+}
 
 impl Params {
     /// The parameters of a run: from the file when one is given, else the defaults.
@@ -193,10 +264,12 @@ impl Params {
         })?;
         // Paths in the file are relative to the file.
         let dir = path.parent().unwrap_or(Path::new("."));
-        for file in [&mut params.paper.image, &mut params.paper.height_map]
-            .into_iter()
-            .flatten()
-        {
+        let files = [
+            &mut params.paper.image,
+            &mut params.paper.height_map,
+            &mut params.input.asset_root,
+        ];
+        for file in files.into_iter().flatten() {
             if file.is_relative() {
                 *file = dir.join(&*file);
             }
@@ -250,6 +323,15 @@ mod tests {
                     "{section}.{key} is not documented"
                 );
             }
+        }
+        // [input] is not serialised into outputs, so its limits are checked on their own.
+        let limits: toml::Table =
+            toml::from_str(&toml::to_string(&sketch_formats::Limits::default()).unwrap()).unwrap();
+        for key in limits.keys() {
+            assert!(
+                documented["input"]["limits"].get(key).is_some(),
+                "input.limits.{key} is not documented"
+            );
         }
     }
 

@@ -355,7 +355,7 @@ fn mesh_stages(
     progress: Progress,
 ) -> Result<(std::sync::Arc<crate::mesh::SourceModel>, Vec<MeshBake>), BakeError> {
     let model = progress.stage(&format!("loading {}", input.display()), || {
-        cache.source_model(input, params.weld.tolerance)
+        cache.source_model(input, params.weld.tolerance, &params.input.policy())
     })?;
     let baked = progress.stage("curvature and stroke field", || {
         model

@@ -11,6 +11,7 @@
 //! whole, by rename).
 
 use crate::jobs::Sources;
+use crate::params::ParamsSource;
 use crate::{BakeError, BakeReport, BatchJob, Cache, Params, Progress};
 use notify::{RecursiveMode, Watcher};
 use std::collections::BTreeSet;
@@ -82,11 +83,12 @@ struct Changes {
 /// receives one line per bake or problem.
 pub fn watch(
     sources: &Sources,
-    config: Option<&Path>,
+    params: &ParamsSource,
     cache: &Cache,
     progress: Progress,
     log: &mut dyn FnMut(String),
 ) -> Result<(), BakeError> {
+    let config = params.config.as_deref();
     let mut watched = Watched::new(sources, config, log);
     let (sender, events) = mpsc::channel();
     let mut watcher = notify::recommended_watcher(move |event: notify::Result<notify::Event>| {
@@ -119,7 +121,7 @@ pub fn watch(
     watch_folders_of(&watched, log);
 
     let all: Vec<usize> = (0..watched.jobs.len()).collect();
-    rebake(sources, &watched.jobs, &all, config, cache, progress, log);
+    rebake(sources, &watched.jobs, &all, params, cache, progress, log);
     loop {
         let mut changes = Changes::default();
         let event = events
@@ -169,7 +171,7 @@ pub fn watch(
             watched.paper = paper_files(config);
             watch_folders_of(&watched, log);
         }
-        rebake(sources, &watched.jobs, &which, config, cache, progress, log);
+        rebake(sources, &watched.jobs, &which, params, cache, progress, log);
     }
 }
 
@@ -193,7 +195,7 @@ fn rebake(
     sources: &Sources,
     jobs: &[BatchJob],
     which: &[usize],
-    config: Option<&Path>,
+    params: &ParamsSource,
     cache: &Cache,
     progress: Progress,
     log: &mut dyn FnMut(String),
@@ -202,7 +204,7 @@ fn rebake(
         return;
     }
     let start = Instant::now();
-    let params = match Params::load(config) {
+    let params = match params.load() {
         Ok(p) => p,
         Err(e) => return log(format!("error: {e}; the last good outputs stay")),
     };

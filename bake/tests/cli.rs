@@ -503,8 +503,15 @@ fn a_directory_bakes_in_one_call_mirroring_its_tree_with_one_shared_tam() {
         .filter(|e| e.path().extension().is_some_and(|x| x == "ktx2"))
         .collect();
     assert_eq!(tams.len(), 1, "one shared TAM at the root");
+    // parts/fandisk.glb names ../tam-*.ktx2: above its folder, so reading it takes an asset root.
+    let err = sketch_formats::read_baked(&out.join("parts/fandisk.glb")).unwrap_err();
+    assert!(
+        matches!(err, sketch_formats::FormatError::Refused { .. }),
+        "{err}"
+    );
+    let policy = sketch_formats::ReadPolicy::with_asset_root(&out);
     for baked in [out.join("teapot.glb"), out.join("parts/fandisk.glb")] {
-        let asset = sketch_formats::read_baked(&baked)
+        let asset = sketch_formats::read_baked_with(&baked, &policy)
             .unwrap_or_else(|e| panic!("{}: {e}", baked.display()));
         assert_eq!(asset.textures.tam.width, 64);
     }

@@ -132,7 +132,8 @@ fn singularities_of_the_real_meshes() {
         "bunny_38k.glb",
         "suzanne_seams.glb",
     ] {
-        let model = sketch_bake::mesh::load_model(&dir.join(name), 1e-6).unwrap();
+        let model =
+            sketch_bake::mesh::load_model(&dir.join(name), 1e-6, &Default::default()).unwrap();
         let mesh = &model.meshes[0];
         let p = prepare(&mesh.positions, &mesh.triangles);
         let (frames, all) = fields(&p);
@@ -161,7 +162,8 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
         "bunny_38k.glb",
         "suzanne_seams.glb",
     ] {
-        let model = sketch_bake::mesh::load_model(&dir.join(name), 1e-6).unwrap();
+        let model =
+            sketch_bake::mesh::load_model(&dir.join(name), 1e-6, &Default::default()).unwrap();
         let mesh = &model.meshes[0];
         let p = prepare(&mesh.positions, &mesh.triangles);
         let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);

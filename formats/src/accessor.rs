@@ -62,10 +62,15 @@ fn elements<'a>(
                 view.index()
             ))
         })?;
+    // Checked: `count` comes from the file and may be anything.
     let needed = match count {
-        0 => 0,
-        n => accessor.offset() + stride * (n - 1) + element,
+        0 => Some(0),
+        n => stride
+            .checked_mul(n - 1)
+            .and_then(|v| v.checked_add(accessor.offset()))
+            .and_then(|v| v.checked_add(element)),
     };
+    let needed = needed.unwrap_or(usize::MAX);
     if needed > view_bytes.len() {
         return Err(DataError::new(format!(
             "{name}: {count} elements need {needed} bytes, bufferView {} has {}",

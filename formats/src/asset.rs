@@ -2,7 +2,7 @@
 
 use crate::extension::*;
 use crate::ktx2::{Ktx2Texture, TexelFormat};
-use crate::{Container, DataError, FormatError, GltfDocument, Located};
+use crate::{Container, DataError, FormatError, GltfDocument, Limits, Located, ReadPolicy};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -345,16 +345,34 @@ pub fn write_ktx2(path: &Path, texture: &Ktx2Texture) -> Result<(), FormatError>
     crate::write_atomic(path, &texture.to_bytes().at(path)?)
 }
 
-/// Reads a KTX2 file.
+/// Reads a KTX2 file the user names (at most `max_image_bytes` of a regular file).
 pub fn read_ktx2(path: &Path) -> Result<Ktx2Texture, FormatError> {
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
-    Ktx2Texture::from_bytes(&bytes).at(path)
+    let limits = Limits::default();
+    let bytes = crate::read_regular_file(path, limits.max_image_bytes)?;
+    Ktx2Texture::from_bytes_within(&bytes, &limits).at(path)
 }
 
 /// Reads and checks a baked asset: the extension, its version, every primitive's data and counts,
-/// and the textures (a sidecar TAM is read from beside the file).
+/// and the textures (a sidecar TAM is read from beside the file), with the default
+/// [`ReadPolicy`].
 pub fn read_baked(path: &Path) -> Result<BakedAsset, FormatError> {
-    let document = GltfDocument::read(path)?;
+    read_baked_with(path, &ReadPolicy::default())
+}
+
+/// [`read_baked`] under `policy` (a sidecar TAM above the asset needs an asset root).
+pub fn read_baked_with(path: &Path, policy: &ReadPolicy) -> Result<BakedAsset, FormatError> {
+    let bytes = crate::read_regular_file(path, policy.limits.max_file_bytes)?;
+    parse_baked(&bytes, path, policy)
+}
+
+/// [`read_baked_with`] of bytes already read from `path` (which names the file in errors and
+/// anchors its referenced files).
+pub fn parse_baked(
+    bytes: &[u8],
+    path: &Path,
+    policy: &ReadPolicy,
+) -> Result<BakedAsset, FormatError> {
+    let document = GltfDocument::parse_with(bytes, path, policy)?;
     let used = document
         .json
         .get("extensionsUsed")
@@ -395,20 +413,18 @@ pub fn read_baked(path: &Path) -> Result<BakedAsset, FormatError> {
         primitives.push(data);
     }
 
-    let dir = path.parent().unwrap_or(Path::new("."));
+    let limits = &policy.limits;
     let load = |name: &str, source: &TextureSource| -> Result<Ktx2Texture, FormatError> {
-        match (source.buffer_view, &source.uri) {
-            (Some(view), None) => {
-                let bytes = document.buffer_view_bytes(view).at(path)?;
-                Ktx2Texture::from_bytes(bytes)
-                    .map_err(|e| FormatError::invalid(path, format!("{name}: {e}")))
-            }
-            (None, Some(uri)) => read_ktx2(&dir.join(uri)),
+        let bytes = match (source.buffer_view, &source.uri) {
+            (Some(view), None) => document.buffer_view_bytes(view).at(path)?.to_vec(),
+            (None, Some(uri)) => policy.read_referenced(name, uri, path, limits.max_image_bytes)?,
             _ => Err(FormatError::invalid(
                 path,
                 format!("{name}: exactly one of bufferView and uri must be given"),
-            )),
-        }
+            ))?,
+        };
+        Ktx2Texture::from_bytes_within(&bytes, limits)
+            .map_err(|e| FormatError::invalid(path, format!("{name}: {e}")))
     };
     let textures = BakedTextures {
         tam: load("TAM", &extension.tam.texture)?,

@@ -5,10 +5,10 @@
 //! On reading, all buffers (GLB chunk, external `.bin`, `data:` URIs) are merged into one and
 //! external images are embedded, so the result can be written anywhere as GLB or `.gltf` + `.bin`.
 
-use crate::{DataError, FormatError, Located};
+use crate::{DataError, FormatError, Limits, Located, ReadPolicy};
 use base64::Engine as _;
 use serde_json::{json, Map, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
 const CHUNK_JSON: u32 = 0x4E4F_534A;
@@ -52,14 +52,27 @@ pub struct GltfDocument {
 }
 
 impl GltfDocument {
-    /// Reads a `.glb` or `.gltf` file, resolving external and `data:` buffers and images.
+    /// Reads a `.glb` or `.gltf` file, resolving external and `data:` buffers and images, with
+    /// the default [`ReadPolicy`] (referenced files only from the file's own folder).
     pub fn read(path: &Path) -> Result<Self, FormatError> {
-        let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
-        Self::parse(&bytes, path)
+        Self::read_with(path, &ReadPolicy::default())
     }
 
-    /// Parses file bytes; `path` names the file in errors and anchors relative URIs.
+    /// [`GltfDocument::read`] under `policy`.
+    pub fn read_with(path: &Path, policy: &ReadPolicy) -> Result<Self, FormatError> {
+        let bytes = crate::read_regular_file(path, policy.limits.max_file_bytes)?;
+        Self::parse_with(&bytes, path, policy)
+    }
+
+    /// Parses file bytes with the default [`ReadPolicy`]; `path` names the file in errors and
+    /// anchors relative URIs.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, FormatError> {
+        Self::parse_with(bytes, path, &ReadPolicy::default())
+    }
+
+    /// [`GltfDocument::parse`] under `policy`: what the file declares is checked against its
+    /// limits before anything is read or allocated, and referenced files are read as it allows.
+    pub fn parse_with(bytes: &[u8], path: &Path, policy: &ReadPolicy) -> Result<Self, FormatError> {
         let (json_bytes, glb_bin) = if bytes.len() >= 4 && read_u32(bytes, 0) == Some(GLB_MAGIC) {
             split_glb(bytes).at(path)?
         } else {
@@ -78,13 +91,13 @@ impl GltfDocument {
             ));
         }
         check_required_extensions(&json).at(path)?;
-        let base_dir = path.parent().unwrap_or(Path::new("."));
+        check_declared_counts(&json, &policy.limits).at(path)?;
         let mut document = GltfDocument {
             json,
             bin: Vec::new(),
         };
-        document.merge_buffers(glb_bin, base_dir, path)?;
-        document.embed_images(base_dir, path)?;
+        document.merge_buffers(glb_bin, path, policy)?;
+        document.embed_images(path, policy)?;
         Ok(document)
     }
 
@@ -265,8 +278,8 @@ impl GltfDocument {
     fn merge_buffers(
         &mut self,
         glb_bin: Option<&[u8]>,
-        base_dir: &Path,
         path: &Path,
+        policy: &ReadPolicy,
     ) -> Result<(), FormatError> {
         let buffers = self
             .json
@@ -277,6 +290,7 @@ impl GltfDocument {
         let mut merged = Vec::new();
         let mut bases = Vec::with_capacity(buffers.len());
         let mut lengths = Vec::with_capacity(buffers.len());
+        let mut total = 0u64;
         for (i, buffer) in buffers.iter().enumerate() {
             let declared = buffer
                 .get("byteLength")
@@ -284,8 +298,24 @@ impl GltfDocument {
                 .ok_or_else(|| {
                     FormatError::invalid(path, format!("buffer {i} has no byteLength"))
                 })? as usize;
+            let what = format!("buffer {i}");
+            total = total.saturating_add(declared as u64);
+            Limits::check(
+                &format!("{what}: byteLength (all buffers together)"),
+                total,
+                policy.limits.max_file_bytes,
+                "max_file_bytes",
+            )
+            .at(path)?;
             let data = match buffer.get("uri").and_then(Value::as_str) {
-                Some(uri) => load_uri(uri, base_dir, path)?,
+                Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).at(path)?,
+                // Only byteLength bytes are read, however large the file is.
+                Some(uri) => {
+                    let file = policy.resolve(&what, uri, path)?;
+                    crate::read_regular_prefix(&file, declared as u64).map_err(|e| {
+                        FormatError::invalid(path, format!("{what} ({}): {e}", file.display()))
+                    })?
+                }
                 None if i == 0 && glb_bin.is_some() => glb_bin.unwrap_or_default().to_vec(),
                 None => {
                     return Err(FormatError::invalid(
@@ -352,7 +382,7 @@ impl GltfDocument {
         Ok(())
     }
 
-    fn embed_images(&mut self, base_dir: &Path, path: &Path) -> Result<(), FormatError> {
+    fn embed_images(&mut self, path: &Path, policy: &ReadPolicy) -> Result<(), FormatError> {
         let count = self
             .json
             .get("images")
@@ -362,7 +392,15 @@ impl GltfDocument {
             let Some(uri) = self.json["images"][i].get("uri").and_then(Value::as_str) else {
                 continue;
             };
-            let bytes = load_uri(uri, base_dir, path)?;
+            let bytes = match uri.starts_with("data:") {
+                true => decode_data_uri(uri).at(path)?,
+                false => policy.read_referenced(
+                    &format!("image {i}"),
+                    uri,
+                    path,
+                    policy.limits.max_image_bytes,
+                )?,
+            };
             let mime = self.json["images"][i]
                 .get("mimeType")
                 .and_then(Value::as_str)
@@ -467,28 +505,61 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), DataError> {
     Ok((json, bin))
 }
 
-fn load_uri(uri: &str, base_dir: &Path, path: &Path) -> Result<Vec<u8>, FormatError> {
-    if let Some(rest) = uri.strip_prefix("data:") {
-        let (_, payload) = rest
-            .split_once(";base64,")
-            .ok_or_else(|| FormatError::invalid(path, "data: URI is not base64"))?;
-        return base64::engine::general_purpose::STANDARD
-            .decode(payload)
-            .map_err(|e| FormatError::invalid(path, format!("data: URI does not decode: {e}")));
+fn decode_data_uri(uri: &str) -> Result<Vec<u8>, DataError> {
+    let (_, payload) = uri
+        .split_once(";base64,")
+        .ok_or_else(|| DataError::new("data: URI is not base64"))?;
+    base64::engine::general_purpose::STANDARD
+        .decode(payload)
+        .map_err(|e| DataError::new(format!("data: URI does not decode: {e}")))
+}
+
+/// The counts a document declares, against `limits`, before any of them is allocated.
+fn check_declared_counts(json: &Value, limits: &Limits) -> Result<(), DataError> {
+    let len = |key: &str| json.get(key).and_then(Value::as_array).map_or(0, Vec::len) as u64;
+    Limits::check("nodes", len("nodes"), limits.max_nodes, "max_nodes")?;
+    Limits::check("meshes", len("meshes"), limits.max_meshes, "max_meshes")?;
+    let primitives: u64 = json
+        .get("meshes")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .map(|m| {
+            m.get("primitives")
+                .and_then(Value::as_array)
+                .map_or(0, Vec::len) as u64
+        })
+        .sum();
+    Limits::check("primitives", primitives, limits.max_meshes, "max_meshes")?;
+    Limits::check(
+        "accessors",
+        len("accessors"),
+        limits.max_accessors,
+        "max_accessors",
+    )?;
+    Limits::check("images", len("images"), limits.max_images, "max_images")?;
+    Limits::check("buffers", len("buffers"), limits.max_images, "max_images")?;
+    let accessors = json.get("accessors").and_then(Value::as_array);
+    for (i, accessor) in accessors.into_iter().flatten().enumerate() {
+        let count = accessor.get("count").and_then(Value::as_u64).unwrap_or(0);
+        Limits::check(
+            &format!("accessor {i}: count"),
+            count,
+            limits.max_elements,
+            "max_elements",
+        )?;
+        let sparse = accessor
+            .pointer("/sparse/count")
+            .and_then(Value::as_u64)
+            .unwrap_or(0);
+        Limits::check(
+            &format!("accessor {i}: sparse count"),
+            sparse,
+            limits.max_elements,
+            "max_elements",
+        )?;
     }
-    if uri.contains("://") {
-        return Err(FormatError::invalid(
-            path,
-            format!("refers to {uri}, only relative file URIs are supported"),
-        ));
-    }
-    let file: PathBuf = base_dir.join(uri_decode(uri));
-    std::fs::read(&file).map_err(|e| {
-        FormatError::invalid(
-            path,
-            format!("cannot read referenced file {}: {e}", file.display()),
-        )
-    })
+    Ok(())
 }
 
 fn sniff_image_mime(bytes: &[u8]) -> Option<&'static str> {
@@ -503,29 +574,6 @@ fn sniff_image_mime(bytes: &[u8]) -> Option<&'static str> {
     } else {
         None
     }
-}
-
-/// Percent-decoding of relative URIs (`%20` and friends).
-fn uri_decode(uri: &str) -> String {
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = bytes
-            .get(i + 1..i + 3)
-            .and_then(|h| std::str::from_utf8(h).ok());
-        match (bytes[i], hex.and_then(|h| u8::from_str_radix(h, 16).ok())) {
-            (b'%', Some(value)) => {
-                out.push(value);
-                i += 3;
-            }
-            (b, _) => {
-                out.push(b);
-                i += 1;
-            }
-        }
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// Percent-encodes the characters a relative URI may not hold.
@@ -634,6 +682,7 @@ mod tests {
 
     #[test]
     fn uri_coding_round_trips() {
-        assert_eq!(uri_decode(&uri_encode("a b%.bin")), "a b%.bin");
+        let decoded = crate::policy::percent_decode(&uri_encode("a b%.bin"));
+        assert_eq!(decoded.as_deref(), Some("a b%.bin"));
     }
 }

@@ -12,6 +12,14 @@ pub enum FormatError {
     },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
+    /// A file named another one that the [`crate::ReadPolicy`] does not let it read.
+    #[error("{path}: {what} refers to {uri:?}, which is refused: {rule}")]
+    Refused {
+        path: PathBuf,
+        what: String,
+        uri: String,
+        rule: String,
+    },
     #[error(
         "{path}: not a baked sketch asset (no {extension} extension); run sketch-bake on it first"
     )]

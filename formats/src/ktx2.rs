@@ -4,7 +4,7 @@
 //! identifier, header, index, level index, a basic data format descriptor (DFD), key/value data,
 //! then the mip levels from the smallest to the base level, each 4-byte aligned. No supercompression.
 
-use crate::DataError;
+use crate::{DataError, Limits};
 use std::collections::BTreeMap;
 
 const IDENTIFIER: [u8; 12] = [
@@ -89,7 +89,10 @@ impl Ktx2Texture {
     /// Bytes one level must hold (all layers).
     pub fn level_len(&self, level: u32) -> usize {
         let (w, h) = mip_size(self.width, self.height, level);
-        w as usize * h as usize * self.layers as usize * self.format.bytes_per_texel()
+        (w as usize)
+            .saturating_mul(h as usize)
+            .saturating_mul(self.layers as usize)
+            .saturating_mul(self.format.bytes_per_texel())
     }
 
     /// The bytes of one layer of one level.
@@ -195,8 +198,15 @@ impl Ktx2Texture {
         Ok(out)
     }
 
-    /// Parses KTX 2.0 bytes of one of the [`TexelFormat`]s, checking every offset and length.
+    /// Parses KTX 2.0 bytes of one of the [`TexelFormat`]s, checking every offset and length,
+    /// within the default [`Limits`].
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, DataError> {
+        Self::from_bytes_within(bytes, &Limits::default())
+    }
+
+    /// [`Ktx2Texture::from_bytes`], refusing sizes and layer counts over `limits` before
+    /// anything is allocated.
+    pub fn from_bytes_within(bytes: &[u8], limits: &Limits) -> Result<Self, DataError> {
         let r = Reader(bytes);
         if bytes.len() < HEADER_LEN || bytes[..12] != IDENTIFIER {
             return Err(DataError::new(
@@ -232,6 +242,16 @@ impl Ktx2Texture {
             ));
         }
         let layers = layers.max(1);
+        let size = limits.max_texture_size as u64;
+        Limits::check("KTX2: pixelWidth", width as u64, size, "max_texture_size")?;
+        Limits::check("KTX2: pixelHeight", height as u64, size, "max_texture_size")?;
+        let max_layers = limits.max_texture_layers as u64;
+        Limits::check(
+            "KTX2: layerCount",
+            layers as u64,
+            max_layers,
+            "max_texture_layers",
+        )?;
         let kvd_offset = r.u32(56)? as usize;
         let kvd_len = r.u32(60)? as usize;
         let mut texture = Ktx2Texture {

@@ -6,6 +6,7 @@
 //! - [`document`]: a glTF document as JSON + one binary buffer, read from and written to GLB / glTF.
 //! - [`accessor`]: bounds-checked accessor reads.
 //! - [`asset`]: a whole baked asset, written and read back with every check of the contract.
+//! - [`ReadPolicy`] and [`Limits`]: which files a file may make us read, and how much it may declare.
 
 pub mod accessor;
 pub mod asset;
@@ -14,12 +15,15 @@ pub mod document;
 mod error;
 pub mod extension;
 pub mod ktx2;
+mod policy;
 
 pub use asset::{
-    read_baked, write_baked, Bake, BakedAsset, BakedTextures, PrimitiveBake, TamStorage,
+    parse_baked, read_baked, read_baked_with, write_baked, Bake, BakedAsset, BakedTextures,
+    PrimitiveBake, TamStorage,
 };
 pub use atomic::{hold_writes, write_atomic, write_atomic_unsynced};
 pub use document::{Container, GltfDocument};
 pub use error::{DataError, FormatError, Located};
 pub use extension::{PrincipalDirection, EXTENSION_NAME, FORMAT_VERSION};
 pub use ktx2::{Ktx2Texture, TexelFormat};
+pub use policy::{read_regular_file, read_regular_prefix, Limits, ReadPolicy};

@@ -3,7 +3,9 @@
 
 use crate::RuntimeError;
 use glam::Mat4;
-use sketch_formats::{accessor, read_baked, BakedAsset, BakedTextures, DataError, Located};
+use sketch_formats::{
+    accessor, read_baked_with, BakedAsset, BakedTextures, DataError, Located, ReadPolicy,
+};
 use std::path::Path;
 
 /// One triangle primitive, ready to upload: every stream has one entry per vertex.
@@ -35,9 +37,16 @@ pub struct ModelData {
     pub textures: BakedTextures,
 }
 
-/// Loads a baked asset (and its sidecar TAM) and flattens it for drawing.
+/// Loads a baked asset (and its sidecar TAM) and flattens it for drawing, with the default
+/// [`ReadPolicy`]: the files it names must lie in its own folder.
 pub fn load_model(path: &Path) -> Result<ModelData, RuntimeError> {
-    let asset = read_baked(path)?;
+    load_model_with(path, &ReadPolicy::default())
+}
+
+/// [`load_model`] under `policy`: an asset root for shared sidecar TAMs kept above the
+/// models (a batch bake's subfolders), or other limits.
+pub fn load_model_with(path: &Path, policy: &ReadPolicy) -> Result<ModelData, RuntimeError> {
+    let asset = read_baked_with(path, policy)?;
     let primitives = asset
         .primitives
         .iter()
@@ -45,7 +54,7 @@ pub fn load_model(path: &Path) -> Result<ModelData, RuntimeError> {
         .collect::<Result<Vec<_>, DataError>>()
         .at(path)?;
     Ok(ModelData {
-        instances: instances(&asset.gltf),
+        instances: instances(&asset.gltf).at(path)?,
         primitives,
         textures: asset.textures,
     })
@@ -102,10 +111,10 @@ fn primitive_data(
 }
 
 /// Every node of the default scene (or of all scenes' roots when none is marked default) that
-/// draws a mesh, with its world transform. Depth is bounded so a malformed cyclic hierarchy
-/// cannot loop forever.
-fn instances(gltf: &gltf::Document) -> Vec<MeshInstance> {
-    const MAX_DEPTH: usize = 256;
+/// draws a mesh, with its world transform. glTF's node hierarchy is a forest: a node reached
+/// twice (a cycle, a second parent, a root listed twice) is an error, which also bounds the
+/// instances by the node count, however the file nests its children.
+fn instances(gltf: &gltf::Document) -> Result<Vec<MeshInstance>, DataError> {
     let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
         // No scene at all: every node that is nobody's child is a root.
@@ -119,10 +128,17 @@ fn instances(gltf: &gltf::Document) -> Vec<MeshInstance> {
                 .collect()
         }
     };
+    let mut reached = vec![false; gltf.nodes().len()];
     let mut out = Vec::new();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-    while let Some((node, parent, depth)) = stack.pop() {
+    let mut stack: Vec<(gltf::Node, Mat4)> =
+        roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut reached[node.index()], true) {
+            return Err(DataError::new(format!(
+                "node {} is reached twice: the node hierarchy has a cycle or a node with two parents (glTF requires disjoint trees)",
+                node.index()
+            )));
+        }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
             out.push(MeshInstance {
@@ -131,12 +147,10 @@ fn instances(gltf: &gltf::Document) -> Vec<MeshInstance> {
                 world,
             });
         }
-        if depth < MAX_DEPTH {
-            stack.extend(node.children().map(|c| (c, world, depth + 1)));
-        }
+        stack.extend(node.children().map(|c| (c, world)));
     }
     out.sort_by_key(|i| i.node);
-    out
+    Ok(out)
 }
 
 impl ModelData {

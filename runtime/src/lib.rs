@@ -34,13 +34,14 @@ mod renderer;
 pub mod scene;
 pub mod targets;
 
-pub use asset::{load_model, MeshInstance, ModelData, PrimitiveData};
+pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveData};
 pub use camera::Camera;
 pub use error::RuntimeError;
 pub use params::{OcclusionKernel, RenderParams, Show};
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::{object_uniform, SketchRenderer};
 pub use scene::{side_by_side, ModelId, Scene};
+pub use sketch_formats::{Limits, ReadPolicy};
 
 use sketch_formats::TexelFormat;
 

@@ -3,7 +3,7 @@
 //! modification time changed. A file that fails to load is reported and its last good version
 //! stays (in the scene, or in the renderer); the camera is the host's and is never touched.
 
-use crate::{load_model, ModelId, RuntimeError, Scene, SketchRenderer};
+use crate::{load_model_with, ModelId, ReadPolicy, RuntimeError, Scene, SketchRenderer};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
@@ -59,6 +59,8 @@ pub enum Reload {
 #[derive(Debug, Default)]
 pub struct HotReload {
     models: Vec<(WatchedFile, ModelId)>,
+    /// How reloaded models read the files they name.
+    policy: ReadPolicy,
     #[cfg(feature = "params-file")]
     params: Option<WatchedFile>,
 }
@@ -66,6 +68,14 @@ pub struct HotReload {
 impl HotReload {
     pub fn new() -> HotReload {
         HotReload::default()
+    }
+
+    /// Reloads models under `policy` (see [`crate::load_model_with`]) instead of the default.
+    pub fn with_policy(policy: ReadPolicy) -> HotReload {
+        HotReload {
+            policy,
+            ..HotReload::default()
+        }
     }
 
     /// Reloads `model` from `path` whenever the file changes.
@@ -104,7 +114,7 @@ impl HotReload {
         }
         for (file, id) in &mut self.models {
             if file.changed() {
-                let result = load_model(&file.path)
+                let result = load_model_with(&file.path, &self.policy)
                     .and_then(|model| scene.replace(device, renderer, *id, &model));
                 out.push(Reloaded {
                     path: file.path.clone(),

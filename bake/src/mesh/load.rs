@@ -5,7 +5,7 @@ use super::{
 };
 use crate::BakeError;
 use glam::Vec3;
-use sketch_formats::{GltfDocument, Located};
+use sketch_formats::{GltfDocument, Located, ReadPolicy};
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -55,10 +55,23 @@ pub struct SourceModel {
 
 /// Reads `path`: GLB / glTF kept whole, OBJ / PLY converted to a one-mesh glTF. Fails with the file
 /// name and the problem on anything unreadable, out of range or without triangles.
-pub fn load_model(path: &Path, weld_tolerance: f64) -> Result<SourceModel, BakeError> {
+/// Files a glTF names are read as `policy` allows.
+pub fn load_model(
+    path: &Path,
+    weld_tolerance: f64,
+    policy: &ReadPolicy,
+) -> Result<SourceModel, BakeError> {
     SourceFormat::of(path)?;
-    let bytes = std::fs::read(path).map_err(|e| BakeError::input(path, e.to_string()))?;
-    load_model_from(path, &bytes, weld_tolerance)
+    let bytes = read_source(path, policy)?;
+    load_model_from(path, &bytes, weld_tolerance, policy)
+}
+
+/// The bytes of the source file `path`: a regular file within the policy's size limit.
+pub fn read_source(path: &Path, policy: &ReadPolicy) -> Result<Vec<u8>, BakeError> {
+    Ok(sketch_formats::read_regular_file(
+        path,
+        policy.limits.max_file_bytes,
+    )?)
 }
 
 /// [`load_model`] of `bytes` already read from `path` (which names the format and the file
@@ -67,16 +80,21 @@ pub fn load_model_from(
     path: &Path,
     bytes: &[u8],
     weld_tolerance: f64,
+    policy: &ReadPolicy,
 ) -> Result<SourceModel, BakeError> {
     let format = SourceFormat::of(path)?;
     let (document, welded) = match format {
-        SourceFormat::Glb | SourceFormat::Gltf => (GltfDocument::parse(bytes, path)?, None),
+        SourceFormat::Glb | SourceFormat::Gltf => {
+            (GltfDocument::parse_with(bytes, path, policy)?, None)
+        }
         SourceFormat::Obj => {
             let text = std::str::from_utf8(bytes)
                 .map_err(|_| BakeError::input(path, "OBJ file is not UTF-8 text"))?;
             raw_to_document(path, parse_obj(text), weld_tolerance)?
         }
-        SourceFormat::Ply => raw_to_document(path, parse_ply(bytes), weld_tolerance)?,
+        SourceFormat::Ply => {
+            raw_to_document(path, parse_ply(bytes, &policy.limits), weld_tolerance)?
+        }
     };
     let normals_computed = welded.is_some();
     let mut meshes = surface_meshes(&document).at(path)?;
@@ -161,7 +179,7 @@ mod tests {
         // Two triangles with a split seam (vertices 2/4 and 3/5 coincide).
         let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 5 6\n";
         std::fs::write(&path, obj).unwrap();
-        let model = load_model(&path, 1e-4).unwrap();
+        let model = load_model(&path, 1e-4, &ReadPolicy::default()).unwrap();
         assert!(model.normals_computed);
         let mesh = &model.meshes[0];
         let kept = mesh.welded(1e-4);

@@ -13,7 +13,7 @@ mod topology;
 mod weld;
 
 pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
-pub use load::{load_model, load_model_from, SourceFormat, SourceModel};
+pub use load::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
 pub use normals::vertex_normals;
 pub use obj::parse_obj;
 pub use ply::parse_ply;

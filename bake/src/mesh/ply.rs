@@ -2,6 +2,7 @@
 //! index lists (fan-triangulated). Other elements and properties are read past and ignored.
 
 use super::RawMesh;
+use sketch_formats::Limits;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Scalar {
@@ -170,16 +171,36 @@ fn parse_header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, usize), String>
     Ok((encoding.ok_or("no format line")?, elements, body))
 }
 
-pub fn parse_ply(bytes: &[u8]) -> Result<RawMesh, String> {
+/// Parses a PLY file; element counts over `limits.max_elements` are refused before reading.
+pub fn parse_ply(bytes: &[u8], limits: &Limits) -> Result<RawMesh, String> {
     let (encoding, elements, body) = parse_header(bytes)?;
+    for element in &elements {
+        Limits::check(
+            &format!("element {}", element.name),
+            element.count as u64,
+            limits.max_elements,
+            "max_elements",
+        )
+        .map_err(|e| e.0)?;
+    }
     let mut values = Values {
         encoding,
         bytes: &bytes[body..],
         at: 0,
     };
+    // Every row of an element holds at least one byte, so no more rows than bytes are kept:
+    // capacity from a header's count is bounded by the file, not by what it claims.
+    let rows = |count: usize| count.min(bytes.len() - body);
     let mut mesh = RawMesh::default();
-    let mut faces: Vec<Vec<u32>> = Vec::new();
+    // Faces as one flat index list and where each face starts in it.
+    let mut face_indices: Vec<u32> = Vec::new();
+    let mut face_starts: Vec<usize> = Vec::new();
     for element in &elements {
+        if element.properties.is_empty() {
+            // Rows of nothing: no bytes to read, and looping over a declared billion of them
+            // would only burn time.
+            continue;
+        }
         let find = |name: &str| {
             element
                 .properties
@@ -194,11 +215,14 @@ pub fn parse_ply(bytes: &[u8]) -> Result<RawMesh, String> {
         }
         let has_normals = is_vertex && nxyz.iter().all(Option::is_some);
         if has_normals {
-            mesh.normals = Some(Vec::with_capacity(element.count));
+            mesh.normals = Some(Vec::with_capacity(rows(element.count)));
         }
         let mut row = vec![0.0f64; element.properties.len()];
         for index in 0..element.count {
-            let mut list: Vec<u32> = Vec::new();
+            let is_face = element.name == "face";
+            if is_face {
+                face_starts.push(face_indices.len());
+            }
             for (slot, property) in element.properties.iter().enumerate() {
                 match property {
                     Property::Scalar(_, kind) => row[slot] = values.next(*kind)?,
@@ -207,12 +231,12 @@ pub fn parse_ply(bytes: &[u8]) -> Result<RawMesh, String> {
                         if !(0.0..=1e6).contains(&count) {
                             return Err(format!("{} {index}: list length {count}", element.name));
                         }
-                        let wanted = element.name == "face"
-                            && (name == "vertex_indices" || name == "vertex_index");
+                        let wanted =
+                            is_face && (name == "vertex_indices" || name == "vertex_index");
                         for _ in 0..count as usize {
                             let v = values.next(*item_kind)?;
                             if wanted {
-                                list.push(if v >= 0.0 && v <= u32::MAX as f64 {
+                                face_indices.push(if v >= 0.0 && v <= u32::MAX as f64 {
                                     v as u32
                                 } else {
                                     u32::MAX
@@ -231,13 +255,13 @@ pub fn parse_ply(bytes: &[u8]) -> Result<RawMesh, String> {
                 if let Some(normals) = mesh.normals.as_mut() {
                     normals.push(nxyz.map(|s| row[s.unwrap_or(0)] as f32));
                 }
-            } else if element.name == "face" {
-                faces.push(list);
             }
         }
     }
     let vertex_count = mesh.positions.len();
-    for (index, face) in faces.iter().enumerate() {
+    face_starts.push(face_indices.len());
+    for (index, range) in face_starts.windows(2).enumerate() {
+        let face = &face_indices[range[0]..range[1]];
         if let Some(bad) = face.iter().find(|&&v| v as usize >= vertex_count) {
             return Err(format!(
                 "face {index}: vertex index {bad} out of range ({vertex_count} vertices)"
@@ -295,10 +319,10 @@ mod tests {
 
     #[test]
     fn ascii_and_both_binary_orders_agree() {
-        let ascii = parse_ply(ASCII.as_bytes()).unwrap();
+        let ascii = parse_ply(ASCII.as_bytes(), &Limits::default()).unwrap();
         assert_eq!(ascii.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         for big in [false, true] {
-            let bin = parse_ply(&binary(big)).unwrap();
+            let bin = parse_ply(&binary(big), &Limits::default()).unwrap();
             assert_eq!(bin.positions, ascii.positions, "big endian: {big}");
             assert_eq!(bin.triangles, ascii.triangles);
         }
@@ -307,10 +331,14 @@ mod tests {
     #[test]
     fn truncated_and_out_of_range_are_errors() {
         let bytes = binary(false);
-        let err = parse_ply(&bytes[..bytes.len() - 3]).unwrap_err();
+        let err = parse_ply(&bytes[..bytes.len() - 3], &Limits::default()).unwrap_err();
         assert!(err.contains("truncated"), "{err}");
-        let err = parse_ply(ASCII.replace("4 0 1 2 3", "3 0 1 9").as_bytes()).unwrap_err();
+        let err = parse_ply(
+            ASCII.replace("4 0 1 2 3", "3 0 1 9").as_bytes(),
+            &Limits::default(),
+        )
+        .unwrap_err();
         assert!(err.contains("out of range"), "{err}");
-        assert!(parse_ply(b"not a ply").is_err());
+        assert!(parse_ply(b"not a ply", &Limits::default()).is_err());
     }
 }

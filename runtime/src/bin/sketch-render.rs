@@ -4,7 +4,9 @@
 use clap::Parser;
 use glam::Vec3;
 use sketch_runtime::headless::{Aovs, Headless};
-use sketch_runtime::{load_model, side_by_side, Camera, RenderParams, RuntimeError, Scene};
+use sketch_runtime::{
+    load_model_with, side_by_side, Camera, ReadPolicy, RenderParams, RuntimeError, Scene,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -45,6 +47,10 @@ struct Args {
     /// Also write depth, normal, tone and strokes as layers of this EXR file.
     #[arg(long)]
     aovs: Option<PathBuf>,
+    /// A folder that files named by a model (a shared sidecar TAM) may also lie under; without
+    /// it they must be inside the model's own folder.
+    #[arg(long, value_name = "DIR")]
+    asset_root: Option<PathBuf>,
     /// Print the render parameters with their defaults, as TOML, and exit.
     #[arg(long)]
     print_default_params: bool,
@@ -93,11 +99,15 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
     if let Some(light) = args.light {
         params.light_direction = light.to_array();
     }
+    let policy = ReadPolicy {
+        asset_root: args.asset_root.clone(),
+        ..ReadPolicy::default()
+    };
     // Every model loads (and fails) before a device is opened.
     let models = args
         .models
         .iter()
-        .map(|path| load_model(path))
+        .map(|path| load_model_with(path, &policy))
         .collect::<Result<Vec<_>, _>>()?;
     let gpu = Headless::new()?;
     let mut renderer = gpu.renderer((args.width, args.height));

@@ -7,8 +7,8 @@
 use clap::Parser;
 use glam::{Mat4, Vec3};
 use sketch_runtime::{
-    load_model, side_by_side, Camera, HotReload, Reload, RenderParams, RuntimeError, Scene, Show,
-    SketchRenderer,
+    load_model_with, side_by_side, Camera, HotReload, ReadPolicy, Reload, RenderParams,
+    RuntimeError, Scene, Show, SketchRenderer,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -41,6 +41,19 @@ struct Args {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 3)]
     frames: u32,
+    /// A folder that files named by a model (a shared sidecar TAM) may also lie under; without
+    /// it they must be inside the model's own folder.
+    #[arg(long, value_name = "DIR")]
+    asset_root: Option<PathBuf>,
+}
+
+impl Args {
+    fn policy(&self) -> ReadPolicy {
+        ReadPolicy {
+            asset_root: self.asset_root.clone(),
+            ..ReadPolicy::default()
+        }
+    }
 }
 
 /// Orbit camera state.
@@ -115,7 +128,7 @@ fn main() -> std::process::ExitCode {
         }
     };
     event_loop.set_control_flow(ControlFlow::Poll);
-    let mut reload = HotReload::new();
+    let mut reload = HotReload::with_policy(args.policy());
     if let Some(path) = &args.params {
         reload.track_params(path);
     }
@@ -155,7 +168,7 @@ impl Viewer {
             .args
             .models
             .iter()
-            .map(|p| load_model(p))
+            .map(|p| load_model_with(p, &self.args.policy()))
             .collect::<Result<Vec<_>, _>>()?;
         let attributes = Window::default_attributes()
             .with_title("sketch-view")
