@@ -39,6 +39,14 @@ pub fn baked_square(dir: &Path) -> PathBuf {
 
 /// A baked square facing +Z with its strokes along `direction`.
 pub fn baked_square_with(dir: &Path, direction: [f32; 3]) -> PathBuf {
+    let (doc, bake) = square(direction);
+    let path = dir.join("square.glb");
+    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    path
+}
+
+/// The square's source document and bake, to write as a test needs.
+pub fn square(direction: [f32; 3]) -> (GltfDocument, Bake) {
     let positions = [
         [-1.0, -1.0, 0.0],
         [1.0, -1.0, 0.0],
@@ -79,7 +87,5 @@ pub fn baked_square_with(dir: &Path, direction: [f32; 3]) -> PathBuf {
             paper_relief: texture(TexelFormat::Rgba8Unorm, 16, 1, |_, _| 128),
         },
     };
-    let path = dir.join("square.glb");
-    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
-    path
+    (doc, bake)
 }
