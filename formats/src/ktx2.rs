@@ -374,8 +374,9 @@ fn parse_key_value_data(mut bytes: &[u8]) -> Result<BTreeMap<String, Vec<u8>>, D
     let mut entries = BTreeMap::new();
     while bytes.len() >= 4 {
         let len = u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as usize;
-        let entry = bytes
-            .get(4..4 + len)
+        let entry = 4usize
+            .checked_add(len)
+            .and_then(|end| bytes.get(4..end))
             .ok_or_else(|| DataError::new("KTX2: key/value entry runs past the data"))?;
         let nul = entry
             .iter()
@@ -383,7 +384,18 @@ fn parse_key_value_data(mut bytes: &[u8]) -> Result<BTreeMap<String, Vec<u8>>, D
             .ok_or_else(|| DataError::new("KTX2: key/value entry without a NUL after the key"))?;
         let key = std::str::from_utf8(&entry[..nul])
             .map_err(|_| DataError::new("KTX2: key/value key is not UTF-8"))?;
-        entries.insert(key.to_owned(), entry[nul + 1..].to_vec());
+        // What the writer refuses, the reader refuses too, so that whatever reads writes back.
+        if key.is_empty() {
+            return Err(DataError::new("KTX2: key/value entry with an empty key"));
+        }
+        if entries
+            .insert(key.to_owned(), entry[nul + 1..].to_vec())
+            .is_some()
+        {
+            return Err(DataError::new(format!(
+                "KTX2: key/value key {key:?} appears twice"
+            )));
+        }
         let padded = (4 + len).next_multiple_of(4);
         bytes = bytes.get(padded..).unwrap_or_default();
     }
