@@ -1,7 +1,9 @@
 //! Hot reload, as an opt-in for hosts (the viewer uses it): remembers which file each scene
 //! model came from, and the render-parameter file if there is one, and reloads the ones whose
-//! modification time changed. A file that fails to load is reported and its last good version
-//! stays (in the scene, or in the renderer); the camera is the host's and is never touched.
+//! modification time changed. A reloaded model brings everything a rebake can change: geometry,
+//! stroke directions, and its style (TAM, paper, tones; see [`Scene::replace`]). A file that
+//! fails to load is reported and its last good version, style included, stays (in the scene, or
+//! in the renderer); the camera is the host's and is never touched.
 
 use crate::{load_model_with, ModelId, ReadPolicy, RuntimeError, Scene, SketchRenderer};
 use std::path::{Path, PathBuf};
@@ -96,6 +98,7 @@ impl HotReload {
     pub fn poll(
         &mut self,
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         renderer: &mut SketchRenderer,
         scene: &mut Scene,
     ) -> Vec<Reloaded> {
@@ -115,7 +118,7 @@ impl HotReload {
         for (file, id) in &mut self.models {
             if file.changed() {
                 let result = load_model_with(&file.path, &self.policy)
-                    .and_then(|model| scene.replace(device, renderer, *id, &model));
+                    .and_then(|model| scene.replace(device, queue, renderer, *id, &model));
                 out.push(Reloaded {
                     path: file.path.clone(),
                     what: Reload::Model(*id),

@@ -4,8 +4,10 @@
 //! (TAM and paper textures) the passes sample.
 //!
 //! A scene holds several models, each with its own transform on top of its glTF node hierarchy.
-//! The style comes from the first model added (models baked with the same TAM parameters share
-//! it anyway); [`Scene::set_style`] picks another.
+//! It draws them all with one style: the first model's, until [`Scene::set_style`] or a
+//! [`Scene::replace`] brings another. A replaced model (a hot reload) always brings its own, so
+//! a rebake with a new `[tam]` or `[paper]` is on screen with its geometry, never stale; models
+//! baked with other styles in one scene are drawn with the most recent one.
 
 use crate::asset::ModelData;
 use crate::passes::interior::ObjectCells;
@@ -49,6 +51,8 @@ pub struct Style {
     pub(crate) tones: Vec<f32>,
     /// Width of the TAM's base level, texels.
     pub(crate) tam_size: u32,
+    /// Of the textures it was made from: the same textures again need no upload.
+    fingerprint: u64,
 }
 
 #[derive(Default)]
@@ -97,16 +101,19 @@ impl Scene {
         Ok(ModelId(self.models.len() - 1))
     }
 
-    /// Replaces a model's data (a reloaded file), keeping its transform.
+    /// Replaces a model's data (a reloaded file), keeping its transform, and makes its style
+    /// (TAM, paper, tones) the scene's. On an error nothing changes.
     pub fn replace(
         &mut self,
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         renderer: &SketchRenderer,
         id: ModelId,
         model: &ModelData,
     ) -> Result<(), RuntimeError> {
         let transform = self.model(id)?.transform;
         let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
+        self.set_style(device, queue, renderer, &model.textures)?;
         self.models[id.0] = Some(uploaded);
         self.make_room_for_objects(device, renderer.layouts());
         Ok(())
@@ -172,7 +179,8 @@ impl Scene {
         out
     }
 
-    /// Uses `textures` (a model's TAM and paper) for the whole scene.
+    /// Uses `textures` (a model's TAM and paper) for the whole scene; the textures it already
+    /// uses are not uploaded again (a batch of models sharing one TAM reloads it once).
     pub fn set_style(
         &mut self,
         device: &wgpu::Device,
@@ -180,6 +188,14 @@ impl Scene {
         renderer: &SketchRenderer,
         textures: &BakedTextures,
     ) -> Result<(), RuntimeError> {
+        let fingerprint = fingerprint(textures);
+        if self
+            .style
+            .as_ref()
+            .is_some_and(|s| s.fingerprint == fingerprint)
+        {
+            return Ok(());
+        }
         let layouts = renderer.layouts();
         if textures.tam.layers as usize > MAX_TONES || textures.tam.layers < 2 {
             return Err(RuntimeError::Scene(format!(
@@ -250,6 +266,7 @@ impl Scene {
             bind_group,
             tones: textures.tam_tones.clone(),
             tam_size: textures.tam.width,
+            fingerprint,
         });
         Ok(())
     }
@@ -370,6 +387,31 @@ impl Scene {
             bounds: bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO)),
         })
     }
+}
+
+/// A hash of everything in `textures` the style is made of: one pass over the bytes, once a
+/// reload, where an upload would also convert them and copy them to the GPU.
+fn fingerprint(textures: &BakedTextures) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    for texture in [
+        &textures.tam,
+        &textures.paper_albedo,
+        &textures.paper_relief,
+    ] {
+        (
+            texture.format.vk_format(),
+            texture.width,
+            texture.height,
+            texture.layers,
+        )
+            .hash(&mut hasher);
+        texture.levels.hash(&mut hasher);
+    }
+    for tone in &textures.tam_tones {
+        tone.to_bits().hash(&mut hasher);
+    }
+    hasher.finish()
 }
 
 /// Transforms that place models side by side along +X, each starting where the previous one

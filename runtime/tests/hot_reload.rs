@@ -28,7 +28,7 @@ fn a_changed_file_reloads_and_a_broken_one_keeps_the_last_good_model() {
     reload.track(&path, id);
     assert!(
         reload
-            .poll(&gpu.device, &mut renderer, &mut scene)
+            .poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene)
             .is_empty(),
         "nothing changed yet"
     );
@@ -37,14 +37,14 @@ fn a_changed_file_reloads_and_a_broken_one_keeps_the_last_good_model() {
     std::thread::sleep(Duration::from_millis(20));
     let fresh = tempfile::tempdir().unwrap();
     std::fs::copy(baked_square_with(fresh.path(), [0.0, 1.0, 0.0]), &path).unwrap();
-    let done = reload.poll(&gpu.device, &mut renderer, &mut scene);
+    let done = reload.poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene);
     assert_eq!(done.len(), 1);
     assert!(done[0].result.is_ok(), "{:?}", done[0].result);
 
     // A broken save: reported, and the model stays drawable.
     std::thread::sleep(Duration::from_millis(20));
     std::fs::write(&path, b"glTF half a file").unwrap();
-    let done = reload.poll(&gpu.device, &mut renderer, &mut scene);
+    let done = reload.poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene);
     assert_eq!(done.len(), 1);
     let error = done[0].result.as_ref().unwrap_err().to_string();
     assert!(error.contains("square.glb"), "{error}");
@@ -58,7 +58,7 @@ fn a_changed_file_reloads_and_a_broken_one_keeps_the_last_good_model() {
     );
     // Nothing changed since: no further reloads.
     assert!(reload
-        .poll(&gpu.device, &mut renderer, &mut scene)
+        .poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene)
         .is_empty());
 }
 
@@ -73,12 +73,12 @@ fn a_changed_parameter_file_reaches_the_renderer_and_a_bad_one_keeps_the_last_go
     let mut reload = HotReload::new();
     reload.track_params(&path);
     assert!(reload
-        .poll(&gpu.device, &mut renderer, &mut scene)
+        .poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene)
         .is_empty());
 
     std::thread::sleep(Duration::from_millis(20));
     std::fs::write(&path, "stroke_scale = 250.0\nambient = 0.3\n").unwrap();
-    let done = reload.poll(&gpu.device, &mut renderer, &mut scene);
+    let done = reload.poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene);
     assert_eq!(done.len(), 1);
     assert_eq!(done[0].what, Reload::Params);
     assert!(done[0].result.is_ok(), "{:?}", done[0].result);
@@ -94,7 +94,7 @@ fn a_changed_parameter_file_reaches_the_renderer_and_a_bad_one_keeps_the_last_go
     for bad in ["ambient = 7.0\n", "stroke_scale = = \n"] {
         std::thread::sleep(Duration::from_millis(20));
         std::fs::write(&path, bad).unwrap();
-        let done = reload.poll(&gpu.device, &mut renderer, &mut scene);
+        let done = reload.poll(&gpu.device, &gpu.queue, &mut renderer, &mut scene);
         assert_eq!(done.len(), 1);
         let error = done[0].result.as_ref().unwrap_err().to_string();
         assert!(error.contains("render.toml"), "{error}");

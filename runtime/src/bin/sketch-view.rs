@@ -242,7 +242,7 @@ impl Viewer {
         let Some(gpu) = self.gpu.as_mut() else { return };
         for reloaded in self
             .reload
-            .poll(&gpu.device, &mut gpu.renderer, &mut gpu.scene)
+            .poll(&gpu.device, &gpu.queue, &mut gpu.renderer, &mut gpu.scene)
         {
             self.status = match (reloaded.result, reloaded.what) {
                 (Ok(()), what) => {
