@@ -49,18 +49,21 @@ impl Headless {
     /// A device on the first adapter wgpu finds (`WGPU_BACKEND` and `WGPU_ADAPTER_NAME` choose):
     /// Vulkan, Metal or DX12 first, OpenGL only when none of those has an adapter.
     pub fn new() -> Result<Headless, RuntimeError> {
-        let find = |backends: wgpu::Backends| {
-            let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
-            descriptor.backends = backends;
-            let instance = wgpu::Instance::new(descriptor);
-            pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
-                &instance, None,
-            ))
-        };
-        let adapter = match wgpu::Backends::from_env() {
-            Some(backends) => find(backends),
-            None => find(wgpu::Backends::PRIMARY).or_else(|_| find(wgpu::Backends::all())),
+        match wgpu::Backends::from_env() {
+            Some(backends) => Headless::on(backends),
+            None => Headless::on(wgpu::Backends::PRIMARY)
+                .or_else(|_| Headless::on(wgpu::Backends::all())),
         }
+    }
+
+    /// A device on the first adapter of `backends` (the tests compare Vulkan's and GL's frames).
+    pub fn on(backends: wgpu::Backends) -> Result<Headless, RuntimeError> {
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+        descriptor.backends = backends;
+        let instance = wgpu::Instance::new(descriptor);
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
+            &instance, None,
+        ))
         .map_err(|e| {
             RuntimeError::Gpu(format!(
                 "no graphics adapter ({e}); on Linux install Mesa's software Vulkan driver (mesa-vulkan-drivers)"
@@ -122,16 +125,17 @@ impl Headless {
     pub fn aovs(&self, renderer: &SketchRenderer) -> Result<Aovs, RuntimeError> {
         let t = renderer.targets();
         let (width, height) = t.size;
-        let depth: Vec<f32> = bytemuck::pod_collect_to_vec(
-            &self.read_texture(&t.depth.texture, wgpu::TextureAspect::DepthOnly)?,
-        );
+        let words = |bytes: Vec<u8>| -> Vec<u32> { bytemuck::pod_collect_to_vec(&bytes) };
+        // The G-buffer's depth, from its ids target (`Targets::ids`): copying a depth texture
+        // out is not possible on every backend.
+        let ids = words(self.read_texture(&t.ids.texture, wgpu::TextureAspect::All)?);
+        let depth: Vec<f32> = ids.chunks_exact(2).map(|t| f32::from_bits(t[1])).collect();
         let halves = |bytes: Vec<u8>| -> Vec<f32> {
             bytes
                 .chunks_exact(2)
                 .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
                 .collect()
         };
-        let words = |bytes: Vec<u8>| -> Vec<u32> { bytemuck::pod_collect_to_vec(&bytes) };
         let normal: Vec<[f32; 3]> =
             words(self.read_texture(&t.normal.texture, wgpu::TextureAspect::All)?)
                 .into_iter()

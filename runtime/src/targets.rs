@@ -5,7 +5,7 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 // The G-buffer's colour targets cost 8 + 8 + 16 = 32 bytes a pixel in wgpu's count, the most its
 // default limits allow (a host's device may have no more).
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgb10a2Unorm;
-pub const IDS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+pub const IDS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 pub const STROKES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const INTERIOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const CONTOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
@@ -35,9 +35,15 @@ impl Target {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
+            usage: match format.is_depth_stencil_format() {
+                // Read by the passes through the ids target (see `Targets::ids`).
+                true => wgpu::TextureUsages::RENDER_ATTACHMENT,
+                false => {
+                    wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::TEXTURE_BINDING
+                        | wgpu::TextureUsages::COPY_SRC
+                }
+            },
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -51,7 +57,9 @@ pub struct Targets {
     pub depth: Target,
     /// View-space normal as n · 0.5 + 0.5, a = coverage.
     pub normal: Target,
-    /// Object id (r, 1-based; 0 = background) and the facet's plane (g, two f16; gbuffer.wgsl).
+    /// r: object id (low 16 bits, 1-based; 0 = background) and facet normal (gbuffer.wgsl);
+    /// g: the depth-buffer value's f32 bits (1.0 on the background). The passes read depth here:
+    /// GLSL, and so wgpu's GL backend, cannot `textureLoad` a depth texture.
     pub ids: Target,
     /// The corners' stroke directions and cells, and the barycentrics, packed (gbuffer.wgsl).
     pub strokes: Target,

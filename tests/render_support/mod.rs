@@ -116,7 +116,17 @@ pub fn render(
     camera: Camera,
     params: RenderParams,
 ) -> Rendered {
-    let gpu = gpu();
+    render_on(gpu(), model, size, camera, params)
+}
+
+/// [`render`] on the device `gpu`.
+pub fn render_on(
+    gpu: &Headless,
+    model: &ModelData,
+    size: (u32, u32),
+    camera: Camera,
+    params: RenderParams,
+) -> Rendered {
     let mut renderer = gpu.renderer(size);
     renderer.set_params(params).unwrap();
     let mut scene = Scene::new();

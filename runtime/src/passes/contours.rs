@@ -1,4 +1,5 @@
-//! The contour pass: edge strength from the G-buffer's depth, facet normals and ids
+//! The contour pass: edge strength from the G-buffer's depth, facet normals and ids (all in its
+//! ids target)
 //! (contours.wgsl).
 //! The composite draws the graphite lines from it.
 
@@ -15,7 +16,7 @@ impl ContourPass {
     pub fn new(device: &wgpu::Device, layouts: &Layouts) -> ContourPass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch contour inputs"),
-            entries: &[super::depth_texture_entry(0), super::uint_texture_entry(1)],
+            entries: &[super::uint_texture_entry(0)],
         });
         let module = super::shader(device, "sketch contours", include_str!("contours.wgsl"));
         let layout =
@@ -40,7 +41,7 @@ impl ContourPass {
             device,
             "sketch contour inputs",
             &self.inputs_layout,
-            &[&targets.depth.view, &targets.ids.view],
+            &[&targets.ids.view],
         )
     }
 

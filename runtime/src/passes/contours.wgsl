@@ -7,8 +7,8 @@
 // is zero on planes and slopes of every steepness, and the same at every camera distance for
 // the same shape (the thesis's detector on raw depth fails near and far, its chapter 4).
 
-@group(1) @binding(0) var depth_map: texture_depth_2d;
-@group(1) @binding(1) var id_map: texture_2d<u32>;
+// x: object id and facet normal, y: depth bits (gbuffer.wgsl).
+@group(1) @binding(0) var id_map: texture_2d<u32>;
 
 // 1 / linear depth from a depth-buffer value (perspective, wgpu's 0..1 range).
 fn inverse_depth(d: f32) -> f32 {
@@ -17,10 +17,6 @@ fn inverse_depth(d: f32) -> f32 {
     return (far - d * (far - near)) / (far * near);
 }
 
-fn load_w(p: vec2<i32>) -> f32 {
-    let size = vec2<i32>(frame.viewport.xy);
-    return inverse_depth(textureLoad(depth_map, clamp(p, vec2<i32>(0), size - 1), 0));
-}
 
 fn unpack_octahedral(bits: u32) -> vec3<f32> {
     let e = vec2<f32>(f32(bits & 255u), f32((bits >> 8u) & 255u)) / 255.0 * 2.0 - 1.0;
@@ -31,15 +27,24 @@ fn unpack_octahedral(bits: u32) -> vec3<f32> {
     return normalize(n);
 }
 
-// Object id and facet normal (the background: id 0, facing the camera).
-fn load_surface(p: vec2<i32>) -> vec4<f32> {
+struct Surface {
+    // facet normal (the background: facing the camera)
+    normal: vec3<f32>,
+    // object id, 0 on the background
+    id: f32,
+    // 1 / linear depth
+    w: f32,
+}
+
+fn load_surface(p: vec2<i32>) -> Surface {
     let size = vec2<i32>(frame.viewport.xy);
-    let bits = textureLoad(id_map, clamp(p, vec2<i32>(0), size - 1), 0).x;
-    let id = f32(bits & 0xffffu);
+    let texel = textureLoad(id_map, clamp(p, vec2<i32>(0), size - 1), 0);
+    let id = f32(texel.x & 0xffffu);
+    let w = inverse_depth(bitcast<f32>(texel.y));
     if (id == 0.0) {
-        return vec4<f32>(0.0, 0.0, 1.0, 0.0);
+        return Surface(vec3<f32>(0.0, 0.0, 1.0), 0.0, w);
     }
-    return vec4<f32>(unpack_octahedral(bits >> 16u), id);
+    return Surface(unpack_octahedral(texel.x >> 16u), id, w);
 }
 
 @fragment
@@ -50,14 +55,13 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     var w: array<f32, 9>;
     var n: array<vec3<f32>, 9>;
     var id_edge = 0.0;
-    let centre_id = load_surface(c).w;
+    let centre_id = load_surface(c).id;
     for (var j = 0; j < 3; j++) {
         for (var i = 0; i < 3; i++) {
-            let p = c + vec2<i32>(i - 1, j - 1) * r;
-            let surface = load_surface(p);
-            w[j * 3 + i] = load_w(p);
-            n[j * 3 + i] = surface.xyz;
-            if (surface.w != centre_id) {
+            let surface = load_surface(c + vec2<i32>(i - 1, j - 1) * r);
+            w[j * 3 + i] = surface.w;
+            n[j * 3 + i] = surface.normal;
+            if (surface.id != centre_id) {
                 id_edge = 1.0;
             }
         }

@@ -78,6 +78,11 @@ impl GBufferPass {
             })
         };
         let clear = |view| attachment(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        // Id 0 and the far plane's depth (1.0 as bits) where nothing is drawn.
+        let far = wgpu::Color {
+            g: f64::from(1.0f32.to_bits()),
+            ..wgpu::Color::TRANSPARENT
+        };
         // The stroke target is only ever read where a surface was drawn this frame (the
         // interior pass's depth test), so it is not cleared: 33 MB of writes a 1080p frame.
         let keep = |view| attachment(view, wgpu::LoadOp::Load);
@@ -85,7 +90,7 @@ impl GBufferPass {
             label: Some("sketch gbuffer"),
             color_attachments: &[
                 clear(&targets.normal.view),
-                clear(&targets.ids.view),
+                attachment(&targets.ids.view, wgpu::LoadOp::Clear(far)),
                 keep(&targets.strokes.view),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {

@@ -87,9 +87,10 @@ fn vs_main(v: Vertex) -> Varyings {
 struct Targets {
     // view-space normal facing the camera, as n * 0.5 + 0.5; a = 1 where there is a surface
     @location(0) normal: vec4<f32>,
-    // low 16 bits: object id; high 16 bits: the facet's own normal, octahedral, 8 + 8 bits
-    // (contours find creases with it even where the smooth shading normal hides them)
-    @location(1) id: u32,
+    // x: low 16 bits: object id; high 16 bits: the facet's own normal, octahedral, 8 + 8 bits
+    // (contours find creases with it even where the smooth shading normal hides them).
+    // y: the depth-buffer value's bits, for the passes after (GLSL cannot read depth textures).
+    @location(1) id: vec2<u32>,
     // The corners' stroke frames, for interior.wgsl: x: direction codes of corners 0 and
     // 1, y: barycentrics b0 and b1, z: direction code of corner 2 (unorm16 each, codes / 4);
     // w: the three cell residues, 8 bits each.
@@ -139,7 +140,10 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
     var out: Targets;
     out.normal = vec4<f32>(n * 0.5 + 0.5, 1.0);
     let p = view_position_at(in.clip.xy, in.clip.z);
-    out.id = (object.id.x & 0xffffu) | (pack_octahedral(facet_normal(p)) << 16u);
+    out.id = vec2<u32>(
+        (object.id.x & 0xffffu) | (pack_octahedral(facet_normal(p)) << 16u),
+        bitcast<u32>(in.clip.z),
+    );
     let b = vec2<f32>(in.normal_b0.w, in.corners_b1.w);
     let c0 = corner_at(in.corners_b1.x, b.x);
     let c1 = corner_at(in.corners_b1.y, b.y);

@@ -62,8 +62,7 @@ impl InteriorPass {
                 super::texture_entry(0, d2, false),
                 super::uint_texture_entry(1),
                 super::uint_texture_entry(2),
-                super::depth_texture_entry(3),
-                super::texture_entry(4, d2, false),
+                super::texture_entry(3, d2, false),
             ],
         });
         let source = format!(
@@ -107,7 +106,6 @@ impl InteriorPass {
                 &targets.normal.view,
                 &targets.strokes.view,
                 &targets.ids.view,
-                &targets.depth.view,
                 &targets.occlusion.view,
             ],
         )

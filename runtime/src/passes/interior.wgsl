@@ -5,9 +5,9 @@
 
 @group(1) @binding(0) var normal_map: texture_2d<f32>;
 @group(1) @binding(1) var stroke_map: texture_2d<u32>;
+// x: object id (low 16 bits), y: the depth-buffer value's bits (gbuffer.wgsl).
 @group(1) @binding(2) var id_map: texture_2d<u32>;
-@group(1) @binding(3) var depth_map: texture_depth_2d;
-@group(1) @binding(4) var occlusion_map: texture_2d<f32>;
+@group(1) @binding(3) var occlusion_map: texture_2d<f32>;
 
 @group(2) @binding(0) var tam: texture_2d_array<f32>;
 @group(2) @binding(1) var paper_albedo: texture_2d<f32>;
@@ -112,9 +112,10 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let bary = vec3<f32>(b, max(1.0 - b.x - b.y, 0.0));
     let codes = vec3<f32>(unpack2x16unorm(packed.x), unpack2x16unorm(packed.z).x);
     // The pixel's own cell: its corners' cells are within two of it along every axis.
-    let o = objects[(textureLoad(id_map, pixel, 0).x & 0xffffu) - 1u];
+    let ids = textureLoad(id_map, pixel, 0);
+    let o = objects[(ids.x & 0xffffu) - 1u];
     let centre = position.xy;
-    let p_view = view_position_at(centre, textureLoad(depth_map, pixel, 0));
+    let p_view = view_position_at(centre, bitcast<f32>(ids.y));
     let near = cell_of((o.mesh_from_view * vec4<f32>(p_view, 1.0)).xyz, o.cell.x);
     let relief = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0);
     let paper_normal = relief.xy * 2.0 - 1.0;

@@ -17,7 +17,7 @@ impl SsaoPass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch ssao inputs"),
             entries: &[
-                super::depth_texture_entry(0),
+                super::uint_texture_entry(0),
                 super::texture_entry(1, d2, false),
                 super::texture_entry(2, d2, false),
             ],
@@ -63,7 +63,7 @@ impl SsaoPass {
                 device,
                 "sketch ssao inputs",
                 &self.inputs_layout,
-                &[&targets.depth.view, &targets.normal.view, third],
+                &[&targets.ids.view, &targets.normal.view, third],
             )
         };
         // The occlusion step never reads binding 2; it gets the blurred image, which it is not

@@ -3,15 +3,20 @@
 // (for comparison: it greys flat surfaces, since half its samples lie behind them), rotated by a
 // 4×4 pattern of angles and blurred over that pattern afterwards. Output: 1 = open, 0 = occluded.
 
-@group(1) @binding(0) var depth_map: texture_depth_2d;
+// y: the depth-buffer value's bits (gbuffer.wgsl).
+@group(1) @binding(0) var id_map: texture_2d<u32>;
 @group(1) @binding(1) var normal_map: texture_2d<f32>;
 @group(1) @binding(2) var occlusion_map: texture_2d<f32>;
 
 const SAMPLES: u32 = 16u;
 
+fn depth_at(pixel: vec2<i32>) -> f32 {
+    return bitcast<f32>(textureLoad(id_map, pixel, 0).y);
+}
+
 // View-space position at a full-resolution pixel.
 fn view_position(pixel: vec2<i32>) -> vec3<f32> {
-    return view_position_at(vec2<f32>(pixel) + 0.5, textureLoad(depth_map, pixel, 0));
+    return view_position_at(vec2<f32>(pixel) + 0.5, depth_at(pixel));
 }
 
 @fragment
@@ -52,7 +57,7 @@ fn fs_occlusion(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32
         if (any(q < vec2<i32>(0)) || any(q >= size)) {
             continue;
         }
-        let scene = linear_depth(textureLoad(depth_map, q, 0));
+        let scene = linear_depth(depth_at(q));
         let depth = -s.z;
         // Behind the surface seen there, and not by much more than the kernel (a distant
         // foreground object does not occlude).

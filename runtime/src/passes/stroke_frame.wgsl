@@ -12,22 +12,27 @@
 // axis. That is the corner's cell because cells are at least as long as the longest edge
 // (renderer.rs, prepare), so no triangle spans more than two cells along an axis.
 
-const CELL_RESIDUES: i32 = 5;
-
 fn cell_of(mesh_position: vec3<f32>, cell_size: f32) -> vec3<i32> {
     return vec3<i32>(floor(mesh_position / cell_size));
 }
 
+// `%` is taken on unsigned values only: GLSL leaves `%` of a negative int undefined, and wgpu's
+// GL backend turned negative cells into other cells (another stroke pattern than Vulkan's).
+// RESIDUE_BIAS, a multiple of 5, makes every cell within ±1.3e9 of the origin non-negative.
+const RESIDUE_BIAS: i32 = 1342177280;
+
 // 0..124
 fn cell_residue(cell: vec3<i32>) -> u32 {
-    let m = vec3<u32>(((cell % CELL_RESIDUES) + CELL_RESIDUES) % CELL_RESIDUES);
+    let m = vec3<u32>(cell + RESIDUE_BIAS) % 5u;
     return m.x + 5u * (m.y + 5u * m.z);
 }
 
 // The cell of residue `residue` nearest to `near`.
 fn cell_near(residue: u32, near: vec3<i32>) -> vec3<i32> {
     let m = vec3<i32>(vec3<u32>(residue, residue / 5u, residue / 25u) % 5u);
-    return near + (((m - near) % CELL_RESIDUES + CELL_RESIDUES + 2) % CELL_RESIDUES - 2);
+    // (m - near) mod 5, moved to -2..2.
+    let step = vec3<u32>(m - near + RESIDUE_BIAS) % 5u;
+    return near + vec3<i32>((step + 2u) % 5u) - 2;
 }
 
 // A fixed pseudo-random texture offset per cell, so neighbouring cells' patterns do not line up.
