@@ -74,7 +74,7 @@ fn main() {
     let drawn: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
 
     let gpu = Headless::new().unwrap();
-    let renderer = gpu.renderer(size);
+    let renderer = gpu.renderer(size).unwrap();
     let mut scene = Scene::new();
     scene
         .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)

@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let view = target.create_view(&Default::default());
 
     // The sketch: renderer, scene, camera.
-    let renderer = SketchRenderer::new(&device, format, size);
+    let renderer = SketchRenderer::new(&device, format, size)?;
     let mut scene = Scene::new();
     let model = load_model(input.as_ref())?;
     scene.add(&device, &queue, &renderer, &model, Mat4::IDENTITY)?;

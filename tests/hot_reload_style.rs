@@ -60,7 +60,7 @@ fn a_rebake_with_a_new_tam_and_paper_shows_after_poll_and_a_broken_one_keeps_the
     bake(&path, &[1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3], warm_paper);
 
     let gpu = Headless::new().unwrap();
-    let mut renderer = gpu.renderer((160, 120));
+    let mut renderer = gpu.renderer((160, 120)).unwrap();
     let mut scene = Scene::new();
     let model = load_model(&path).unwrap();
     let id = scene

@@ -199,7 +199,7 @@ fn the_model_is_drawn_where_the_mesh_projects_on_paper() {
 fn two_models_with_their_own_transforms_are_both_drawn() {
     let sphere = bake(&sphere(32, 16), "sphere");
     let gpu = gpu();
-    let renderer = gpu.renderer((256, 128));
+    let renderer = gpu.renderer((256, 128)).unwrap();
     let mut scene = sketch_runtime::Scene::new();
     for x in [-1.5f32, 1.5] {
         scene
@@ -261,7 +261,7 @@ fn limiting_the_screen_passes_to_the_models_rectangle_changes_no_pixel() {
     let specks = [Vec3::new(-4.2, 2.0, 0.0), Vec3::new(4.2, -2.0, 0.0)];
     let gpu = gpu();
     let frame = |with_specks: bool| {
-        let mut renderer = gpu.renderer(size);
+        let mut renderer = gpu.renderer(size).unwrap();
         renderer.set_params(params.clone()).unwrap();
         let mut scene = sketch_runtime::Scene::new();
         let mut add = |transform| {

@@ -13,9 +13,12 @@ pub enum RuntimeError {
     Scene(String),
     #[error("render parameters: {0}")]
     Params(String),
-    /// No adapter or device (headless rendering).
+    /// No adapter or device (headless rendering), or an error of the GPU API.
     #[error("GPU: {0}")]
     Gpu(String),
+    /// The device lacks a capability or a limit the renderer needs (named in the message).
+    #[error("this GPU device cannot run the sketch renderer: it lacks {0}")]
+    Unsupported(String),
     #[error("{path}: {message}")]
     Output {
         path: std::path::PathBuf,

@@ -83,7 +83,7 @@ impl Headless {
     }
 
     /// A renderer for frames of `size` in [`FRAME_FORMAT`].
-    pub fn renderer(&self, size: (u32, u32)) -> SketchRenderer {
+    pub fn renderer(&self, size: (u32, u32)) -> Result<SketchRenderer, RuntimeError> {
         SketchRenderer::new(&self.device, FRAME_FORMAT, size)
     }
 

@@ -9,7 +9,7 @@
 //! ```no_run
 //! # fn host(device: &wgpu::Device, queue: &wgpu::Queue, view: &wgpu::TextureView) -> Result<(), sketch_runtime::RuntimeError> {
 //! use sketch_runtime::{load_model, Camera, Scene, SketchRenderer};
-//! let mut renderer = SketchRenderer::new(device, wgpu::TextureFormat::Rgba8UnormSrgb, (800, 600));
+//! let mut renderer = SketchRenderer::new(device, wgpu::TextureFormat::Rgba8UnormSrgb, (800, 600))?;
 //! let mut scene = Scene::new();
 //! let model = load_model("bunny.glb".as_ref())?;
 //! scene.add(device, queue, &renderer, &model, glam::Mat4::IDENTITY)?;
@@ -26,6 +26,7 @@ pub mod camera;
 mod corners;
 pub mod cover;
 mod error;
+mod gpu_checks;
 pub mod headless;
 pub mod params;
 pub mod passes;

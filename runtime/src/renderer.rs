@@ -4,6 +4,7 @@
 
 use crate::camera::Camera;
 use crate::cover::{covered_rect, PixelRect};
+use crate::gpu_checks::{check_device, check_texture_size, validated};
 use crate::params::OcclusionKernel;
 use crate::passes::{
     composite::CompositePass,
@@ -41,8 +42,21 @@ pub struct SketchRenderer {
 
 impl SketchRenderer {
     /// Pipelines for drawing into targets of `target_format`, and intermediate textures of
-    /// `size` (width, height) pixels.
+    /// `size` (width, height) pixels. A device without what the passes need is
+    /// `RuntimeError::Unsupported`, naming it; any other GPU error is `RuntimeError::Gpu`.
     pub fn new(
+        device: &wgpu::Device,
+        target_format: wgpu::TextureFormat,
+        size: (u32, u32),
+    ) -> Result<SketchRenderer, RuntimeError> {
+        check_device(device)?;
+        check_texture_size(device, "the frame", size, 1)?;
+        validated(device, "creating the renderer", || {
+            SketchRenderer::create(device, target_format, size)
+        })
+    }
+
+    fn create(
         device: &wgpu::Device,
         target_format: wgpu::TextureFormat,
         size: (u32, u32),
@@ -81,16 +95,32 @@ impl SketchRenderer {
         }
     }
 
-    /// New intermediate textures for a new target size.
-    pub fn resize(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+    /// New intermediate textures for a new target size (a zero side counts as 1, as a
+    /// minimised window has); a size over the device's textures is an error and changes nothing.
+    pub fn resize(&mut self, device: &wgpu::Device, size: (u32, u32)) -> Result<(), RuntimeError> {
+        let size = (size.0.max(1), size.1.max(1));
         if size == self.targets.size {
-            return;
+            return Ok(());
         }
-        self.targets = Targets::new(device, size);
-        self.contour_inputs = self.contours.inputs(device, &self.targets);
-        self.ssao_inputs = self.ssao.inputs(device, &self.targets);
-        self.interior_inputs = self.interior.inputs(device, &self.targets);
-        self.composite_inputs = self.composite.inputs(device, &self.targets);
+        check_texture_size(device, "the frame", size, 1)?;
+        let (targets, inputs) = validated(device, "resizing the renderer", || {
+            let targets = Targets::new(device, size);
+            let inputs = (
+                self.contours.inputs(device, &targets),
+                self.ssao.inputs(device, &targets),
+                self.interior.inputs(device, &targets),
+                self.composite.inputs(device, &targets),
+            );
+            (targets, inputs)
+        })?;
+        self.targets = targets;
+        (
+            self.contour_inputs,
+            self.ssao_inputs,
+            self.interior_inputs,
+            self.composite_inputs,
+        ) = inputs;
+        Ok(())
     }
 
     /// Takes new render parameters from the next `prepare` on; refuses invalid ones and keeps

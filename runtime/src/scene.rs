@@ -10,6 +10,7 @@
 //! baked with other styles in one scene are drawn with the most recent one.
 
 use crate::asset::ModelData;
+use crate::gpu_checks::{check_texture_size, validated};
 use crate::passes::interior::ObjectCells;
 use crate::passes::{Layouts, ObjectUniform, MAX_TONES};
 use crate::{RuntimeError, SketchRenderer};
@@ -92,12 +93,12 @@ impl Scene {
         model: &ModelData,
         transform: Mat4,
     ) -> Result<ModelId, RuntimeError> {
+        let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
         if self.style.is_none() {
             self.set_style(device, queue, renderer, &model.textures)?;
         }
-        let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
+        self.make_room_for_objects(device, renderer.layouts(), uploaded.draws.len())?;
         self.models.push(Some(uploaded));
-        self.make_room_for_objects(device, renderer.layouts());
         Ok(ModelId(self.models.len() - 1))
     }
 
@@ -114,8 +115,12 @@ impl Scene {
         let transform = self.model(id)?.transform;
         let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
         self.set_style(device, queue, renderer, &model.textures)?;
+        let more = uploaded
+            .draws
+            .len()
+            .saturating_sub(self.model(id)?.draws.len());
+        self.make_room_for_objects(device, renderer.layouts(), more)?;
         self.models[id.0] = Some(uploaded);
-        self.make_room_for_objects(device, renderer.layouts());
         Ok(())
     }
 
@@ -134,25 +139,42 @@ impl Scene {
         }
     }
 
-    /// A new objects buffer when the draws outgrow the current one (at least 16 entries).
-    fn make_room_for_objects(&mut self, device: &wgpu::Device, layouts: &Layouts) {
-        let draws = self.draws().count();
+    /// A new objects buffer when the draws, with `more` that the caller is adding, outgrow the
+    /// current one (at least 16 entries). Called before the scene changes, so that a refusal
+    /// leaves it as it was.
+    fn make_room_for_objects(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        more: usize,
+    ) -> Result<(), RuntimeError> {
+        let draws = self.draws().count() + more;
         if self.objects.as_ref().is_some_and(|o| o.capacity >= draws) {
-            return;
+            return Ok(());
         }
         let capacity = draws.next_power_of_two().max(16);
-        let (buffer, bind_group) = crate::passes::buffer_group(
-            device,
-            "sketch objects",
-            &layouts.objects,
-            wgpu::BufferUsages::STORAGE,
-            capacity * std::mem::size_of::<ObjectCells>(),
-        );
+        let bytes = capacity * std::mem::size_of::<ObjectCells>();
+        let limit = device.limits().max_storage_buffer_binding_size as usize;
+        if bytes > limit {
+            return Err(RuntimeError::Unsupported(format!(
+                "room for {draws} draws in one scene ({bytes} bytes of per-draw data; the device binds at most {limit})"
+            )));
+        }
+        let (buffer, bind_group) = validated(device, "the scene's per-draw data", || {
+            crate::passes::buffer_group(
+                device,
+                "sketch objects",
+                &layouts.objects,
+                wgpu::BufferUsages::STORAGE,
+                bytes,
+            )
+        })?;
         self.objects = Some(Objects {
             buffer,
             bind_group,
             capacity,
         });
+        Ok(())
     }
 
     pub(crate) fn objects(&self) -> Option<&Objects> {
@@ -196,6 +218,27 @@ impl Scene {
         {
             return Ok(());
         }
+        for (what, t) in [
+            ("the TAM", &textures.tam),
+            ("the paper", &textures.paper_albedo),
+            ("the paper relief", &textures.paper_relief),
+        ] {
+            check_texture_size(device, what, (t.width, t.height), t.layers)?;
+        }
+        let style = validated(device, "uploading the style", || {
+            Scene::create_style(device, queue, renderer, textures, fingerprint)
+        })??;
+        self.style = Some(style);
+        Ok(())
+    }
+
+    fn create_style(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &SketchRenderer,
+        textures: &BakedTextures,
+        fingerprint: u64,
+    ) -> Result<Style, RuntimeError> {
         let layouts = renderer.layouts();
         if textures.tam.layers as usize > MAX_TONES || textures.tam.layers < 2 {
             return Err(RuntimeError::Scene(format!(
@@ -262,13 +305,12 @@ impl Scene {
                 },
             ],
         });
-        self.style = Some(Style {
+        Ok(Style {
             bind_group,
             tones: textures.tam_tones.clone(),
             tam_size: textures.tam.width,
             fingerprint,
-        });
-        Ok(())
+        })
     }
 
     pub(crate) fn style(&self) -> Option<&Style> {
@@ -294,8 +336,33 @@ impl Scene {
             .ok_or_else(|| RuntimeError::Scene(format!("no model {}", id.0)))
     }
 
+    /// `model`'s draws on the GPU, checked against the device's buffer limits first and
+    /// created inside error scopes.
     fn upload(
-        &mut self,
+        &self,
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        model: &ModelData,
+        transform: Mat4,
+    ) -> Result<SceneModel, RuntimeError> {
+        let max = device.limits().max_buffer_size;
+        for primitive in &model.primitives {
+            // The G-buffer's vertex copies: at most one per index.
+            let bytes = primitive.indices.len() as u64 * std::mem::size_of::<GpuVertex>() as u64;
+            if bytes > max {
+                return Err(RuntimeError::Unsupported(format!(
+                    "buffers of {bytes} bytes (mesh {} primitive {}'s vertices; the device's buffers hold at most {max})",
+                    primitive.mesh, primitive.primitive
+                )));
+            }
+        }
+        validated(device, "uploading a model", || {
+            self.create_draws(device, layouts, model, transform)
+        })?
+    }
+
+    fn create_draws(
+        &self,
         device: &wgpu::Device,
         layouts: &Layouts,
         model: &ModelData,

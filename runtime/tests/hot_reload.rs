@@ -13,7 +13,7 @@ fn a_changed_file_reloads_and_a_broken_one_keeps_the_last_good_model() {
     let dir = tempfile::tempdir().unwrap();
     let path = baked_square(dir.path());
     let gpu = Headless::new().unwrap();
-    let mut renderer = gpu.renderer((64, 64));
+    let mut renderer = gpu.renderer((64, 64)).unwrap();
     let mut scene = Scene::new();
     let id = scene
         .add(
@@ -68,7 +68,7 @@ fn a_changed_parameter_file_reaches_the_renderer_and_a_bad_one_keeps_the_last_go
     let path = dir.path().join("render.toml");
     std::fs::write(&path, "stroke_scale = 200.0\n").unwrap();
     let gpu = Headless::new().unwrap();
-    let mut renderer = gpu.renderer((64, 64));
+    let mut renderer = gpu.renderer((64, 64)).unwrap();
     let mut scene = Scene::new();
     let mut reload = HotReload::new();
     reload.track_params(&path);

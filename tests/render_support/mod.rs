@@ -127,7 +127,7 @@ pub fn render_on(
     camera: Camera,
     params: RenderParams,
 ) -> Rendered {
-    let mut renderer = gpu.renderer(size);
+    let mut renderer = gpu.renderer(size).unwrap();
     renderer.set_params(params).unwrap();
     let mut scene = Scene::new();
     scene

@@ -110,7 +110,7 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
         .map(|path| load_model_with(path, &policy))
         .collect::<Result<Vec<_>, _>>()?;
     let gpu = Headless::new()?;
-    let mut renderer = gpu.renderer((args.width, args.height));
+    let mut renderer = gpu.renderer((args.width, args.height))?;
     renderer.set_params(params)?;
     let mut scene = Scene::new();
     for (model, placed) in models.iter().zip(side_by_side(&models)) {

@@ -214,7 +214,7 @@ impl Viewer {
         }
         surface.configure(&device, &config);
         let mut renderer =
-            SketchRenderer::new(&device, config.format, (config.width, config.height));
+            SketchRenderer::new(&device, config.format, (config.width, config.height))?;
         renderer.set_params(self.params.clone())?;
         let mut scene = Scene::new();
         let placements = side_by_side(&models);
@@ -412,8 +412,11 @@ impl ApplicationHandler for Viewer {
                     gpu.config.width = size.width.max(1);
                     gpu.config.height = size.height.max(1);
                     gpu.surface.configure(&gpu.device, &gpu.config);
-                    gpu.renderer
-                        .resize(&gpu.device, (gpu.config.width, gpu.config.height));
+                    let size = (gpu.config.width, gpu.config.height);
+                    if let Err(e) = gpu.renderer.resize(&gpu.device, size) {
+                        // The last size's images stay; the frame is scaled to the window.
+                        eprintln!("error: {e}");
+                    }
                 }
             }
             WindowEvent::RedrawRequested => self.draw(event_loop),

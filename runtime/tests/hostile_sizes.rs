@@ -1,0 +1,155 @@
+//! The public API with sizes a host (or a file) may hand it, on a real device whose
+//! uncaptured-error handler records every error wgpu did not hand back to us: each call must
+//! work or return a `RuntimeError`, and the handler must never fire (wgpu's default handler
+//! would have panicked the host).
+
+mod common;
+
+use glam::Mat4;
+use sketch_runtime::headless::{Headless, FRAME_FORMAT};
+use sketch_runtime::{
+    load_model, Camera, MeshInstance, ModelData, RuntimeError, Scene, SketchRenderer,
+};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+/// A device whose uncaptured errors are counted.
+fn watched_gpu() -> (Headless, Arc<AtomicUsize>) {
+    let gpu = Headless::new().unwrap();
+    let uncaptured = Arc::new(AtomicUsize::new(0));
+    let count = uncaptured.clone();
+    gpu.device
+        .on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            eprintln!("uncaptured: {e}");
+            count.fetch_add(1, Ordering::SeqCst);
+        }));
+    (gpu, uncaptured)
+}
+
+fn square() -> ModelData {
+    let dir = tempfile::tempdir().unwrap();
+    load_model(&common::baked_square(dir.path())).unwrap()
+}
+
+fn unsupported(result: Result<impl Sized, RuntimeError>) -> String {
+    match result {
+        Err(e @ RuntimeError::Unsupported(_)) => e.to_string(),
+        Err(e) => panic!("expected Unsupported, got {e}"),
+        Ok(_) => panic!("expected Unsupported, got Ok"),
+    }
+}
+
+#[test]
+fn frame_sizes_from_zero_to_over_the_limit() {
+    let (gpu, uncaptured) = watched_gpu();
+    let max = gpu.device.limits().max_texture_dimension_2d;
+    // A zero side is taken as 1 (a minimised window), too large is refused.
+    let mut renderer = gpu.renderer((0, 0)).unwrap();
+    assert_eq!(renderer.size(), (1, 1));
+    let message = unsupported(gpu.renderer((max + 1, 16)));
+    assert!(
+        message.contains("larger than the device's textures"),
+        "{message}"
+    );
+    renderer.resize(&gpu.device, (0, 7)).unwrap();
+    assert_eq!(renderer.size(), (1, 7));
+    unsupported(renderer.resize(&gpu.device, (16, max * 2)));
+    assert_eq!(renderer.size(), (1, 7), "a refused resize changes nothing");
+    renderer.resize(&gpu.device, (48, 32)).unwrap();
+
+    let mut scene = Scene::new();
+    let model = square();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+        .unwrap();
+    let camera = Camera::orbit(glam::Vec3::ZERO, 3.0, 0.0, 0.0, 0.8);
+    gpu.render(&renderer, &camera, &scene).unwrap();
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}
+
+#[test]
+fn a_tam_or_paper_over_the_device_limits_is_refused() {
+    let (gpu, uncaptured) = watched_gpu();
+    let renderer = gpu.renderer((32, 32)).unwrap();
+    let max = gpu.device.limits().max_texture_dimension_2d;
+    let model = square();
+    // Declared sizes only: the checks come before any texel is read.
+    let mut huge_tam = model.clone();
+    huge_tam.textures.tam.width = max * 2;
+    huge_tam.textures.tam.height = max * 2;
+    let mut huge_paper = model.clone();
+    huge_paper.textures.paper_albedo.width = max * 4;
+    for (what, bad) in [("the TAM", huge_tam), ("the paper", huge_paper)] {
+        let mut scene = Scene::new();
+        let message =
+            unsupported(scene.add(&gpu.device, &gpu.queue, &renderer, &bad, Mat4::IDENTITY));
+        assert!(message.contains(what), "{message}");
+        // A reload with it keeps what the scene had.
+        let id = scene
+            .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+            .unwrap();
+        unsupported(scene.replace(&gpu.device, &gpu.queue, &renderer, id, &bad));
+        gpu.render(
+            &renderer,
+            &Camera::orbit(glam::Vec3::ZERO, 3.0, 0.0, 0.0, 0.8),
+            &scene,
+        )
+        .unwrap();
+    }
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}
+
+#[test]
+fn a_model_without_triangles_and_a_scene_of_100k_draws() {
+    let (gpu, uncaptured) = watched_gpu();
+    let renderer = gpu.renderer((64, 64)).unwrap();
+    let camera = Camera::orbit(glam::Vec3::ZERO, 400.0, 0.0, 0.0, 0.8);
+
+    let mut empty = square();
+    for primitive in &mut empty.primitives {
+        primitive.indices.clear();
+    }
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, &empty, Mat4::IDENTITY)
+        .unwrap();
+    gpu.render(&renderer, &camera, &scene).unwrap();
+
+    // One square placed 100,000 times: a grid of node instances.
+    let mut crowd = square();
+    crowd.instances = (0..100_000)
+        .map(|i| MeshInstance {
+            node: i,
+            mesh: 0,
+            world: Mat4::from_translation(glam::vec3(
+                (i % 316) as f32 * 2.5 - 395.0,
+                (i / 316) as f32 * 2.5 - 395.0,
+                0.0,
+            )),
+        })
+        .collect();
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, &crowd, Mat4::IDENTITY)
+        .unwrap();
+    let frame = gpu.render(&renderer, &camera, &scene).unwrap();
+    assert_eq!(frame.rgba.len(), 64 * 64 * 4);
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}
+
+/// A WebGL2 host's device: the renderer says which capability is missing, no panic.
+#[test]
+fn a_webgl2_device_is_unsupported_with_the_capability_named() {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default())).unwrap();
+    let (device, _queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: wgpu::Limits::downlevel_webgl2_defaults(),
+        ..Default::default()
+    }))
+    .unwrap();
+    let message = unsupported(SketchRenderer::new(&device, FRAME_FORMAT, (64, 64)));
+    assert!(
+        message.contains("storage buffers in fragment shaders"),
+        "{message}"
+    );
+}
