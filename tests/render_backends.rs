@@ -10,30 +10,11 @@ mod render_support;
 
 use render_support::*;
 use sketch_runtime::headless::Headless;
-use sketch_runtime::{Camera, RenderParams};
-use std::path::Path;
+use sketch_runtime::RenderParams;
 
 #[test]
 fn vulkan_and_gl_draw_the_bundled_example_alike() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = tempfile::tempdir().unwrap();
-    let glb = dir.path().join("bunny.glb");
-    sketch_bake::bake(
-        &root.join("examples/meshes/bunny.obj"),
-        &glb,
-        &sketch_bake::Params::default(),
-        &sketch_bake::Cache::disabled(),
-        sketch_bake::Progress::hidden(),
-    )
-    .unwrap();
-    let model = sketch_runtime::load_model(&glb).unwrap();
-    let camera = Camera::framing(
-        model.bounds().unwrap(),
-        30f32.to_radians(),
-        20f32.to_radians(),
-        40f32.to_radians(),
-        4.0 / 3.0,
-    );
+    let (model, camera) = bundled_example(4.0 / 3.0);
     let backends = [
         (wgpu::Backends::VULKAN, wgpu::Backend::Vulkan),
         (wgpu::Backends::GL, wgpu::Backend::Gl),

@@ -5,31 +5,14 @@
 mod render_support;
 
 use render_support::*;
-use sketch_runtime::{Camera, RenderParams};
+use sketch_runtime::RenderParams;
 use std::path::Path;
 
 #[test]
 fn the_bundled_example_matches_its_golden_image() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = tempfile::tempdir().unwrap();
-    let glb = dir.path().join("bunny.glb");
-    sketch_bake::bake(
-        &root.join("examples/meshes/bunny.obj"),
-        &glb,
-        &sketch_bake::Params::default(),
-        &sketch_bake::Cache::disabled(),
-        sketch_bake::Progress::hidden(),
-    )
-    .unwrap();
-    let model = sketch_runtime::load_model(&glb).unwrap();
-    // sketch-render's default view.
-    let camera = Camera::framing(
-        model.bounds().unwrap(),
-        30f32.to_radians(),
-        20f32.to_radians(),
-        40f32.to_radians(),
-        1.0,
-    );
+    // sketch-render's default view (framed for a square frame, as when the picture was stored).
+    let (model, camera) = bundled_example(1.0);
     let size = (256, 192);
     let r = render(&model, size, camera, RenderParams::default());
     let golden_path = root.join("tests/data/golden/bunny-256x192.png");

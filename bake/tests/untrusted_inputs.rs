@@ -111,6 +111,16 @@ fn bounded_run(args: &[&str]) -> Output {
     child.wait_with_output().unwrap()
 }
 
+/// `sketch-bake --no-cache -q [-c CONFIG] INPUT -o OUTPUT`, bounded as above.
+fn bake_file(input: &Path, output: &Path, config: Option<&Path>) -> Output {
+    let mut args = vec!["--no-cache", "-q"];
+    if let Some(config) = config {
+        args.extend(["-c", config.to_str().unwrap()]);
+    }
+    args.extend([input.to_str().unwrap(), "-o", output.to_str().unwrap()]);
+    bounded_run(&args)
+}
+
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
@@ -273,17 +283,7 @@ fn the_parameter_file_can_widen_the_folder_too() {
     )
     .unwrap();
     let model = case.models().join("model.gltf");
-    let output = case.output();
-    let args = [
-        "--no-cache",
-        "-q",
-        "-c",
-        config.to_str().unwrap(),
-        model.to_str().unwrap(),
-        "-o",
-        output.to_str().unwrap(),
-    ];
-    let out = bounded_run(&args);
+    let out = bake_file(&model, &case.output(), Some(&config));
     assert!(out.status.success(), "{}", stderr(&out));
 }
 
@@ -314,13 +314,7 @@ fn declared_counts_over_the_limits_are_refused_before_allocating() {
     )
     .unwrap();
     let output = case.output();
-    let out = bounded_run(&[
-        "--no-cache",
-        "-q",
-        ply.to_str().unwrap(),
-        "-o",
-        output.to_str().unwrap(),
-    ]);
+    let out = bake_file(&ply, &output, None);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -330,15 +324,7 @@ fn declared_counts_over_the_limits_are_refused_before_allocating() {
     // A raised limit lets the count through to the reader, which finds the file too short.
     let config = case.dir.path().join("raised.toml");
     std::fs::write(&config, "[input.limits]\nmax_elements = 2000000000000\n").unwrap();
-    let out = bounded_run(&[
-        "--no-cache",
-        "-q",
-        "-c",
-        config.to_str().unwrap(),
-        ply.to_str().unwrap(),
-        "-o",
-        output.to_str().unwrap(),
-    ]);
+    let out = bake_file(&ply, &output, Some(&config));
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("truncated"), "{err}");
@@ -351,13 +337,7 @@ fn a_plain_file_argument_must_be_a_regular_file() {
     let link = dir.path().join("zero.obj");
     std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
     let output = dir.path().join("out.glb");
-    let out = bounded_run(&[
-        "--no-cache",
-        "-q",
-        link.to_str().unwrap(),
-        "-o",
-        output.to_str().unwrap(),
-    ]);
+    let out = bake_file(&link, &output, None);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(

@@ -248,3 +248,28 @@ pub fn line_difference_degrees(a: f32, b: f32) -> f32 {
     let d = (a - b).rem_euclid(PI);
     d.min(PI - d).to_degrees()
 }
+
+/// The bundled example (examples/meshes/bunny.obj) baked with the default parameters, loaded, and
+/// sketch-render's default view of it for frames of `aspect`.
+pub fn bundled_example(aspect: f32) -> (ModelData, Camera) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let glb = dir.path().join("bunny.glb");
+    sketch_bake::bake(
+        &root.join("examples/meshes/bunny.obj"),
+        &glb,
+        &sketch_bake::Params::default(),
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
+    let model = sketch_runtime::load_model(&glb).unwrap();
+    let camera = Camera::framing(
+        model.bounds().unwrap(),
+        30f32.to_radians(),
+        20f32.to_radians(),
+        40f32.to_radians(),
+        aspect,
+    );
+    (model, camera)
+}
