@@ -3,51 +3,15 @@
 //! `cargo bench --bench frame [-- TRIANGLES WIDTH HEIGHT]`. Runs on whatever adapter wgpu finds
 //! (lavapipe on the project's CI machine); the adapter is printed with the figures.
 
+mod support;
+
 use glam::Mat4;
-use sketch_runtime::headless::Headless;
-use sketch_runtime::passes::lambert::LambertPass;
-use sketch_runtime::{object_uniform, Camera, Scene};
-use std::f32::consts::TAU;
-use std::io::Write;
+use sketch_runtime::internal::LambertReference;
+use sketch_runtime::{Camera, Headless, Scene};
 use std::time::Instant;
+use support::{median, torus_ply};
 
 const FRAMES: usize = 20;
-
-/// A torus of about `triangles` triangles as a binary PLY.
-fn torus_ply(path: &std::path::Path, triangles: usize) {
-    let nv = ((triangles as f64 / 8.0).sqrt().round() as usize).max(3);
-    let nu = 4 * nv;
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    write!(out, "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n", nu * nv, 2 * nu * nv).unwrap();
-    for j in 0..nv {
-        for i in 0..nu {
-            let (u, v) = (TAU * i as f32 / nu as f32, TAU * j as f32 / nv as f32);
-            let ring = 2.0 + 0.7 * v.cos();
-            for c in [ring * u.cos(), 0.7 * v.sin(), -ring * u.sin()] {
-                out.write_all(&c.to_le_bytes()).unwrap();
-            }
-        }
-    }
-    let id = |i: usize, j: usize| ((j % nv) * nu + i % nu) as u32;
-    for j in 0..nv {
-        for i in 0..nu {
-            for t in [
-                [id(i, j), id(i + 1, j), id(i + 1, j + 1)],
-                [id(i, j), id(i + 1, j + 1), id(i, j + 1)],
-            ] {
-                out.write_all(&[3]).unwrap();
-                for k in t {
-                    out.write_all(&k.to_le_bytes()).unwrap();
-                }
-            }
-        }
-    }
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 fn main() {
     let args: Vec<usize> = std::env::args()
@@ -95,37 +59,18 @@ fn main() {
         view_formats: &[],
     });
     let view = target.create_view(&Default::default());
-    renderer.prepare(&gpu.queue, &camera, &scene);
+    renderer
+        .prepare(&gpu.device, &gpu.queue, &camera, &scene)
+        .unwrap();
 
     // The reference: Lambert with indexed vertex buffers and its own depth buffer.
-    let lambert = LambertPass::new(&gpu.device, renderer.layouts(), renderer.target_format());
-    let meshes: Vec<_> = model
-        .primitives
-        .iter()
-        .map(|p| lambert.mesh(&gpu.device, p))
-        .collect();
-    for mesh in &meshes {
-        lambert.prepare(
-            &gpu.queue,
-            mesh,
-            &object_uniform(camera.view(), Mat4::IDENTITY, 1),
-        );
-    }
-    let depth = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench depth"),
-        size: wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: sketch_runtime::targets::DEPTH_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let depth_view = depth.create_view(&Default::default());
+    let lambert = LambertReference::new(
+        &gpu.device,
+        &gpu.queue,
+        &renderer,
+        &model,
+        (camera.view(), Mat4::IDENTITY),
+    );
 
     let time = |work: &dyn Fn() -> Vec<wgpu::CommandBuffer>| {
         let start = Instant::now();
@@ -135,12 +80,12 @@ fn main() {
     };
     let lambert_frame = || {
         let mut e = gpu.device.create_command_encoder(&Default::default());
-        lambert.record(&mut e, &view, &depth_view, renderer.frame_group(), &meshes);
+        lambert.record(&mut e, &view);
         vec![e.finish()]
     };
     let sketch_frame = || {
         let mut e = gpu.device.create_command_encoder(&Default::default());
-        renderer.render(&mut e, &view, &scene);
+        renderer.render(&mut e, &view, &scene).unwrap();
         vec![e.finish()]
     };
     // Warm up (shader compilation, first-touch allocations).
@@ -153,6 +98,7 @@ fn main() {
         sketch_ms.push(time(&sketch_frame));
         for (i, (name, buffer)) in renderer
             .render_passes(&gpu.device, &view, &scene)
+            .unwrap()
             .into_iter()
             .enumerate()
         {

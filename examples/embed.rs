@@ -1,6 +1,7 @@
 //! A host application embedding the sketch renderer, as the blueprint viewer does: the host owns
-//! the instance, adapter, device, queue and target; it draws the sketch and then its own
-//! content (a frame and a marker) into the same target in one command encoder.
+//! the instance, adapter, device, queue and target, and its own error and device-lost handlers;
+//! it draws the sketch and then its own content (a frame and a marker) into the same target in
+//! one command encoder. Every call of the renderer returns a `RuntimeError` rather than panic.
 //!
 //! `cargo run --example embed -- bunny.glb embed.png` (bake bunny.glb first, see the README).
 
@@ -28,10 +29,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let size = (640u32, 480u32);
     let format = wgpu::TextureFormat::Rgba8UnormSrgb;
 
-    // The host's device: the renderer never creates one.
+    // The host's device: the renderer never creates one. It says what it needs of the adapter
+    // and the device's limits; an adapter without them gets a plain view instead.
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
     let adapter = pollster::block_on(instance.request_adapter(&Default::default()))?;
-    let (device, queue) = pollster::block_on(adapter.request_device(&Default::default()))?;
+    if let Err(e) = SketchRenderer::check_adapter(&adapter) {
+        return Err(format!("no sketch view on this GPU: {e}").into());
+    }
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: SketchRenderer::required_limits(),
+        ..Default::default()
+    }))?;
+    // The host's own handlers; the library installs none. A validation error the library
+    // caught never reaches them: it comes back from the call as a `RuntimeError`.
+    device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
+        eprintln!("host: uncaptured GPU error: {e}");
+    }));
+    device.set_device_lost_callback(|reason, message| {
+        eprintln!("host: the GPU device was lost ({reason:?}): {message}");
+    });
     let target = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("host target"),
         size: wgpu::Extent3d {
@@ -55,13 +71,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     scene.add(&device, &queue, &renderer, &model, Mat4::IDENTITY)?;
     let bounds = scene.bounds().ok_or("the model draws nothing")?;
     let camera = Camera::framing(bounds, 0.6, 0.35, 0.7, 1.1);
-    renderer.prepare(&queue, &camera, &scene);
+    renderer.prepare(&device, &queue, &camera, &scene)?;
 
     // The host's own pipeline and geometry.
     let (pipeline, vertices, count) = host_content(&device, format);
 
     let mut encoder = device.create_command_encoder(&Default::default());
-    renderer.render(&mut encoder, &view, &scene);
+    renderer.render(&mut encoder, &view, &scene)?;
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("host overlay"),

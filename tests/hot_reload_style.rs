@@ -6,8 +6,8 @@
 mod common;
 
 use sketch_bake::{Cache, Params, Progress};
-use sketch_runtime::headless::{Frame, Headless};
 use sketch_runtime::{load_model, Camera, HotReload, Scene};
+use sketch_runtime::{Frame, Headless};
 use std::path::Path;
 use std::time::Duration;
 

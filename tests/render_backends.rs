@@ -9,7 +9,7 @@
 mod render_support;
 
 use render_support::*;
-use sketch_runtime::headless::Headless;
+use sketch_runtime::Headless;
 use sketch_runtime::RenderParams;
 
 #[test]

@@ -16,7 +16,7 @@ const SIZE: (u32, u32) = (384, 384);
 fn feature_pixels(
     model: &ModelData,
     camera: &Camera,
-    aovs: &sketch_runtime::headless::Aovs,
+    aovs: &sketch_runtime::Aovs,
     crease_degrees: f32,
 ) -> Vec<(u32, u32)> {
     let linear = |d: f32| camera.near * camera.far / (camera.far - d * (camera.far - camera.near));
@@ -135,7 +135,7 @@ fn near_fraction(from: &[(u32, u32)], to: &[(u32, u32)], radius: i64) -> f64 {
     hit as f64 / from.len().max(1) as f64
 }
 
-fn contour_pixels(aovs: &sketch_runtime::headless::Aovs) -> Vec<(u32, u32)> {
+fn contour_pixels(aovs: &sketch_runtime::Aovs) -> Vec<(u32, u32)> {
     (0..SIZE.1)
         .flat_map(|y| (0..SIZE.0).map(move |x| (x, y)))
         .filter(|&(x, y)| aovs.contours[(y * SIZE.0 + x) as usize] > 0.5)

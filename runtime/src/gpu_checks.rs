@@ -4,44 +4,94 @@
 
 use crate::RuntimeError;
 
-/// The limits the passes need, each with what needs it.
-fn needs(limits: &wgpu::Limits) -> [(bool, String); 5] {
-    [
-        (
-            limits.max_storage_buffers_per_shader_stage >= 1,
-            "storage buffers in fragment shaders (the interior pass reads each draw's stroke cells from one; WebGL2 has none)".to_owned(),
-        ),
-        (
-            limits.max_color_attachments >= 3,
-            format!("3 colour attachments (the G-buffer's; the device allows {})", limits.max_color_attachments),
-        ),
-        (
-            limits.max_color_attachment_bytes_per_sample >= 32,
-            format!(
-                "32 bytes of colour attachments a pixel (the G-buffer's; the device allows {})",
-                limits.max_color_attachment_bytes_per_sample
-            ),
-        ),
-        (
-            limits.max_bind_groups >= 4,
-            format!("4 bind groups (the interior pass's; the device allows {})", limits.max_bind_groups),
-        ),
-        (
-            limits.max_sampled_textures_per_shader_stage >= 8,
-            format!(
-                "8 sampled textures a shader stage (the device allows {})",
-                limits.max_sampled_textures_per_shader_stage
-            ),
-        ),
-    ]
+/// The least the passes need of each limit they depend on, with what needs it.
+const NEEDS: [(Need, u32, &str); 5] = [
+    (
+        Need::StorageBuffers,
+        1,
+        "storage buffers in fragment shaders (the interior pass reads each draw's stroke cells from one; WebGL2 has none)",
+    ),
+    (Need::ColourAttachments, 3, "colour attachments (the G-buffer's)"),
+    (
+        Need::AttachmentBytes,
+        32,
+        "bytes of colour attachments a pixel (the G-buffer's)",
+    ),
+    (Need::BindGroups, 4, "bind groups (the interior pass's)"),
+    (
+        Need::SampledTextures,
+        8,
+        "sampled textures a shader stage",
+    ),
+];
+
+#[derive(Clone, Copy)]
+enum Need {
+    StorageBuffers,
+    ColourAttachments,
+    AttachmentBytes,
+    BindGroups,
+    SampledTextures,
+}
+
+impl Need {
+    fn limit(self, limits: &mut wgpu::Limits) -> &mut u32 {
+        match self {
+            Need::StorageBuffers => &mut limits.max_storage_buffers_per_shader_stage,
+            Need::ColourAttachments => &mut limits.max_color_attachments,
+            Need::AttachmentBytes => &mut limits.max_color_attachment_bytes_per_sample,
+            Need::BindGroups => &mut limits.max_bind_groups,
+            Need::SampledTextures => &mut limits.max_sampled_textures_per_shader_stage,
+        }
+    }
+}
+
+/// The downlevel capabilities the passes need, with what needs them.
+const DOWNLEVEL_NEEDS: [(wgpu::DownlevelFlags, &str); 1] = [(
+    wgpu::DownlevelFlags::FRAGMENT_STORAGE,
+    "storage buffers in fragment shaders (the interior pass's stroke cells; GLES 3.0 and WebGL2 have none)",
+)];
+
+/// wgpu's downlevel defaults (what nearly every adapter, GLES 3.1 included, offers), raised to
+/// what the passes need. Frames and textures over `max_texture_dimension_2d` are refused when
+/// they come, so a host that wants larger ones asks for more.
+pub(crate) fn required_limits() -> wgpu::Limits {
+    let mut limits = wgpu::Limits::downlevel_defaults();
+    for (need, least, _) in NEEDS {
+        let limit = need.limit(&mut limits);
+        *limit = (*limit).max(least);
+    }
+    limits
+}
+
+/// `Unsupported` naming the first limit in `limits` below what the passes need.
+fn check_limits(mut limits: wgpu::Limits) -> Result<(), RuntimeError> {
+    for (need, least, what) in NEEDS {
+        let has = *need.limit(&mut limits);
+        if has < least {
+            return Err(RuntimeError::Unsupported(format!(
+                "{least} {what}; the device allows {has}"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// `Unsupported` naming the first capability `device` lacks.
 pub(crate) fn check_device(device: &wgpu::Device) -> Result<(), RuntimeError> {
-    match needs(&device.limits()).into_iter().find(|(ok, _)| !ok) {
-        Some((_, what)) => Err(RuntimeError::Unsupported(what)),
-        None => Ok(()),
+    check_limits(device.limits())
+}
+
+/// `Unsupported` naming the first capability or limit `adapter` lacks, before a device is asked
+/// of it.
+pub(crate) fn check_adapter(adapter: &wgpu::Adapter) -> Result<(), RuntimeError> {
+    let flags = adapter.get_downlevel_capabilities().flags;
+    for (flag, what) in DOWNLEVEL_NEEDS {
+        if !flags.contains(flag) {
+            return Err(RuntimeError::Unsupported(what.to_owned()));
+        }
     }
+    check_limits(adapter.limits())
 }
 
 /// A `what` of `width`×`height` texels (× `layers`) fits the device's textures.

@@ -69,6 +69,7 @@ impl Headless {
                 "no graphics adapter ({e}); on Linux install Mesa's software Vulkan driver (mesa-vulkan-drivers)"
             ))
         })?;
+        SketchRenderer::check_adapter(&adapter)?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sketch headless"),
             required_limits: adapter.limits(),
@@ -110,10 +111,14 @@ impl Headless {
             view_formats: &[],
         });
         let view = target.create_view(&Default::default());
-        renderer.prepare(&self.queue, camera, scene);
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        renderer.render(&mut encoder, &view, scene);
-        self.queue.submit([encoder.finish()]);
+        renderer.prepare(&self.device, &self.queue, camera, scene)?;
+        // The submit in error scopes too: this is the host's side of the API.
+        crate::gpu_checks::validated(&self.device, "drawing the frame", || {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            renderer.render(&mut encoder, &view, scene)?;
+            self.queue.submit([encoder.finish()]);
+            Ok::<(), RuntimeError>(())
+        })??;
         Ok(Frame {
             width,
             height,
@@ -238,39 +243,44 @@ pub fn read_texture(
     let row = width * texel;
     let padded =
         row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("sketch read-back"),
-        size: padded as u64 * height as u64,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(height),
-            },
-        },
-        wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-    );
-    queue.submit([encoder.finish()]);
-    let (sender, receiver) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |result| {
-        let _ = sender.send(result);
-    });
+    // In error scopes: on a lost device the copy and the mapping are validation errors.
+    let (buffer, receiver) =
+        crate::gpu_checks::validated(device, "reading a texture back", || {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sketch read-back"),
+                size: padded as u64 * height as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            let mut encoder = device.create_command_encoder(&Default::default());
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded),
+                        rows_per_image: Some(height),
+                    },
+                },
+                wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+            );
+            queue.submit([encoder.finish()]);
+            let (sender, receiver) = std::sync::mpsc::channel();
+            buffer.map_async(wgpu::MapMode::Read, .., move |result| {
+                let _ = sender.send(result);
+            });
+            (buffer, receiver)
+        })?;
     device
         .poll(wgpu::PollType::Wait {
             submission_index: None,
@@ -295,7 +305,7 @@ pub fn read_texture(
 }
 
 /// IEEE half → single precision (the G-buffer's 16-bit float channels).
-pub fn f16_to_f32(h: u16) -> f32 {
+fn f16_to_f32(h: u16) -> f32 {
     let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
     let exponent = ((h >> 10) & 0x1f) as i32;
     let mantissa = (h & 0x3ff) as f32;

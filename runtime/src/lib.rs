@@ -1,10 +1,11 @@
 //! `sketch-runtime`: draws baked sketch assets with wgpu, as a library a host embeds.
 //!
 //! It never computes curvature or textures: everything comes from the baked asset, through
-//! `sketch-formats`. A frame is five passes ([`passes`]): the G-buffer (depth, normals, ids, the
+//! `sketch-formats`. A frame is five passes (private modules of `passes/`): the G-buffer (depth, normals, ids, the
 //! screen directions of the baked strokes and their cells), the contours, the ambient occlusion,
 //! the interior strokes (tone n·l onto the TAM, rotated along the strokes), and the composite on
-//! paper.
+//! paper. Passes, targets and uniforms are private: a host sees the renderer, the scene, the
+//! camera, the parameters, the errors, hot reload, the asset loader and the headless renderer.
 //!
 //! ```no_run
 //! # fn host(device: &wgpu::Device, queue: &wgpu::Queue, view: &wgpu::TextureView) -> Result<(), sketch_runtime::RuntimeError> {
@@ -14,40 +15,65 @@
 //! let model = load_model("bunny.glb".as_ref())?;
 //! scene.add(device, queue, &renderer, &model, glam::Mat4::IDENTITY)?;
 //! let camera = Camera::framing(scene.bounds().unwrap(), 0.5, 0.3, 0.8, 1.0);
-//! renderer.prepare(queue, &camera, &scene);
+//! renderer.prepare(device, queue, &camera, &scene)?;
 //! let mut encoder = device.create_command_encoder(&Default::default());
-//! renderer.render(&mut encoder, view, &scene);
+//! renderer.render(&mut encoder, view, &scene)?;
 //! queue.submit([encoder.finish()]);
 //! # Ok(()) }
 //! ```
 
-pub mod asset;
-pub mod camera;
+mod asset;
+mod camera;
 mod corners;
-pub mod cover;
+mod cover;
 mod error;
 mod gpu_checks;
-pub mod headless;
-pub mod params;
-pub mod passes;
-pub mod reload;
+mod headless;
+mod params;
+mod passes;
+mod reload;
 mod renderer;
-pub mod scene;
-pub mod targets;
+mod scene;
+mod targets;
 
 pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveData};
 pub use camera::Camera;
 pub use error::RuntimeError;
+pub use headless::{Aovs, Frame, Headless, FRAME_FORMAT};
 pub use params::{OcclusionKernel, RenderParams, Show};
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
-pub use renderer::{object_uniform, SketchRenderer};
+pub use renderer::SketchRenderer;
 pub use scene::{side_by_side, ModelId, Scene};
 pub use sketch_formats::{Limits, ReadPolicy};
+
+/// What the crate's own viewer and frame benchmark use beyond the API; not part of it.
+#[doc(hidden)]
+pub mod internal {
+    pub use crate::corners::colour_corners;
+    pub use crate::headless::read_texture;
+    pub use crate::passes::lambert::LambertReference;
+
+    /// Turns off Mesa's Vulkan device-select layer where there is no desktop session: the
+    /// layer (an implicit layer of Debian's mesa-vulkan-drivers) asks Wayland for the display's
+    /// GPU while wgpu lists adapters, and libwayland prints "error: XDG_RUNTIME_DIR is invalid
+    /// or not set in the environment." twice on servers, in CI and in containers, where there
+    /// is no display to select by anyway. A user who chose a device with the layer
+    /// (`MESA_VK_DEVICE_SELECT`) or set `NODEVICE_SELECT` keeps it as they set it.
+    ///
+    /// It sets an environment variable, so the tools call it first thing in `main`, before any
+    /// thread exists; a library must not.
+    pub fn quiet_vulkan_device_select() {
+        let unset = |name: &str| std::env::var_os(name).is_none();
+        if unset("XDG_RUNTIME_DIR") && unset("MESA_VK_DEVICE_SELECT") && unset("NODEVICE_SELECT") {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    }
+}
 
 use sketch_formats::TexelFormat;
 
 /// The wgpu texture format that holds a KTX2 texture of the contract without conversion.
-pub fn texture_format(format: TexelFormat) -> wgpu::TextureFormat {
+pub(crate) fn texture_format(format: TexelFormat) -> wgpu::TextureFormat {
     match format {
         TexelFormat::R8Unorm => wgpu::TextureFormat::R8Unorm,
         TexelFormat::Rg8Unorm => wgpu::TextureFormat::Rg8Unorm,

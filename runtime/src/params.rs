@@ -65,13 +65,13 @@ pub enum Show {
 
 impl Show {
     /// The code composite.wgsl switches on.
-    pub fn code(self) -> f32 {
+    pub(crate) fn code(self) -> u32 {
         match self {
-            Show::Final => 0.0,
-            Show::Contours => 1.0,
-            Show::Strokes => 2.0,
-            Show::Occlusion => 3.0,
-            Show::Tone => 4.0,
+            Show::Final => 0,
+            Show::Contours => 1,
+            Show::Strokes => 2,
+            Show::Occlusion => 3,
+            Show::Tone => 4,
         }
     }
 }

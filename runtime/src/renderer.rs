@@ -12,25 +12,17 @@ use crate::passes::{
     gbuffer::GBufferPass,
     interior::{InteriorPass, ObjectCells},
     ssao::SsaoPass,
-    FrameUniform, Layouts, ObjectUniform, MAX_TONES,
+    FrameContext, FrameUniform, Layouts, ObjectUniform, MAX_TONES,
 };
 use crate::scene::Scene;
 use crate::targets::Targets;
 use crate::{RenderParams, RuntimeError};
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 pub struct SketchRenderer {
     layouts: Layouts,
-    gbuffer: GBufferPass,
-    contours: ContourPass,
-    ssao: SsaoPass,
-    interior: InteriorPass,
-    composite: CompositePass,
+    passes: Passes,
     targets: Targets,
-    contour_inputs: wgpu::BindGroup,
-    ssao_inputs: [wgpu::BindGroup; 2],
-    interior_inputs: wgpu::BindGroup,
-    composite_inputs: wgpu::BindGroup,
     frame: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
     params: RenderParams,
@@ -38,6 +30,51 @@ pub struct SketchRenderer {
     /// The pixels the prepared scene can draw on (see `cover`); the screen passes are limited
     /// to them. Set by `prepare`, which takes `&self` like the rest of the drawing API.
     covered: std::sync::Mutex<(PixelRect, (u32, u32))>,
+}
+
+/// The passes of a frame, in order.
+#[derive(Clone)]
+struct Passes {
+    gbuffer: GBufferPass,
+    contours: ContourPass,
+    ssao: SsaoPass,
+    interior: InteriorPass,
+    composite: CompositePass,
+}
+
+impl Passes {
+    fn new(
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        targets: &Targets,
+        format: wgpu::TextureFormat,
+    ) -> Passes {
+        Passes {
+            gbuffer: GBufferPass::new(device, layouts),
+            contours: ContourPass::new(device, layouts, targets),
+            ssao: SsaoPass::new(device, layouts, targets),
+            interior: InteriorPass::new(device, layouts, targets),
+            composite: CompositePass::new(device, layouts, targets, format),
+        }
+    }
+
+    /// The bind groups that read the targets, made again for new ones.
+    fn resize(&mut self, device: &wgpu::Device, targets: &Targets) {
+        self.contours.resize(device, targets);
+        self.ssao.resize(device, targets);
+        self.interior.resize(device, targets);
+        self.composite.resize(device, targets);
+    }
+
+    fn record(&self, pass: Pass, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
+        match pass {
+            Pass::GBuffer => self.gbuffer.record(encoder, frame),
+            Pass::Contours => self.contours.record(encoder, frame),
+            Pass::Occlusion => self.ssao.record(encoder, frame),
+            Pass::Interior => self.interior.record(encoder, frame),
+            Pass::Composite => self.composite.record(encoder, frame),
+        }
+    }
 }
 
 impl SketchRenderer {
@@ -52,47 +89,39 @@ impl SketchRenderer {
         check_device(device)?;
         check_texture_size(device, "the frame", size, 1)?;
         validated(device, "creating the renderer", || {
-            SketchRenderer::create(device, target_format, size)
+            let layouts = Layouts::new(device);
+            let targets = Targets::new(device, size);
+            let passes = Passes::new(device, &layouts, &targets, target_format);
+            let (frame, frame_group) = crate::passes::buffer_group(
+                device,
+                "sketch frame",
+                &layouts.frame,
+                wgpu::BufferUsages::UNIFORM,
+                std::mem::size_of::<FrameUniform>(),
+            );
+            SketchRenderer {
+                layouts,
+                passes,
+                targets,
+                frame,
+                frame_group,
+                params: RenderParams::default(),
+                target_format,
+                covered: std::sync::Mutex::new((PixelRect::full(size), size)),
+            }
         })
     }
 
-    fn create(
-        device: &wgpu::Device,
-        target_format: wgpu::TextureFormat,
-        size: (u32, u32),
-    ) -> SketchRenderer {
-        let layouts = Layouts::new(device);
-        let gbuffer = GBufferPass::new(device, &layouts);
-        let contours = ContourPass::new(device, &layouts);
-        let ssao = SsaoPass::new(device, &layouts);
-        let interior = InteriorPass::new(device, &layouts);
-        let composite = CompositePass::new(device, &layouts, target_format);
-        let targets = Targets::new(device, size);
-        let (frame, frame_group) = crate::passes::buffer_group(
-            device,
-            "sketch frame",
-            &layouts.frame,
-            wgpu::BufferUsages::UNIFORM,
-            std::mem::size_of::<FrameUniform>(),
-        );
-        SketchRenderer {
-            contour_inputs: contours.inputs(device, &targets),
-            ssao_inputs: ssao.inputs(device, &targets),
-            interior_inputs: interior.inputs(device, &targets),
-            composite_inputs: composite.inputs(device, &targets),
-            layouts,
-            gbuffer,
-            contours,
-            ssao,
-            interior,
-            composite,
-            targets,
-            frame,
-            frame_group,
-            params: RenderParams::default(),
-            target_format,
-            covered: std::sync::Mutex::new((PixelRect::full(size), size)),
-        }
+    /// The device limits the renderer needs: wgpu's downlevel defaults raised where the passes
+    /// need more. A host passes them (or better) to `request_device`.
+    pub fn required_limits() -> wgpu::Limits {
+        crate::gpu_checks::required_limits()
+    }
+
+    /// Checks an adapter before the host asks it for a device: `RuntimeError::Unsupported`
+    /// names the first downlevel capability or limit it lacks.
+    pub fn check_adapter(adapter: &wgpu::Adapter) -> Result<(), RuntimeError> {
+        crate::gpu_checks::check_adapter(adapter)
     }
 
     /// New intermediate textures for a new target size (a zero side counts as 1, as a
@@ -103,23 +132,15 @@ impl SketchRenderer {
             return Ok(());
         }
         check_texture_size(device, "the frame", size, 1)?;
-        let (targets, inputs) = validated(device, "resizing the renderer", || {
+        // Everything new is made first and kept only if it all validates.
+        let (targets, passes) = validated(device, "resizing the renderer", || {
             let targets = Targets::new(device, size);
-            let inputs = (
-                self.contours.inputs(device, &targets),
-                self.ssao.inputs(device, &targets),
-                self.interior.inputs(device, &targets),
-                self.composite.inputs(device, &targets),
-            );
-            (targets, inputs)
+            let mut passes = self.passes.clone();
+            passes.resize(device, &targets);
+            (targets, passes)
         })?;
         self.targets = targets;
-        (
-            self.contour_inputs,
-            self.ssao_inputs,
-            self.interior_inputs,
-            self.composite_inputs,
-        ) = inputs;
+        self.passes = passes;
         Ok(())
     }
 
@@ -139,8 +160,21 @@ impl SketchRenderer {
         self.targets.size
     }
 
-    /// Uploads the frame's camera, light and parameters and every object's transform.
-    pub fn prepare(&self, queue: &wgpu::Queue, camera: &Camera, scene: &Scene) {
+    /// Uploads the frame's camera, light and parameters and every object's transform. A GPU
+    /// error (a device that is lost, say) is `RuntimeError::Gpu`.
+    pub fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        camera: &Camera,
+        scene: &Scene,
+    ) -> Result<(), RuntimeError> {
+        validated(device, "preparing the frame", || {
+            self.upload(queue, camera, scene)
+        })
+    }
+
+    fn upload(&self, queue: &wgpu::Queue, camera: &Camera, scene: &Scene) {
         let (width, height) = self.targets.size;
         let view = camera.view();
         let projection = camera.projection(width as f32 / height as f32);
@@ -159,46 +193,31 @@ impl SketchRenderer {
         let frame = FrameUniform {
             view: view.to_cols_array_2d(),
             projection: projection.to_cols_array_2d(),
-            viewport: [
-                width as f32,
-                height as f32,
-                1.0 / width as f32,
-                1.0 / height as f32,
-            ],
-            light: [light.x, light.y, light.z, p.ambient],
-            stroke: [
-                p.stroke_scale,
-                p.paper_strength,
-                p.contrast_exponent,
-                p.paper_scale,
-            ],
-            tam: [
-                style_tones.len().min(MAX_TONES) as f32,
-                // Unused: whether the target is sRGB is a constant of the composite's pipelines.
-                0.0,
-                // TAM texels per screen pixel, as a mip level.
-                scene.style().map_or(0.0, |s| {
-                    (s.tam_size as f32 / p.stroke_scale).log2().max(0.0)
-                }),
-                0.0,
-            ],
-            contour: [
-                p.contour_width,
-                p.contour_depth_threshold,
-                p.contour_normal_threshold,
-                p.contour_darkness,
-            ],
-            clip: [camera.near, camera.far, p.contour_wobble, 0.0],
-            ao: [
-                scene.bounds().map_or(1.0, |(lo, hi)| (hi - lo).length()) * p.occlusion_radius,
-                p.occlusion_strength,
-                p.show.code(),
-                if p.occlusion_kernel == OcclusionKernel::Sphere {
-                    1.0
-                } else {
-                    0.0
-                },
-            ],
+            viewport_size: [width as f32, height as f32],
+            pixel_size: [1.0 / width as f32, 1.0 / height as f32],
+            light_direction: light.to_array(),
+            ambient: p.ambient,
+            stroke_scale: p.stroke_scale,
+            paper_strength: p.paper_strength,
+            contrast_exponent: p.contrast_exponent,
+            paper_scale: p.paper_scale,
+            tam_layers: style_tones.len().min(MAX_TONES) as u32,
+            tam_mip_level: scene.style().map_or(0.0, |s| {
+                (s.tam_size as f32 / p.stroke_scale).log2().max(0.0)
+            }),
+            contour_width: p.contour_width,
+            contour_depth_threshold: p.contour_depth_threshold,
+            contour_normal_threshold: p.contour_normal_threshold,
+            contour_darkness: p.contour_darkness,
+            near: camera.near,
+            far: camera.far,
+            contour_wobble: p.contour_wobble,
+            occlusion_radius: scene.bounds().map_or(1.0, |(lo, hi)| (hi - lo).length())
+                * p.occlusion_radius,
+            occlusion_strength: p.occlusion_strength,
+            show: p.show.code(),
+            sphere_kernel: u32::from(p.occlusion_kernel == OcclusionKernel::Sphere),
+            _padding: [0; 3],
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
@@ -216,13 +235,12 @@ impl SketchRenderer {
         // one's cells at its id.
         let mut cells = Vec::new();
         for (i, (draw, transform)) in scene.draws_with_transforms().enumerate() {
-            let mut object = object_uniform(view, transform, i as u32 + 1);
             // Cells at least as long as the longest edge: a triangle then spans at most two
             // cells along any axis, as the cells' residues need (stroke_frame.wgsl).
             let cell_size = (draw.size * p.stroke_coherence)
                 .max(draw.longest_edge)
                 .max(1e-12);
-            object.strokes[0] = cell_size;
+            let object = ObjectUniform::new(view, transform, i as u32 + 1, cell_size);
             queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
             cells.push(ObjectCells::new(projection, view * transform, cell_size));
         }
@@ -231,28 +249,34 @@ impl SketchRenderer {
         }
     }
 
-    /// Records the passes: the sketch of `scene` fills `target` (a view of a texture of the
-    /// size given to `new` / `resize` and of the format given to `new`). A scene without a
-    /// model draws nothing.
+    /// Records the passes: the sketch of `scene` fills `target`, a view of the format given to
+    /// `new` of a texture of the size given to `new` / `resize`. A texture of another size, or
+    /// of a format that is not the view's or its sRGB sibling (wgpu cannot tell a view's own
+    /// format), is an error and records nothing. A scene without a model records nothing.
     pub fn render(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::TextureView,
         scene: &Scene,
-    ) {
+    ) -> Result<(), RuntimeError> {
+        self.check_target(target)?;
         for pass in PASSES {
             self.record(pass, encoder, target, scene);
         }
+        Ok(())
     }
 
-    /// The passes one at a time, each in its own command buffer: for per-pass timing.
+    /// The passes one at a time, each in its own command buffer: for the frame benchmark's
+    /// per-pass timing.
+    #[doc(hidden)]
     pub fn render_passes(
         &self,
         device: &wgpu::Device,
         target: &wgpu::TextureView,
         scene: &Scene,
-    ) -> Vec<(&'static str, wgpu::CommandBuffer)> {
-        PASSES
+    ) -> Result<Vec<(&'static str, wgpu::CommandBuffer)>, RuntimeError> {
+        self.check_target(target)?;
+        Ok(PASSES
             .into_iter()
             .map(|pass| {
                 let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -261,56 +285,60 @@ impl SketchRenderer {
                 self.record(pass, &mut encoder, target, scene);
                 (pass.name(), encoder.finish())
             })
-            .collect()
+            .collect())
+    }
+
+    /// A target the composite can draw into: its pipelines' format (or the sRGB sibling a view
+    /// may reinterpret), the renderer's size (the passes' scissor rectangles are in its pixels).
+    fn check_target(&self, target: &wgpu::TextureView) -> Result<(), RuntimeError> {
+        let texture = target.texture();
+        let (format, size) = (texture.format(), (texture.width(), texture.height()));
+        if format.remove_srgb_suffix() != self.target_format.remove_srgb_suffix() {
+            return Err(RuntimeError::Gpu(format!(
+                "the target is {format:?}; the renderer was made for {:?}",
+                self.target_format
+            )));
+        }
+        if size != self.targets.size {
+            return Err(RuntimeError::Gpu(format!(
+                "the target is {}×{}; the renderer is sized {}×{} (call resize first)",
+                size.0, size.1, self.targets.size.0, self.targets.size.1
+            )));
+        }
+        Ok(())
     }
 
     fn record(
         &self,
         pass: Pass,
         encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
+        output: &wgpu::TextureView,
         scene: &Scene,
     ) {
         let (Some(style), Some(objects)) = (scene.style(), scene.objects()) else {
             return;
         };
-        let (t, frame) = (&self.targets, &self.frame_group);
+        let size = self.targets.size;
         // For the frame size it was made for: a resize since `prepare` covers everything.
         let covered = match *self.covered.lock().unwrap_or_else(|e| e.into_inner()) {
-            (rect, size) if size == t.size => rect,
-            _ => PixelRect::full(t.size),
+            (rect, prepared) if prepared == size => rect,
+            _ => PixelRect::full(size),
         };
-        match pass {
-            Pass::GBuffer => self.gbuffer.record(encoder, t, frame, scene),
-            Pass::Contours => {
-                self.contours
-                    .record(encoder, t, (frame, &self.contour_inputs), covered)
-            }
-            Pass::Occlusion => self
-                .ssao
-                .record(encoder, t, frame, &self.ssao_inputs, covered),
-            Pass::Interior => self.interior.record(
-                encoder,
-                t,
-                frame,
-                (
-                    &self.interior_inputs,
-                    &style.bind_group,
-                    &objects.bind_group,
-                ),
-            ),
-            Pass::Composite => self.composite.record(
-                encoder,
-                target,
-                (frame, &self.composite_inputs, &style.bind_group),
-                self.params.show,
-                covered,
-            ),
-        }
+        let frame = FrameContext {
+            targets: &self.targets,
+            frame: &self.frame_group,
+            scene,
+            style,
+            objects,
+            covered,
+            show: self.params.show,
+            output,
+        };
+        self.passes.record(pass, encoder, &frame);
     }
 
-    /// The intermediate textures, for AOVs and tests.
-    pub fn targets(&self) -> &Targets {
+    /// The intermediate textures, for AOVs.
+    pub(crate) fn targets(&self) -> &Targets {
         &self.targets
     }
 
@@ -318,25 +346,14 @@ impl SketchRenderer {
         self.target_format
     }
 
-    /// Layouts scenes and extra passes build their bind groups with.
-    pub fn layouts(&self) -> &Layouts {
+    /// Layouts scenes and the benchmark's reference pass build their bind groups with.
+    pub(crate) fn layouts(&self) -> &Layouts {
         &self.layouts
     }
 
     /// The frame uniform's bind group (group 0 of every pass).
-    pub fn frame_group(&self) -> &wgpu::BindGroup {
+    pub(crate) fn frame_group(&self) -> &wgpu::BindGroup {
         &self.frame_group
-    }
-}
-
-/// An object's transforms into view space.
-pub fn object_uniform(view: Mat4, transform: Mat4, id: u32) -> ObjectUniform {
-    let model_view = view * transform;
-    ObjectUniform {
-        model_view: model_view.to_cols_array_2d(),
-        normal_view: model_view.inverse().transpose().to_cols_array_2d(),
-        id: [id, 0, 0, 0],
-        strokes: [1.0, 0.0, 0.0, 0.0],
     }
 }
 

@@ -16,7 +16,6 @@ use crate::passes::{Layouts, ObjectUniform, MAX_TONES};
 use crate::{RuntimeError, SketchRenderer};
 use glam::{Mat4, Vec3};
 use sketch_formats::{BakedTextures, Ktx2Texture};
-use wgpu::util::DeviceExt;
 
 /// Names a model in its scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -414,16 +413,18 @@ impl Scene {
             );
             let size = (hi - lo).length();
             let longest_edge = longest_edge(&primitive.positions, &primitive.indices);
-            let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sketch vertices"),
-                contents: bytemuck::cast_slice(&vertices),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-            let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sketch indices"),
-                contents: bytemuck::cast_slice(&colours.indices),
-                usage: wgpu::BufferUsages::INDEX,
-            });
+            let vertex_buffer = crate::passes::buffer_init(
+                device,
+                "sketch vertices",
+                wgpu::BufferUsages::VERTEX,
+                bytemuck::cast_slice(&vertices),
+            );
+            let index_buffer = crate::passes::buffer_init(
+                device,
+                "sketch indices",
+                wgpu::BufferUsages::INDEX,
+                bytemuck::cast_slice(&colours.indices),
+            );
             for instance in model.instances.iter().filter(|i| i.mesh == primitive.mesh) {
                 for p in &primitive.positions {
                     let q = instance.world.transform_point3(Vec3::from(*p));

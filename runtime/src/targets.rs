@@ -70,8 +70,6 @@ pub struct Targets {
     /// Ambient occlusion at half resolution (1 = open), before and after the blur.
     pub occlusion_raw: Target,
     pub occlusion: Target,
-    /// The contour copies' sine displacements per pixel row and column (composite pass).
-    pub wobble: wgpu::Buffer,
 }
 
 impl Targets {
@@ -88,7 +86,6 @@ impl Targets {
             contours: Target::new(device, "sketch contours", size, CONTOUR_FORMAT),
             occlusion_raw: Target::new(device, "sketch occlusion (raw)", half, OCCLUSION_FORMAT),
             occlusion: Target::new(device, "sketch occlusion", half, OCCLUSION_FORMAT),
-            wobble: crate::passes::composite::wobble_table(device, size),
         }
     }
 }

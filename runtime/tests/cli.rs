@@ -7,9 +7,12 @@ use common::baked_square;
 use sketch_formats::{Container, GltfDocument};
 use std::process::Command;
 
+/// Without a desktop session, as on a server or in CI (no `XDG_RUNTIME_DIR`), where libraries
+/// probed at start used to print errors.
 fn render(args: &[&std::ffi::OsStr]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sketch-render"))
         .args(args)
+        .env_remove("XDG_RUNTIME_DIR")
         .output()
         .unwrap()
 }
@@ -38,6 +41,11 @@ fn a_baked_file_renders_to_a_png_and_its_aovs_to_an_exr() {
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "",
+        "a normal run prints nothing on stderr"
     );
     let frame = image::open(&png).unwrap().to_rgba8();
     assert_eq!(frame.dimensions(), (64, 48));
@@ -152,12 +160,18 @@ fn the_viewer_under_xvfb_shows_the_model() {
         .arg(&glb)
         .args(["--width", "320", "--height", "240", "--screenshot"])
         .arg(&shot)
+        .env_remove("XDG_RUNTIME_DIR")
         .output()
         .expect("xvfb-run (scripts/setup installs it)");
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "",
+        "a normal run prints nothing on stderr"
     );
     let image = image::open(&shot).unwrap().to_rgba8();
     assert_eq!(image.dimensions(), (320, 240));

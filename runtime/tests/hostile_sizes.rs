@@ -6,10 +6,10 @@
 mod common;
 
 use glam::Mat4;
-use sketch_runtime::headless::{Headless, FRAME_FORMAT};
 use sketch_runtime::{
     load_model, Camera, MeshInstance, ModelData, RuntimeError, Scene, SketchRenderer,
 };
+use sketch_runtime::{Headless, FRAME_FORMAT};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -152,4 +152,145 @@ fn a_webgl2_device_is_unsupported_with_the_capability_named() {
         message.contains("storage buffers in fragment shaders"),
         "{message}"
     );
+}
+
+/// A view in `view_format` of a new texture of `format`, as a host's target.
+fn host_target(
+    gpu: &Headless,
+    size: (u32, u32),
+    (format, view_format): (wgpu::TextureFormat, wgpu::TextureFormat),
+) -> wgpu::TextureView {
+    gpu.device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("host target"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[view_format],
+        })
+        .create_view(&wgpu::TextureViewDescriptor {
+            format: Some(view_format),
+            ..Default::default()
+        })
+}
+
+/// A host that hands `render` a target of another size or format (a window resized without
+/// `resize`) gets an error, and nothing is recorded that would fail at its submit.
+#[test]
+fn a_target_of_another_size_or_format_is_an_error() {
+    let (gpu, uncaptured) = watched_gpu();
+    let renderer = gpu.renderer((40, 30)).unwrap();
+    let mut scene = Scene::new();
+    scene
+        .add(
+            &gpu.device,
+            &gpu.queue,
+            &renderer,
+            &square(),
+            Mat4::IDENTITY,
+        )
+        .unwrap();
+    let camera = Camera::orbit(glam::Vec3::ZERO, 3.0, 0.0, 0.0, 0.8);
+    renderer
+        .prepare(&gpu.device, &gpu.queue, &camera, &scene)
+        .unwrap();
+    let float = wgpu::TextureFormat::Rgba16Float;
+    for (size, formats, expected) in [
+        ((41, 30), (FRAME_FORMAT, FRAME_FORMAT), "41×30"),
+        ((40, 30), (float, float), "Rgba16Float"),
+    ] {
+        let target = host_target(&gpu, size, formats);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let message = renderer
+            .render(&mut encoder, &target, &scene)
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(expected), "{message}");
+        gpu.queue.submit([encoder.finish()]);
+    }
+    // A linear texture seen through an sRGB view, as a host's surface may be, is fine, where
+    // the device has view formats (wgpu's GL backend has not).
+    let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let target = host_target(
+        &gpu,
+        (40, 30),
+        (wgpu::TextureFormat::Rgba8Unorm, FRAME_FORMAT),
+    );
+    if pollster::block_on(scope.pop()).is_none() {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        renderer.render(&mut encoder, &target, &scene).unwrap();
+        gpu.queue.submit([encoder.finish()]);
+    } else {
+        println!(
+            "no view formats on {:?}: that case is skipped",
+            gpu.adapter.backend
+        );
+    }
+    gpu.wait().unwrap();
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}
+
+/// A device that is lost (here destroyed, as a driver reset or an unplugged GPU would): the
+/// host's own device-lost callback hears of it, every call of the library returns (an error
+/// where it reads from the GPU), and nothing panics.
+#[test]
+fn a_lost_device_gives_errors_not_panics() {
+    let (gpu, uncaptured) = watched_gpu();
+    let lost = Arc::new(AtomicUsize::new(0));
+    let heard = lost.clone();
+    gpu.device
+        .set_device_lost_callback(move |_reason, _message| {
+            heard.fetch_add(1, Ordering::SeqCst);
+        });
+    let mut renderer = gpu.renderer((32, 24)).unwrap();
+    let model = square();
+    let mut scene = Scene::new();
+    let id = scene
+        .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+        .unwrap();
+    let camera = Camera::orbit(glam::Vec3::ZERO, 3.0, 0.0, 0.0, 0.8);
+    gpu.render(&renderer, &camera, &scene).unwrap();
+
+    gpu.device.destroy();
+    let _ = gpu.wait();
+    assert_eq!(
+        lost.load(Ordering::SeqCst),
+        1,
+        "the host's callback heard it"
+    );
+    // Creation and uploads on a lost device do nothing (WebGPU's rule) or fail; none panics.
+    let _ = renderer.resize(&gpu.device, (64, 48));
+    let _ = scene.replace(&gpu.device, &gpu.queue, &renderer, id, &model);
+    let _ = scene.add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY);
+    let _ = SketchRenderer::new(&gpu.device, FRAME_FORMAT, (16, 16));
+    let _ = renderer.prepare(&gpu.device, &gpu.queue, &camera, &scene);
+    // Reading a frame back needs the GPU: that is an error the host sees.
+    let frame = gpu.render(&renderer, &camera, &scene);
+    assert!(frame.is_err(), "a frame from a lost device");
+    assert!(gpu.aovs(&renderer).is_err());
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}
+
+/// What a host checks before it asks an adapter for a device.
+#[test]
+fn the_renderers_needs_are_checked_on_an_adapter() {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default())).unwrap();
+    SketchRenderer::check_adapter(&adapter).unwrap();
+    let needed = SketchRenderer::required_limits();
+    assert!(needed.check_limits(&adapter.limits()));
+    // A device with exactly those limits runs the renderer.
+    let (device, _queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: needed,
+        ..Default::default()
+    }))
+    .unwrap();
+    SketchRenderer::new(&device, FRAME_FORMAT, (64, 64)).unwrap();
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{baked_square, baked_square_with};
-use sketch_runtime::headless::Headless;
+use sketch_runtime::Headless;
 use sketch_runtime::{load_model, Camera, HotReload, Reload, RenderParams, Scene};
 use std::time::Duration;
 

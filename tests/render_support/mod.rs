@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
-use sketch_runtime::headless::{Aovs, Frame, Headless};
+use sketch_runtime::{Aovs, Frame, Headless};
 use sketch_runtime::{Camera, ModelData, RenderParams, Scene};
 use std::f32::consts::{PI, TAU};
 use std::path::Path;

@@ -3,10 +3,10 @@
 
 use clap::Parser;
 use glam::Vec3;
-use sketch_runtime::headless::{Aovs, Headless};
 use sketch_runtime::{
     load_model_with, side_by_side, Camera, ReadPolicy, RenderParams, RuntimeError, Scene,
 };
+use sketch_runtime::{Aovs, Headless};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -68,6 +68,7 @@ fn parse_vec3(text: &str) -> Result<Vec3, String> {
 }
 
 fn main() -> ExitCode {
+    sketch_runtime::internal::quiet_vulkan_device_select();
     let args = Args::parse();
     if args.print_default_params {
         print!(

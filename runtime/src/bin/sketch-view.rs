@@ -109,6 +109,7 @@ struct Viewer {
 }
 
 fn main() -> std::process::ExitCode {
+    sketch_runtime::internal::quiet_vulkan_device_select();
     let args = Args::parse();
     let params = match &args.params {
         Some(path) => match RenderParams::from_file(path) {
@@ -272,15 +273,21 @@ impl Viewer {
             }
         };
         let view = frame.texture.create_view(&Default::default());
-        gpu.renderer
-            .prepare(&gpu.queue, &orbit.camera(), &gpu.scene);
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        gpu.renderer.render(&mut encoder, &view, &gpu.scene);
+        let drawn = gpu
+            .renderer
+            .prepare(&gpu.device, &gpu.queue, &orbit.camera(), &gpu.scene)
+            .and_then(|()| gpu.renderer.render(&mut encoder, &view, &gpu.scene));
+        if let Err(e) = drawn {
+            self.error = Some(e);
+            event_loop.exit();
+            return;
+        }
         gpu.queue.submit([encoder.finish()]);
         self.frames += 1;
         if let Some(path) = self.args.screenshot.clone() {
             if self.frames >= self.args.frames {
-                let result = sketch_runtime::headless::read_texture(
+                let result = sketch_runtime::internal::read_texture(
                     &gpu.device,
                     &gpu.queue,
                     &frame.texture,

@@ -1,11 +1,9 @@
 //! The composite pass: paper, then the strokes through the brightness operator, into the host's
 //! target (composite.wgsl), with the contours drawn as graphite lines on top.
 
-use super::Layouts;
-use crate::cover::PixelRect;
+use super::{FrameContext, Layouts};
 use crate::params::Show;
 use crate::targets::Targets;
-use wgpu::util::DeviceExt;
 
 /// Wavelength, in pixels, of the sine waves that displace the contour copies (thesis 3.2).
 const WOBBLE_WAVELENGTH: f32 = 40.0;
@@ -13,7 +11,7 @@ const WOBBLE_WAVELENGTH: f32 = 40.0;
 /// The displacements of the three contour copies, in units of the wobble amplitude: for each
 /// pixel row (first `height` entries) the x shifts, then for each column the y shifts. A table,
 /// because six sines a pixel were a quarter of this pass on the software rasteriser.
-pub fn wobble_table(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu::Buffer {
+fn wobble_table(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu::Buffer {
     let k = std::f32::consts::TAU / WOBBLE_WAVELENGTH;
     let centre = |i: u32| i as f32 + 0.5;
     let copies = |f: &dyn Fn(f32, f32) -> f32, p: f32| [f(p, 0.0), f(p, 1.0), f(p, 2.0), 0.0];
@@ -23,13 +21,15 @@ pub fn wobble_table(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu:
         .map(|y| copies(&along_rows, centre(y)))
         .chain((0..width).map(|x| copies(&along_columns, centre(x))))
         .collect();
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("sketch contour wobble"),
-        contents: bytemuck::cast_slice(&table),
-        usage: wgpu::BufferUsages::STORAGE,
-    })
+    super::buffer_init(
+        device,
+        "sketch contour wobble",
+        wgpu::BufferUsages::STORAGE,
+        bytemuck::cast_slice(&table),
+    )
 }
 
+#[derive(Clone)]
 pub struct CompositePass {
     pipeline: wgpu::RenderPipeline,
     /// Bare paper, for the pixels the scene does not cover.
@@ -38,12 +38,15 @@ pub struct CompositePass {
     one_image: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
     clamp: wgpu::Sampler,
+    /// The interior, contour and occlusion images, and the wobble table of their size.
+    inputs: wgpu::BindGroup,
 }
 
 impl CompositePass {
     pub fn new(
         device: &wgpu::Device,
         layouts: &Layouts,
+        targets: &Targets,
         target_format: wgpu::TextureFormat,
     ) -> CompositePass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -97,67 +100,74 @@ impl CompositePass {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
+        let inputs = inputs(device, &inputs_layout, &clamp, targets);
         CompositePass {
             pipeline,
             paper,
             one_image,
             inputs_layout,
             clamp,
+            inputs,
         }
     }
 
-    pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sketch composite inputs"),
-            layout: &self.inputs_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&targets.interior.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&targets.contours.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&self.clamp),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&targets.occlusion.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: targets.wobble.as_entire_binding(),
-                },
-            ],
-        })
+    /// Reads the new `targets` from now on, with a wobble table of their size.
+    pub fn resize(&mut self, device: &wgpu::Device, targets: &Targets) {
+        self.inputs = inputs(device, &self.inputs_layout, &self.clamp, targets);
     }
 
-    /// Records the pass: the whole sketch over `covered` (the pixels the scene's strokes and
-    /// lines can reach), bare paper around it; the whole frame when one image is shown alone.
-    pub fn record(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        (frame, inputs, style): (&wgpu::BindGroup, &wgpu::BindGroup, &wgpu::BindGroup),
-        show: Show,
-        covered: PixelRect,
-    ) {
-        let paper_around = [(&self.paper, None), (&self.pipeline, Some(covered))];
+    /// Records the pass into the host's target: the whole sketch over the covered pixels (those
+    /// the scene's strokes and lines can reach), bare paper around it; the whole frame when one
+    /// image is shown alone.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
+        let paper_around = [(&self.paper, None), (&self.pipeline, Some(frame.covered))];
         let alone = [(&self.one_image, None)];
         super::draw_fullscreen(
             encoder,
             "sketch composite",
-            (target, None),
+            (frame.output, None),
             None,
-            if show == Show::Final {
+            if frame.show == Show::Final {
                 &paper_around
             } else {
                 &alone
             },
-            &[frame, inputs, style],
+            &[frame.frame, &self.inputs, &frame.style.bind_group],
         );
     }
+}
+
+fn inputs(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    clamp: &wgpu::Sampler,
+    targets: &Targets,
+) -> wgpu::BindGroup {
+    let wobble = wobble_table(device, targets.size);
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("sketch composite inputs"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&targets.interior.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&targets.contours.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(clamp),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::TextureView(&targets.occlusion.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wobble.as_entire_binding(),
+            },
+        ],
+    })
 }

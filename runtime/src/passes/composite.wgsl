@@ -13,17 +13,17 @@
 
 // Darkness of the graphite outline at `pixel` (a pixel centre).
 fn outline(pixel: vec2<f32>) -> f32 {
-    let amplitude = frame.clip.z;
+    let amplitude = frame.contour_wobble;
     let along_rows = wobble[u32(pixel.y)];
-    let along_columns = wobble[u32(frame.viewport.y) + u32(pixel.x)];
+    let along_columns = wobble[u32(frame.viewport_size.y) + u32(pixel.x)];
     let greys = vec3<f32>(1.0, 0.7, 0.45);
     var light = 1.0;
     for (var i = 0; i < 3; i++) {
         let shift = amplitude * vec2<f32>(along_rows[i], along_columns[i]);
-        let edge = textureSampleLevel(contour_map, clamp_sampler, (pixel + shift) * frame.viewport.zw, 0.0).r;
+        let edge = textureSampleLevel(contour_map, clamp_sampler, (pixel + shift) * frame.pixel_size, 0.0).r;
         light *= 1.0 - greys[i] * edge;
     }
-    return (1.0 - light) * frame.contour.w;
+    return (1.0 - light) * frame.contour_darkness;
 }
 
 @group(2) @binding(0) var tam: texture_2d_array<f32>;
@@ -32,7 +32,7 @@ fn outline(pixel: vec2<f32>) -> f32 {
 @group(2) @binding(3) var repeat_sampler: sampler;
 
 // Pipeline constants (composite.rs): whether the target is sRGB, and whether this pipeline
-// shows one intermediate image alone (frame.ao.z says which). Constants, not uniforms, because
+// shows one intermediate image alone (frame.show says which). Constants, not uniforms, because
 // the software rasteriser runs the code under every branch, even one never taken.
 override SRGB_TARGET: bool = true;
 override SHOWS_ONE_IMAGE: bool = false;
@@ -40,7 +40,7 @@ override SHOWS_ONE_IMAGE: bool = false;
 // The paper's albedo at a pixel (rgb; the texture is sRGB, so this is linear) and its height (a:
 // scene.rs packs the relief's height there).
 fn paper_at(pixel: vec2<f32>) -> vec4<f32> {
-    return textureSampleLevel(paper_albedo, repeat_sampler, pixel / frame.stroke.w, 0.0);
+    return textureSampleLevel(paper_albedo, repeat_sampler, pixel / frame.paper_scale, 0.0);
 }
 
 // Bare paper, where neither strokes nor contour lines can reach (composite.rs draws fs_main
@@ -70,12 +70,12 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     strokes *= 1.0 - outline(position.xy) * (0.6 + 0.8 * height);
     // One intermediate image alone, as grey, for tuning (RenderParams::show).
     if (SHOWS_ONE_IMAGE) {
-        let show = u32(frame.ao.z);
+        let show = frame.show;
         var grey = interior.g;
         if (show == 1u) {
             grey = 1.0 - outline(position.xy);
         } else if (show == 2u) {
-            grey = pow(select(1.0, clamp(interior.r, 0.0, 1.0), interior.b > 0.0), frame.stroke.z);
+            grey = pow(select(1.0, clamp(interior.r, 0.0, 1.0), interior.b > 0.0), frame.contrast_exponent);
         } else if (show == 3u) {
             grey = textureLoad(occlusion_map, vec2<i32>(position.xy) / 2, 0).r;
         }
@@ -83,7 +83,7 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     }
     // Display values multiply, so in linear space it is one power of the strokes.
     if (SRGB_TARGET) {
-        return vec4<f32>(paper * pow(strokes, 2.2 * frame.stroke.z), 1.0);
+        return vec4<f32>(paper * pow(strokes, 2.2 * frame.contrast_exponent), 1.0);
     }
-    return vec4<f32>(pow(paper, vec3<f32>(1.0 / 2.2)) * pow(strokes, frame.stroke.z), 1.0);
+    return vec4<f32>(pow(paper, vec3<f32>(1.0 / 2.2)) * pow(strokes, frame.contrast_exponent), 1.0);
 }

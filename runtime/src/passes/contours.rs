@@ -3,17 +3,18 @@
 //! (contours.wgsl).
 //! The composite draws the graphite lines from it.
 
-use super::Layouts;
-use crate::cover::PixelRect;
+use super::{FrameContext, Layouts};
 use crate::targets::{self, Targets};
 
+#[derive(Clone)]
 pub struct ContourPass {
     pipeline: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
+    inputs: wgpu::BindGroup,
 }
 
 impl ContourPass {
-    pub fn new(device: &wgpu::Device, layouts: &Layouts) -> ContourPass {
+    pub fn new(device: &wgpu::Device, layouts: &Layouts, targets: &Targets) -> ContourPass {
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch contour inputs"),
             entries: &[super::uint_texture_entry(0)],
@@ -30,37 +31,42 @@ impl ContourPass {
             super::Cover::Screen,
             &[],
         );
+        let inputs = inputs(device, &inputs_layout, targets);
         ContourPass {
             pipeline,
             inputs_layout,
+            inputs,
         }
     }
 
-    pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> wgpu::BindGroup {
-        super::view_group(
-            device,
-            "sketch contour inputs",
-            &self.inputs_layout,
-            &[&targets.ids.view],
-        )
+    /// Reads the new `targets` from now on.
+    pub fn resize(&mut self, device: &wgpu::Device, targets: &Targets) {
+        self.inputs = inputs(device, &self.inputs_layout, targets);
     }
 
-    /// Records the pass over `covered` (the pixels the scene can draw on, with room for the
-    /// lines' width); the rest of the contour image stays empty.
-    pub fn record(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        targets: &Targets,
-        (frame, inputs): (&wgpu::BindGroup, &wgpu::BindGroup),
-        covered: PixelRect,
-    ) {
+    /// Records the pass over the covered pixels (the scene's, with room for the lines' width);
+    /// the rest of the contour image stays empty.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
         super::draw_fullscreen(
             encoder,
             "sketch contours",
-            (&targets.contours.view, Some(wgpu::Color::BLACK)),
+            (&frame.targets.contours.view, Some(wgpu::Color::BLACK)),
             None,
-            &[(&self.pipeline, Some(covered))],
-            &[frame, inputs],
+            &[(&self.pipeline, Some(frame.covered))],
+            &[frame.frame, &self.inputs],
         );
     }
+}
+
+fn inputs(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    targets: &Targets,
+) -> wgpu::BindGroup {
+    super::view_group(
+        device,
+        "sketch contour inputs",
+        layout,
+        &[&targets.ids.view],
+    )
 }

@@ -12,8 +12,8 @@
 
 // 1 / linear depth from a depth-buffer value (perspective, wgpu's 0..1 range).
 fn inverse_depth(d: f32) -> f32 {
-    let near = frame.clip.x;
-    let far = frame.clip.y;
+    let near = frame.near;
+    let far = frame.far;
     return (far - d * (far - near)) / (far * near);
 }
 
@@ -37,7 +37,7 @@ struct Surface {
 }
 
 fn load_surface(p: vec2<i32>) -> Surface {
-    let size = vec2<i32>(frame.viewport.xy);
+    let size = vec2<i32>(frame.viewport_size);
     let texel = textureLoad(id_map, clamp(p, vec2<i32>(0), size - 1), 0);
     let id = f32(texel.x & 0xffffu);
     let w = inverse_depth(bitcast<f32>(texel.y));
@@ -50,7 +50,7 @@ fn load_surface(p: vec2<i32>) -> Surface {
 @fragment
 fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let c = vec2<i32>(position.xy);
-    let r = max(i32(round(frame.contour.x)), 1);
+    let r = max(i32(round(frame.contour_width)), 1);
     // Samples of the 3×3 Sobel stencil, spread by the line width.
     var w: array<f32, 9>;
     var n: array<vec3<f32>, 9>;
@@ -74,11 +74,11 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     miss = max(miss, abs(w[1] + w[7] - 2.0 * wc));
     miss = max(miss, abs(w[0] + w[8] - 2.0 * wc));
     miss = max(miss, abs(w[2] + w[6] - 2.0 * wc));
-    let depth_edge = smoothstep(1.0, 2.0, miss / max(wc, 1e-12) / frame.contour.y);
+    let depth_edge = smoothstep(1.0, 2.0, miss / max(wc, 1e-12) / frame.contour_depth_threshold);
     // Facet normals: Sobel on each component (creases, and overlaps at equal depth).
     let gx = (n[2] + 2.0 * n[5] + n[8]) - (n[0] + 2.0 * n[3] + n[6]);
     let gy = (n[6] + 2.0 * n[7] + n[8]) - (n[0] + 2.0 * n[1] + n[2]);
     let turn = sqrt(dot(gx, gx) + dot(gy, gy)) / 4.0;
-    let normal_edge = smoothstep(1.0, 1.5, turn / frame.contour.z);
+    let normal_edge = smoothstep(1.0, 1.5, turn / frame.contour_normal_threshold);
     return vec4<f32>(max(max(depth_edge, normal_edge), id_edge), 0.0, 0.0, 1.0);
 }

@@ -1,23 +1,39 @@
-// Per-frame values shared by every pass (see `FrameUniform` in passes/mod.rs).
+// Per-frame values shared by every pass (`FrameUniform` in passes/uniforms.rs, field by field).
 struct Frame {
     view: mat4x4<f32>,
     projection: mat4x4<f32>,
-    // width, height, 1 / width, 1 / height (pixels)
-    viewport: vec4<f32>,
-    // towards the light in view space; w = ambient
-    light: vec4<f32>,
-    // stroke scale (px per TAM tile), paper strength, contrast exponent, paper scale (px per tile)
-    stroke: vec4<f32>,
-    // TAM layer count, unused, TAM mip level for the stroke scale, unused
-    tam: vec4<f32>,
-    // contour width (px), depth threshold (relative), normal threshold, contour darkness
-    contour: vec4<f32>,
-    // near and far clip distances, contour wobble amplitude (px), unused (the wobble's
-    // wavelength is in the composite's table)
-    clip: vec4<f32>,
-    // occlusion radius (view units), strength, what the composite shows (0 final, 1 contours,
-    // 2 strokes, 3 occlusion, 4 tone), 1 for Crytek's sphere kernel
-    ao: vec4<f32>,
+    // pixels
+    viewport_size: vec2<f32>,
+    // 1 / viewport_size
+    pixel_size: vec2<f32>,
+    // towards the light, view space
+    light_direction: vec3<f32>,
+    ambient: f32,
+    // pixels per TAM tile
+    stroke_scale: f32,
+    paper_strength: f32,
+    contrast_exponent: f32,
+    // pixels per paper tile
+    paper_scale: f32,
+    tam_layers: u32,
+    // the TAM's mip level for the stroke scale
+    tam_mip_level: f32,
+    // pixels
+    contour_width: f32,
+    contour_depth_threshold: f32,
+    contour_normal_threshold: f32,
+    contour_darkness: f32,
+    near: f32,
+    far: f32,
+    // amplitude in pixels (the wavelength is in the composite's table)
+    contour_wobble: f32,
+    // view units
+    occlusion_radius: f32,
+    occlusion_strength: f32,
+    // what the composite shows: 0 final, 1 contours, 2 strokes, 3 occlusion, 4 tone
+    show: u32,
+    // 1 for Crytek's sphere kernel
+    sphere_kernel: u32,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }
@@ -41,15 +57,15 @@ fn vs_fullscreen_far(@builtin(vertex_index) index: u32) -> @builtin(position) ve
 
 // Linear (view-space) depth of a depth-buffer value (perspective, wgpu's 0..1 range).
 fn linear_depth(d: f32) -> f32 {
-    let near = frame.clip.x;
-    let far = frame.clip.y;
+    let near = frame.near;
+    let far = frame.far;
     return near * far / (far - d * (far - near));
 }
 
 // View-space position at window coordinates `window` (pixels) and depth-buffer value d.
 fn view_position_at(window: vec2<f32>, d: f32) -> vec3<f32> {
     let linear = linear_depth(d);
-    let ndc = vec2<f32>(window.x * frame.viewport.z * 2.0 - 1.0, 1.0 - window.y * frame.viewport.w * 2.0);
+    let ndc = vec2<f32>(window.x * frame.pixel_size.x * 2.0 - 1.0, 1.0 - window.y * frame.pixel_size.y * 2.0);
     return vec3<f32>(ndc.x * linear / frame.projection[0][0], ndc.y * linear / frame.projection[1][1], -linear);
 }
 

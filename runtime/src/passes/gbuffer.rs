@@ -2,10 +2,10 @@
 //! gbuffer.wgsl), writing depth, normals, ids, and each corner's stroke direction and cell with
 //! the barycentrics.
 
-use super::Layouts;
-use crate::scene::Scene;
-use crate::targets::{self, Targets};
+use super::{FrameContext, Layouts};
+use crate::targets;
 
+#[derive(Clone)]
 pub struct GBufferPass {
     pipeline: wgpu::RenderPipeline,
 }
@@ -59,13 +59,8 @@ impl GBufferPass {
         GBufferPass { pipeline }
     }
 
-    pub fn record(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        targets: &Targets,
-        frame: &wgpu::BindGroup,
-        scene: &Scene,
-    ) {
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
+        let targets = frame.targets;
         let attachment = |view, load| {
             Some(wgpu::RenderPassColorAttachment {
                 view,
@@ -106,8 +101,8 @@ impl GBufferPass {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, frame, &[]);
-        for draw in scene.draws() {
+        pass.set_bind_group(0, frame.frame, &[]);
+        for draw in frame.scene.draws() {
             pass.set_bind_group(1, &draw.bind_group, &[]);
             pass.set_vertex_buffer(0, draw.vertices.slice(..));
             pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);

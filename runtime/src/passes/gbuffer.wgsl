@@ -16,10 +16,10 @@
 struct Object {
     model_view: mat4x4<f32>,
     normal_view: mat4x4<f32>,
-    // x: object id (1-based; 0 is the background)
-    id: vec4<u32>,
-    // x: edge of the cells (model units) whose vertices share one stroke pattern
-    strokes: vec4<f32>,
+    // 1-based; 0 is the background
+    id: u32,
+    // edge of the cells (model units) whose vertices share one stroke pattern
+    cell_size: f32,
 }
 
 @group(1) @binding(0) var<uniform> object: Object;
@@ -55,9 +55,9 @@ fn screen_direction(p_view: vec4<f32>, d_view: vec4<f32>) -> vec2<f32> {
     let dc = frame.projection * d_view;
     // d/dt of c.xy / c.w, up to the positive factor 1 / c.w².
     let ndc = dc.xy * c.w - c.xy * dc.w;
-    let pixels = vec2<f32>(ndc.x * frame.viewport.x, -ndc.y * frame.viewport.y);
+    let pixels = vec2<f32>(ndc.x * frame.viewport_size.x, -ndc.y * frame.viewport_size.y);
     let len = length(pixels);
-    let size = (length(dc.xy) * abs(c.w) + length(c.xy) * abs(dc.w)) * (frame.viewport.x + frame.viewport.y);
+    let size = (length(dc.xy) * abs(c.w) + length(c.xy) * abs(dc.w)) * (frame.viewport_size.x + frame.viewport_size.y);
     if (len <= 1e-6 * size || len == 0.0) {
         // Seen end-on: any direction will do.
         return vec2<f32>(1.0, 0.0);
@@ -73,7 +73,7 @@ fn vs_main(v: Vertex) -> Varyings {
     let clip = frame.projection * p_view;
     let value = corner_value(
         direction_code(screen_direction(p_view, d_view)),
-        cell_residue(cell_of(v.position.xyz, object.strokes.x)),
+        cell_residue(cell_of(v.position.xyz, object.cell_size)),
     );
     var bary = vec3<f32>(0.0);
     bary[corner] = 1.0;
@@ -141,7 +141,7 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
     out.normal = vec4<f32>(n * 0.5 + 0.5, 1.0);
     let p = view_position_at(in.clip.xy, in.clip.z);
     out.id = vec2<u32>(
-        (object.id.x & 0xffffu) | (pack_octahedral(facet_normal(p)) << 16u),
+        (object.id & 0xffffu) | (pack_octahedral(facet_normal(p)) << 16u),
         bitcast<u32>(in.clip.z),
     );
     let b = vec2<f32>(in.normal_b0.w, in.corners_b1.w);

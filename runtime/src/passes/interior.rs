@@ -3,7 +3,7 @@
 //! change the tone before the TAM is sampled, and so each pixel is shaded once, whatever the
 //! overdraw.
 
-use super::Layouts;
+use super::{FrameContext, Layouts};
 use crate::targets::{self, Targets};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec4};
@@ -48,13 +48,15 @@ const BACKGROUND: wgpu::Color = wgpu::Color {
     a: 0.0,
 };
 
+#[derive(Clone)]
 pub struct InteriorPass {
     pipeline: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
+    inputs: wgpu::BindGroup,
 }
 
 impl InteriorPass {
-    pub fn new(device: &wgpu::Device, layouts: &Layouts) -> InteriorPass {
+    pub fn new(device: &wgpu::Device, layouts: &Layouts, targets: &Targets) -> InteriorPass {
         let d2 = wgpu::TextureViewDimension::D2;
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch interior inputs"),
@@ -90,43 +92,53 @@ impl InteriorPass {
             super::Cover::Surface,
             &[],
         );
+        let inputs = inputs(device, &inputs_layout, targets);
         InteriorPass {
             pipeline,
             inputs_layout,
+            inputs,
         }
     }
 
-    /// The pass's view of the G-buffer; made again whenever the targets are.
-    pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> wgpu::BindGroup {
-        super::view_group(
-            device,
-            "sketch interior inputs",
-            &self.inputs_layout,
-            &[
-                &targets.normal.view,
-                &targets.strokes.view,
-                &targets.ids.view,
-                &targets.occlusion.view,
-            ],
-        )
+    /// Reads the new `targets` from now on.
+    pub fn resize(&mut self, device: &wgpu::Device, targets: &Targets) {
+        self.inputs = inputs(device, &self.inputs_layout, targets);
     }
 
-    pub fn record(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        targets: &Targets,
-        frame: &wgpu::BindGroup,
-        (inputs, style, objects): (&wgpu::BindGroup, &wgpu::BindGroup, &wgpu::BindGroup),
-    ) {
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
         super::draw_fullscreen(
             encoder,
             "sketch interior",
-            (&targets.interior.view, Some(BACKGROUND)),
-            Some(&targets.depth.view),
+            (&frame.targets.interior.view, Some(BACKGROUND)),
+            Some(&frame.targets.depth.view),
             &[(&self.pipeline, None)],
-            &[frame, inputs, style, objects],
+            &[
+                frame.frame,
+                &self.inputs,
+                &frame.style.bind_group,
+                &frame.objects.bind_group,
+            ],
         );
     }
+}
+
+/// The pass's view of the G-buffer.
+fn inputs(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    targets: &Targets,
+) -> wgpu::BindGroup {
+    super::view_group(
+        device,
+        "sketch interior inputs",
+        layout,
+        &[
+            &targets.normal.view,
+            &targets.strokes.view,
+            &targets.ids.view,
+            &targets.occlusion.view,
+        ],
+    )
 }
 
 #[cfg(test)]

@@ -36,7 +36,7 @@ fn tone(i: u32) -> f32 {
 // Fractional TAM layer whose mean brightness is the wanted one: shade 1 is the lightest layer,
 // shade 0 the darkest, linear in brightness between.
 fn tone_layer(shade: f32) -> f32 {
-    let count = u32(frame.tam.x);
+    let count = frame.tam_layers;
     let lightest = tone(0u);
     let wanted = tone(count - 1u) + shade * (lightest - tone(count - 1u));
     for (var i = 1u; i < count; i++) {
@@ -54,9 +54,9 @@ fn tone_layer(shade: f32) -> f32 {
 fn cell_pivot(o: ObjectCells, cell: vec3<i32>) -> vec2<f32> {
     let c = vec3<f32>(cell);
     var clip = o.centre + c.x * o.step_x + c.y * o.step_y + c.z * o.step_z;
-    clip.w = max(clip.w, frame.clip.x);
+    clip.w = max(clip.w, frame.near);
     let ndc = clip.xy / clip.w;
-    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * frame.viewport.xy / frame.stroke.x;
+    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * frame.viewport_size / frame.stroke_scale;
 }
 
 // Corner k's stroke direction and texture coordinates at `pixel`: the TAM turned onto the
@@ -69,7 +69,7 @@ struct Corner {
 fn corner_at(code: f32, residue: u32, o: ObjectCells, near: vec3<i32>, pixel: vec2<f32>) -> Corner {
     let dir = direction_of(code * 4.0);
     let cell = cell_near(residue, near);
-    let p = pixel / frame.stroke.x - cell_pivot(o, cell);
+    let p = pixel / frame.stroke_scale - cell_pivot(o, cell);
     let uv = vec2<f32>(dot(p, dir), dot(p, vec2<f32>(-dir.y, dir.x))) + cell_offset(cell);
     return Corner(dir, uv);
 }
@@ -78,9 +78,9 @@ fn corner_at(code: f32, residue: u32, o: ObjectCells, near: vec3<i32>, pixel: ve
 // on screen, with the paper effect.
 fn stroke_sample(uv: vec2<f32>, dir: vec2<f32>, layer: f32, paper_normal: vec2<f32>) -> f32 {
     // uv changes by a rotation of (dx, dy) / scale per pixel: the same footprint in every
-    // direction, so one mip level (frame.tam.z, set from the TAM's size and the stroke scale)
+    // direction, so one mip level (frame.tam_mip_level, set from the TAM's size and the stroke scale)
     // serves every pixel and every corner.
-    let lod = frame.tam.z;
+    let lod = frame.tam_mip_level;
     // Layer i of the TAM texture holds tones i and i + 1 (see scene.rs, tone_pairs).
     let lower = floor(layer);
     let pair = textureSampleLevel(tam, repeat_sampler, uv, i32(lower), lod).rg;
@@ -88,7 +88,7 @@ fn stroke_sample(uv: vec2<f32>, dir: vec2<f32>, layer: f32, paper_normal: vec2<f
     // The paper normal points downhill: a stroke against it climbs and leaves more graphite.
     // Strokes are drawn left to right, as a hand would, so the effect has a side.
     let against = -dot(paper_normal, select(dir, -dir, dir.x < 0.0));
-    let darkness = (1.0 - value) * clamp(1.0 + frame.stroke.y * against, 0.0, 2.0);
+    let darkness = (1.0 - value) * clamp(1.0 + frame.paper_strength * against, 0.0, 2.0);
     return clamp(1.0 - darkness, 0.0, 1.0);
 }
 
@@ -101,11 +101,11 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
         return vec4<f32>(1.0, 1.0, 0.0, 0.0);
     }
     let n = normalize(normal.xyz * 2.0 - 1.0);
-    let ambient = frame.light.w;
-    let diffuse = max(dot(n, frame.light.xyz), 0.0);
+    let ambient = frame.ambient;
+    let diffuse = max(dot(n, frame.light_direction), 0.0);
     // Occlusion (half resolution) darkens the tone: more strokes in creases.
     let occlusion = textureLoad(occlusion_map, pixel / 2, 0).r;
-    let shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0) * mix(1.0, occlusion, frame.ao.y);
+    let shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0) * mix(1.0, occlusion, frame.occlusion_strength);
     let layer = tone_layer(shade);
     let packed = textureLoad(stroke_map, pixel, 0);
     let b = unpack2x16unorm(packed.y);
@@ -117,7 +117,7 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let centre = position.xy;
     let p_view = view_position_at(centre, bitcast<f32>(ids.y));
     let near = cell_of((o.mesh_from_view * vec4<f32>(p_view, 1.0)).xyz, o.cell.x);
-    let relief = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.stroke.w, 0.0);
+    let relief = textureSampleLevel(paper_relief, repeat_sampler, position.xy / frame.paper_scale, 0.0);
     let paper_normal = relief.xy * 2.0 - 1.0;
     var brightness = 0.0;
     for (var k = 0u; k < 3u; k++) {

@@ -4,7 +4,6 @@
 use super::{Layouts, ObjectUniform};
 use crate::asset::PrimitiveData;
 use crate::targets::DEPTH_FORMAT;
-use wgpu::util::DeviceExt;
 
 pub struct LambertPass {
     pipeline: wgpu::RenderPipeline,
@@ -76,16 +75,18 @@ impl LambertPass {
             .zip(&primitive.normals)
             .map(|(p, n)| [p[0], p[1], p[2], n[0], n[1], n[2]])
             .collect();
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lambert vertices"),
-            contents: bytemuck::cast_slice(&interleaved),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lambert indices"),
-            contents: bytemuck::cast_slice(&primitive.indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let vertices = super::buffer_init(
+            device,
+            "lambert vertices",
+            wgpu::BufferUsages::VERTEX,
+            bytemuck::cast_slice(&interleaved),
+        );
+        let indices = super::buffer_init(
+            device,
+            "lambert indices",
+            wgpu::BufferUsages::INDEX,
+            bytemuck::cast_slice(&primitive.indices),
+        );
         let (object, bind_group) = super::buffer_group(
             device,
             "lambert object",
@@ -146,5 +147,64 @@ impl LambertPass {
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
+    }
+}
+
+/// The benchmark's reference frame, whole: a Lambert pass over a model's primitives, seen by a
+/// renderer's prepared camera, with its own depth buffer of the renderer's size. Reached
+/// through `sketch_runtime::bench`, which is not part of the public API.
+pub struct LambertReference {
+    pass: LambertPass,
+    meshes: Vec<LambertMesh>,
+    depth: wgpu::TextureView,
+    frame: wgpu::BindGroup,
+}
+
+impl LambertReference {
+    /// The model drawn at `transform` under `view`, the camera the renderer's next frame uses.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &crate::SketchRenderer,
+        model: &crate::ModelData,
+        (view, transform): (glam::Mat4, glam::Mat4),
+    ) -> LambertReference {
+        let pass = LambertPass::new(device, renderer.layouts(), renderer.target_format());
+        let meshes: Vec<LambertMesh> = model
+            .primitives
+            .iter()
+            .map(|p| pass.mesh(device, p))
+            .collect();
+        for mesh in &meshes {
+            pass.prepare(queue, mesh, &ObjectUniform::new(view, transform, 1, 1.0));
+        }
+        let (width, height) = renderer.size();
+        let depth = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("lambert depth"),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
+        LambertReference {
+            pass,
+            meshes,
+            depth,
+            frame: renderer.frame_group().clone(),
+        }
+    }
+
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
+        self.pass
+            .record(encoder, target, &self.depth, &self.frame, &self.meshes);
     }
 }

@@ -4,8 +4,8 @@
 struct Object {
     model_view: mat4x4<f32>,
     normal_view: mat4x4<f32>,
-    id: vec4<u32>,
-    strokes: vec4<f32>,
+    id: u32,
+    cell_size: f32,
 }
 
 @group(1) @binding(0) var<uniform> object: Object;
@@ -25,6 +25,6 @@ fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> 
 
 @fragment
 fn fs_main(in: Varyings) -> @location(0) vec4<f32> {
-    let shade = max(dot(normalize(in.normal), frame.light.xyz), 0.0);
+    let shade = max(dot(normalize(in.normal), frame.light_direction), 0.0);
     return vec4<f32>(vec3<f32>(shade), 1.0);
 }

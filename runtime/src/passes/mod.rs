@@ -1,7 +1,8 @@
 //! The passes, in frame order: [`gbuffer`] → [`contours`], [`ssao`] → [`interior`] →
-//! [`composite`]. Each owns its pipeline
-//! and shader; the textures they share live in [`crate::targets`]. [`lambert`] is the plain
-//! reference frame of the benchmark.
+//! [`composite`]. Each owns its pipelines, its shader and the bind groups that depend on the
+//! frame size (made again by `resize`), and records itself from a [`FrameContext`]; the
+//! textures they share live in [`crate::targets`]. [`lambert`] is the plain reference frame of
+//! the benchmark.
 //!
 //! Bind groups: 0 = the frame uniform (every pass), 1 = the pass's own inputs, 2 = the style
 //! (TAM, paper) where a pass samples it, 3 = the scene's objects (interior pass).
@@ -12,45 +13,37 @@ pub mod gbuffer;
 pub mod interior;
 pub mod lambert;
 pub mod ssao;
+mod uniforms;
+
+pub use uniforms::{FrameUniform, ObjectUniform, MAX_TONES};
 
 use crate::cover::PixelRect;
-use bytemuck::{Pod, Zeroable};
+use crate::params::Show;
+use crate::scene::{Objects, Scene, Style};
+use crate::targets::Targets;
+
+/// What every pass records a frame from (after Bevy's render-node context): the renderer's
+/// targets and frame uniform, the scene with its style and objects, the pixels the scene can
+/// draw on, and the host's target.
+pub(crate) struct FrameContext<'a> {
+    pub targets: &'a Targets,
+    /// Group 0 of every pass.
+    pub frame: &'a wgpu::BindGroup,
+    pub scene: &'a Scene,
+    pub style: &'a Style,
+    pub objects: &'a Objects,
+    /// See `cover`: the screen passes are limited to these pixels.
+    pub covered: PixelRect,
+    pub show: Show,
+    /// The host's view, which the composite fills.
+    pub output: &'a wgpu::TextureView,
+}
 
 /// WGSL shared by every pass: the frame uniform and the full-screen triangle.
 pub const FRAME_WGSL: &str = include_str!("frame.wgsl");
 
 /// WGSL of the stroke frames the G-buffer hands the interior pass (directions, cells).
 pub const STROKE_FRAME_WGSL: &str = include_str!("stroke_frame.wgsl");
-
-/// Most TAM layers the frame uniform can describe.
-pub const MAX_TONES: usize = 16;
-
-/// The `Frame` struct of frame.wgsl.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct FrameUniform {
-    pub view: [[f32; 4]; 4],
-    pub projection: [[f32; 4]; 4],
-    pub viewport: [f32; 4],
-    pub light: [f32; 4],
-    pub stroke: [f32; 4],
-    pub tam: [f32; 4],
-    pub contour: [f32; 4],
-    pub clip: [f32; 4],
-    pub ao: [f32; 4],
-    pub tones: [f32; MAX_TONES],
-}
-
-/// The `Object` struct of gbuffer.wgsl and lambert.wgsl.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct ObjectUniform {
-    pub model_view: [[f32; 4]; 4],
-    pub normal_view: [[f32; 4]; 4],
-    pub id: [u32; 4],
-    /// x: edge of the stroke-pattern cells, model units.
-    pub strokes: [f32; 4],
-}
 
 /// Bind-group layouts that scenes and passes share; created once per renderer.
 pub struct Layouts {
@@ -331,4 +324,27 @@ pub fn draw_fullscreen(
         pass.set_pipeline(pipeline);
         pass.draw(0..3, 0..1);
     }
+}
+
+/// A buffer of `usage` holding `contents`: wgpu's `create_buffer_init` without its panic when
+/// the device is lost (the mapping then fails, and the buffer is as invalid as the device).
+pub fn buffer_init(
+    device: &wgpu::Device,
+    label: &str,
+    usage: wgpu::BufferUsages,
+    contents: &[u8],
+) -> wgpu::Buffer {
+    // Mapped buffers are sized in whole 4-byte words, and at least one.
+    let size = (contents.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(wgpu::COPY_BUFFER_ALIGNMENT),
+        usage,
+        mapped_at_creation: true,
+    });
+    if let Ok(mut mapped) = buffer.get_mapped_range_mut(..) {
+        mapped.slice(..contents.len()).copy_from_slice(contents);
+    }
+    buffer.unmap();
+    buffer
 }

@@ -1,18 +1,20 @@
 //! The ambient-occlusion pass (ssao.wgsl): occlusion at half resolution, then a blur. The
 //! interior pass darkens the tone with it, so creases get more strokes.
 
-use super::Layouts;
-use crate::cover::PixelRect;
+use super::{FrameContext, Layouts};
 use crate::targets::{self, Targets};
 
+#[derive(Clone)]
 pub struct SsaoPass {
     occlusion: wgpu::RenderPipeline,
     blur: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
+    /// The occlusion step's and the blur's.
+    inputs: [wgpu::BindGroup; 2],
 }
 
 impl SsaoPass {
-    pub fn new(device: &wgpu::Device, layouts: &Layouts) -> SsaoPass {
+    pub fn new(device: &wgpu::Device, layouts: &Layouts, targets: &Targets) -> SsaoPass {
         let d2 = wgpu::TextureViewDimension::D2;
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sketch ssao inputs"),
@@ -48,49 +50,31 @@ impl SsaoPass {
                 cache: None,
             })
         };
+        let inputs = inputs(device, &inputs_layout, targets);
         SsaoPass {
             occlusion: pipeline("fs_occlusion"),
             blur: pipeline("fs_blur"),
             inputs_layout,
+            inputs,
         }
     }
 
-    /// Bind groups for the two steps: the occlusion step reads the raw image's sibling targets,
-    /// the blur reads the raw occlusion.
-    pub fn inputs(&self, device: &wgpu::Device, targets: &Targets) -> [wgpu::BindGroup; 2] {
-        let group = |third: &wgpu::TextureView| {
-            super::view_group(
-                device,
-                "sketch ssao inputs",
-                &self.inputs_layout,
-                &[&targets.ids.view, &targets.normal.view, third],
-            )
-        };
-        // The occlusion step never reads binding 2; it gets the blurred image, which it is not
-        // writing, so no texture is read and written in one pass.
-        [
-            group(&targets.occlusion.view),
-            group(&targets.occlusion_raw.view),
-        ]
+    /// Reads the new `targets` from now on.
+    pub fn resize(&mut self, device: &wgpu::Device, targets: &Targets) {
+        self.inputs = inputs(device, &self.inputs_layout, targets);
     }
 
-    /// Records the occlusion and its blur over `covered` (full-resolution pixels the scene can
-    /// draw on); elsewhere both stay unoccluded (1), which is what the background gets.
-    pub fn record(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        targets: &Targets,
-        frame: &wgpu::BindGroup,
-        inputs: &[wgpu::BindGroup; 2],
-        covered: PixelRect,
-    ) {
+    /// Records the occlusion and its blur over the covered pixels; elsewhere both stay
+    /// unoccluded (1), which is what the background gets.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
+        let targets = frame.targets;
         let half = (
             targets.occlusion_raw.texture.width(),
             targets.occlusion_raw.texture.height(),
         );
         // Each half-resolution pixel reads the full-resolution one at twice its coordinates;
         // the blur reads two pixels either side.
-        let raw = covered.scaled_down(2, 1, half);
+        let raw = frame.covered.scaled_down(2, 1, half);
         let blurred = raw.scaled_down(1, 2, half);
         super::draw_fullscreen(
             encoder,
@@ -98,7 +82,7 @@ impl SsaoPass {
             (&targets.occlusion_raw.view, Some(wgpu::Color::WHITE)),
             None,
             &[(&self.occlusion, Some(raw))],
-            &[frame, &inputs[0]],
+            &[frame.frame, &self.inputs[0]],
         );
         super::draw_fullscreen(
             encoder,
@@ -106,7 +90,30 @@ impl SsaoPass {
             (&targets.occlusion.view, Some(wgpu::Color::WHITE)),
             None,
             &[(&self.blur, Some(blurred))],
-            &[frame, &inputs[1]],
+            &[frame.frame, &self.inputs[1]],
         );
     }
+}
+
+/// Bind groups for the two steps: the occlusion step reads the raw image's sibling targets, the
+/// blur reads the raw occlusion.
+fn inputs(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    targets: &Targets,
+) -> [wgpu::BindGroup; 2] {
+    let group = |third: &wgpu::TextureView| {
+        super::view_group(
+            device,
+            "sketch ssao inputs",
+            layout,
+            &[&targets.ids.view, &targets.normal.view, third],
+        )
+    };
+    // The occlusion step never reads binding 2; it gets the blurred image, which it is not
+    // writing, so no texture is read and written in one pass.
+    [
+        group(&targets.occlusion.view),
+        group(&targets.occlusion_raw.view),
+    ]
 }

@@ -21,7 +21,7 @@ fn view_position(pixel: vec2<i32>) -> vec3<f32> {
 
 @fragment
 fn fs_occlusion(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let size = vec2<i32>(frame.viewport.xy);
+    let size = vec2<i32>(frame.viewport_size);
     let pixel = min(vec2<i32>(position.xy) * 2, size - 1);
     let packed = textureLoad(normal_map, pixel, 0);
     if (packed.w == 0.0) {
@@ -29,8 +29,8 @@ fn fs_occlusion(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32
     }
     let n = normalize(packed.xyz * 2.0 - 1.0);
     let p = view_position(pixel);
-    let radius = frame.ao.x;
-    let sphere = frame.ao.w > 0.5;
+    let radius = frame.occlusion_radius;
+    let sphere = frame.sphere_kernel == 1u;
     // The 4×4 rotation pattern the blur then averages away.
     let turn = f32(u32(pixel.x / 2) % 4u + 4u * (u32(pixel.y / 2) % 4u)) / 16.0 * 6.2831853;
     let helper = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(n.x) > 0.9);
@@ -52,7 +52,7 @@ fn fs_occlusion(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32
         if (clip.w <= 0.0) {
             continue;
         }
-        let screen = (clip.xy / clip.w * vec2<f32>(0.5, -0.5) + 0.5) * frame.viewport.xy;
+        let screen = (clip.xy / clip.w * vec2<f32>(0.5, -0.5) + 0.5) * frame.viewport_size;
         let q = vec2<i32>(screen);
         if (any(q < vec2<i32>(0)) || any(q >= size)) {
             continue;
