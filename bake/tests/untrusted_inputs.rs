@@ -4,7 +4,7 @@
 //! `/dev/zero` or of a FIFO shows up as a failure, not as a machine out of memory or a hung test.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 /// The three positions of one triangle, as a glTF buffer (36 bytes), and a marker after them
@@ -90,25 +90,14 @@ impl Case {
 
 /// Runs sketch-bake with at most 2 GB of address space, killed after 60 s (a hang).
 fn bounded_run(args: &[&str]) -> Output {
-    let mut child = Command::new("sh")
-        .arg("-c")
-        .arg(r#"ulimit -v 2000000 && exec "$0" "$@""#)
-        .arg(env!("CARGO_BIN_EXE_sketch-bake"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("sketch-bake starts");
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("sketch-bake {args:?} hung for 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    sketch_testkit::output_within(
+        Command::new("sh")
+            .arg("-c")
+            .arg(r#"ulimit -v 2000000 && exec "$0" "$@""#)
+            .arg(env!("CARGO_BIN_EXE_sketch-bake"))
+            .args(args),
+        Duration::from_secs(60),
+    )
 }
 
 /// `sketch-bake --no-cache -q [-c CONFIG] INPUT -o OUTPUT`, bounded as above.

@@ -9,7 +9,7 @@ use sketch_formats::{write_baked, Container, FormatError, TamStorage};
 use sketch_runtime::{load_model, load_model_with, ReadPolicy, RuntimeError};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// `models/square.glb`, whose TAM is the sidecar `uri`; the real TAM is written as
 /// `models/tam.ktx2` and `shared/tam.ktx2`.
@@ -133,21 +133,10 @@ fn a_node_hierarchy_that_is_not_a_forest_is_refused() {
 }
 
 fn render(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sketch-render"))
-        .args(args)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            panic!("sketch-render {args:?} hung");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    sketch_testkit::output_within(
+        Command::new(env!("CARGO_BIN_EXE_sketch-render")).args(args),
+        Duration::from_secs(120),
+    )
 }
 
 #[test]

@@ -4,9 +4,7 @@
 use serde_json::json;
 use sketch_formats::asset::triangle_primitives;
 use sketch_formats::extension::SourceInfo;
-use sketch_formats::ktx2::full_mip_count;
 use sketch_formats::*;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub fn mesh_path(name: &str) -> PathBuf {
@@ -16,25 +14,7 @@ pub fn mesh_path(name: &str) -> PathBuf {
 }
 
 /// A texture whose texels are a deterministic function of position, layer and level.
-pub fn patterned(format: TexelFormat, size: u32, layers: u32) -> Ktx2Texture {
-    let mut texture = Ktx2Texture {
-        format,
-        width: size,
-        height: size,
-        layers,
-        levels: Vec::new(),
-        key_values: BTreeMap::from([("SKETCHtest".to_owned(), b"1\0".to_vec())]),
-    };
-    for level in 0..full_mip_count(size, size) {
-        let len = texture.level_len(level);
-        texture.levels.push(
-            (0..len)
-                .map(|i| (i * 31 + level as usize * 7) as u8 ^ 0x5A)
-                .collect(),
-        );
-    }
-    texture
-}
+pub use sketch_testkit::patterned_texture as patterned;
 
 /// Test textures in the shapes the contract requires (not a real TAM: that is the TAM stage's job).
 pub fn test_textures() -> BakedTextures {

@@ -15,48 +15,8 @@ pub fn gpu() -> &'static Headless {
     GPU.get_or_init(|| Headless::new().expect("a wgpu adapter (scripts/setup installs lavapipe)"))
 }
 
-/// A triangle mesh written as OBJ.
-pub struct Mesh {
-    pub positions: Vec<Vec3>,
-    pub triangles: Vec<[u32; 3]>,
-}
-
-impl Mesh {
-    pub fn write_obj(&self, path: &Path) {
-        let mut text = String::new();
-        for p in &self.positions {
-            text += &format!("v {} {} {}\n", p.x, p.y, p.z);
-        }
-        for t in &self.triangles {
-            text += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-        }
-        std::fs::write(path, text).unwrap();
-    }
-}
-
-/// A (u, v) grid mapped by `f`; `wrap_u` / `wrap_v` join the last row or column to the first.
-fn grid(nu: usize, nv: usize, wrap_u: bool, wrap_v: bool, f: impl Fn(f32, f32) -> Vec3) -> Mesh {
-    let cols = if wrap_u { nu } else { nu + 1 };
-    let rows = if wrap_v { nv } else { nv + 1 };
-    let mut positions = Vec::new();
-    for j in 0..rows {
-        for i in 0..cols {
-            positions.push(f(i as f32 / nu as f32, j as f32 / nv as f32));
-        }
-    }
-    let id = |i: usize, j: usize| ((j % rows) * cols + (i % cols)) as u32;
-    let mut triangles = Vec::new();
-    for j in 0..nv {
-        for i in 0..nu {
-            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    Mesh {
-        positions,
-        triangles,
-    }
-}
+use sketch_testkit::grid;
+pub use sketch_testkit::Mesh;
 
 /// Unit sphere (UV; pole rows collapse and the bake welds them).
 pub fn sphere(nu: usize, nv: usize) -> Mesh {
@@ -76,11 +36,7 @@ pub fn cylinder(nu: usize, nv: usize) -> Mesh {
 
 /// Torus R = 2, r = 0.7 about +Y.
 pub fn torus(nu: usize, nv: usize) -> Mesh {
-    grid(nu, nv, true, true, |u, v| {
-        let (a, b) = (TAU * u, TAU * v);
-        let ring = 2.0 + 0.7 * b.cos();
-        Vec3::new(ring * a.cos(), 0.7 * b.sin(), -ring * a.sin())
-    })
+    sketch_testkit::torus(nu, nv).z_up_to_y_up()
 }
 
 /// Bakes `mesh` with the real bake (small TAM, to keep tests quick) and loads it for drawing.

@@ -2,35 +2,10 @@
 #![allow(dead_code)]
 
 use sketch_formats::extension::SourceInfo;
-use sketch_formats::ktx2::{full_mip_count, mip_size};
 use sketch_formats::*;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-fn texture(
-    format: TexelFormat,
-    size: u32,
-    layers: u32,
-    value: impl Fn(u32, u32) -> u8,
-) -> Ktx2Texture {
-    let levels = (0..full_mip_count(size, size))
-        .map(|level| {
-            let (w, h) = mip_size(size, size, level);
-            let texel = format.bytes_per_texel() as u32;
-            (0..layers * w * h * texel)
-                .map(|i| value(i / (w * h * texel), level))
-                .collect()
-        })
-        .collect();
-    Ktx2Texture {
-        format,
-        width: size,
-        height: size,
-        layers,
-        levels,
-        key_values: BTreeMap::new(),
-    }
-}
+use sketch_testkit::texture;
 
 /// A baked square facing +Z (a stand-in for the bake's output: the runtime never needs the bake).
 pub fn baked_square(dir: &Path) -> PathBuf {

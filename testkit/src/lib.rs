@@ -1,0 +1,11 @@
+//! What the workspace's tests and benchmarks share, written once: parametric meshes (the torus
+//! every benchmark measures), KTX2 textures to feed the readers, and child processes with a
+//! deadline. A dev-dependency only: nothing here ships.
+
+mod ktx2;
+mod mesh;
+mod process;
+
+pub use ktx2::{patterned_texture, texture};
+pub use mesh::{bounds, grid, torus, Mesh, TORUS_RADII};
+pub use process::output_within;
