@@ -14,6 +14,7 @@ use support::{median, torus_ply};
 const FRAMES: usize = 20;
 
 fn main() {
+    sketch_runtime::internal::quiet_vulkan_device_select();
     let args: Vec<usize> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())

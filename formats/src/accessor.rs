@@ -85,6 +85,18 @@ fn elements<'a>(
     ))
 }
 
+/// The `count` elements of `size` bytes, `stride` apart, that [`elements`] checked are there.
+fn each<'a>(
+    (bytes, stride, count): (&'a [u8], usize, usize),
+    size: usize,
+) -> impl Iterator<Item = &'a [u8]> + 'a {
+    // One slice per element, not one bounds check per byte: this is most of a load's time.
+    bytes
+        .chunks(stride.max(1))
+        .take(count)
+        .map(move |e| &e[..size.min(e.len())])
+}
+
 /// Reads a float accessor with `N` components per element.
 pub fn read_f32<const N: usize>(
     accessor: &gltf::Accessor,
@@ -97,13 +109,14 @@ pub fn read_f32<const N: usize>(
         _ => Dimensions::Vec4,
     };
     debug_assert_eq!(dims_len(dims), N);
-    let (bytes, stride, count) = elements(accessor, bin, &[DataType::F32], dims)?;
-    Ok((0..count)
-        .map(|i| {
-            std::array::from_fn(|k| {
-                let at = i * stride + k * 4;
-                f32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
-            })
+    let found = elements(accessor, bin, &[DataType::F32], dims)?;
+    Ok(each(found, 4 * N)
+        .map(|e| {
+            let mut out = [0.0f32; N];
+            for (value, b) in out.iter_mut().zip(e.chunks_exact(4)) {
+                *value = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            }
+            out
         })
         .collect())
 }
@@ -117,16 +130,16 @@ pub fn read_indices(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u32>, D
         Dimensions::Scalar,
     )?;
     let size = accessor.data_type().size();
-    Ok((0..count)
-        .map(|i| {
-            let b = &bytes[i * stride..i * stride + size];
-            match size {
-                1 => b[0] as u32,
-                2 => u16::from_le_bytes([b[0], b[1]]) as u32,
-                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-            }
-        })
-        .collect())
+    let found = (bytes, stride, count);
+    Ok(match size {
+        1 => each(found, 1).map(|b| b[0] as u32).collect(),
+        2 => each(found, 2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]) as u32)
+            .collect(),
+        _ => each(found, 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect(),
+    })
 }
 
 /// The triangles of a TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN primitive, with glTF's winding

@@ -362,7 +362,8 @@ pub fn read_baked(path: &Path) -> Result<BakedAsset, FormatError> {
 /// [`read_baked`] under `policy` (a sidecar TAM above the asset needs an asset root).
 pub fn read_baked_with(path: &Path, policy: &ReadPolicy) -> Result<BakedAsset, FormatError> {
     let bytes = crate::read_regular_file(path, policy.limits.max_file_bytes)?;
-    parse_baked(&bytes, path, policy)
+    let document = GltfDocument::parse_owned_with(bytes, path, policy)?;
+    baked_from(document, path, policy)
 }
 
 /// [`read_baked_with`] of bytes already read from `path` (which names the file in errors and
@@ -372,7 +373,15 @@ pub fn parse_baked(
     path: &Path,
     policy: &ReadPolicy,
 ) -> Result<BakedAsset, FormatError> {
-    let document = GltfDocument::parse_with(bytes, path, policy)?;
+    baked_from(GltfDocument::parse_with(bytes, path, policy)?, path, policy)
+}
+
+/// The baked asset in a parsed document.
+fn baked_from(
+    document: GltfDocument,
+    path: &Path,
+    policy: &ReadPolicy,
+) -> Result<BakedAsset, FormatError> {
     let used = document
         .json
         .get("extensionsUsed")

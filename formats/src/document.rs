@@ -8,6 +8,7 @@
 use crate::{DataError, FormatError, Limits, Located, ReadPolicy};
 use base64::Engine as _;
 use serde_json::{json, Map, Value};
+use std::borrow::Cow;
 use std::path::Path;
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
@@ -61,7 +62,7 @@ impl GltfDocument {
     /// [`GltfDocument::read`] under `policy`.
     pub fn read_with(path: &Path, policy: &ReadPolicy) -> Result<Self, FormatError> {
         let bytes = crate::read_regular_file(path, policy.limits.max_file_bytes)?;
-        Self::parse_with(&bytes, path, policy)
+        Self::parse_owned_with(bytes, path, policy)
     }
 
     /// Parses file bytes with the default [`ReadPolicy`]; `path` names the file in errors and
@@ -73,11 +74,45 @@ impl GltfDocument {
     /// [`GltfDocument::parse`] under `policy`: what the file declares is checked against its
     /// limits before anything is read or allocated, and referenced files are read as it allows.
     pub fn parse_with(bytes: &[u8], path: &Path, policy: &ReadPolicy) -> Result<Self, FormatError> {
-        let (json_bytes, glb_bin) = if bytes.len() >= 4 && read_u32(bytes, 0) == Some(GLB_MAGIC) {
+        let (json_bytes, glb_bin) = if is_glb(bytes) {
             split_glb(bytes).at(path)?
         } else {
             (bytes, None)
         };
+        Self::parse_parts(json_bytes, glb_bin.map(Cow::Borrowed), path, policy)
+    }
+
+    /// [`GltfDocument::parse_with`] of bytes it may keep: a GLB's binary chunk becomes the
+    /// document's buffer where it lies, instead of a copy (for a large mesh the copy into new
+    /// memory cost as much as reading the file).
+    pub fn parse_owned_with(
+        mut bytes: Vec<u8>,
+        path: &Path,
+        policy: &ReadPolicy,
+    ) -> Result<Self, FormatError> {
+        if !is_glb(&bytes) {
+            return Self::parse_with(&bytes, path, policy);
+        }
+        let (json_bytes, glb_bin) = split_glb(&bytes).at(path)?;
+        let start = |part: &[u8]| part.as_ptr() as usize - bytes.as_ptr() as usize;
+        let json_range = start(json_bytes)..start(json_bytes) + json_bytes.len();
+        let bin_range = glb_bin.map(|b| start(b)..start(b) + b.len());
+        let json = bytes[json_range].to_vec();
+        let bin = bin_range.map(|range| {
+            let len = range.len();
+            bytes.copy_within(range, 0);
+            bytes.truncate(len);
+            Cow::Owned(bytes)
+        });
+        Self::parse_parts(&json, bin, path, policy)
+    }
+
+    fn parse_parts(
+        json_bytes: &[u8],
+        glb_bin: Option<Cow<[u8]>>,
+        path: &Path,
+        policy: &ReadPolicy,
+    ) -> Result<Self, FormatError> {
         let json: Value = serde_json::from_slice(json_bytes)
             .map_err(|e| FormatError::invalid(path, format!("glTF JSON does not parse: {e}")))?;
         if !json.is_object() {
@@ -277,7 +312,7 @@ impl GltfDocument {
 
     fn merge_buffers(
         &mut self,
-        glb_bin: Option<&[u8]>,
+        mut glb_bin: Option<Cow<[u8]>>,
         path: &Path,
         policy: &ReadPolicy,
     ) -> Result<(), FormatError> {
@@ -307,16 +342,18 @@ impl GltfDocument {
                 "max_file_bytes",
             )
             .at(path)?;
-            let data = match buffer.get("uri").and_then(Value::as_str) {
-                Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).at(path)?,
+            let data: Cow<[u8]> = match buffer.get("uri").and_then(Value::as_str) {
+                Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).at(path)?.into(),
                 // Only byteLength bytes are read, however large the file is.
                 Some(uri) => {
                     let file = policy.resolve(&what, uri, path)?;
-                    crate::read_regular_prefix(&file, declared as u64).map_err(|e| {
-                        FormatError::invalid(path, format!("{what} ({}): {e}", file.display()))
-                    })?
+                    crate::read_regular_prefix(&file, declared as u64)
+                        .map_err(|e| {
+                            FormatError::invalid(path, format!("{what} ({}): {e}", file.display()))
+                        })?
+                        .into()
                 }
-                None if i == 0 && glb_bin.is_some() => glb_bin.unwrap_or_default().to_vec(),
+                None if i == 0 && glb_bin.is_some() => glb_bin.take().unwrap_or_default(),
                 None => {
                     return Err(FormatError::invalid(
                         path,
@@ -336,7 +373,14 @@ impl GltfDocument {
             merged.resize(merged.len().next_multiple_of(8), 0);
             bases.push(merged.len());
             lengths.push(declared);
-            merged.extend_from_slice(&data[..declared]);
+            match data {
+                // The first buffer, owned (the GLB chunk of a file read whole): kept, not copied.
+                Cow::Owned(mut data) if merged.is_empty() => {
+                    data.truncate(declared);
+                    merged = data;
+                }
+                data => merged.extend_from_slice(&data[..declared]),
+            }
         }
         if let Some(views) = self
             .json
@@ -464,6 +508,10 @@ fn check_required_extensions(json: &Value) -> Result<(), DataError> {
         }
     }
     Ok(())
+}
+
+fn is_glb(bytes: &[u8]) -> bool {
+    bytes.len() >= 4 && read_u32(bytes, 0) == Some(GLB_MAGIC)
 }
 
 fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), DataError> {

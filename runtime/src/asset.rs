@@ -46,10 +46,9 @@ pub fn load_model(path: &Path) -> Result<ModelData, RuntimeError> {
 /// [`load_model`] under `policy`: an asset root for shared sidecar TAMs kept above the
 /// models (a batch bake's subfolders), or other limits.
 pub fn load_model_with(path: &Path, policy: &ReadPolicy) -> Result<ModelData, RuntimeError> {
-    let asset = read_baked_with(path, policy)?;
-    let primitives = asset
-        .primitives
-        .iter()
+    let mut asset = read_baked_with(path, policy)?;
+    let primitives = std::mem::take(&mut asset.primitives)
+        .into_iter()
         .map(|baked| primitive_data(&asset, baked))
         .collect::<Result<Vec<_>, DataError>>()
         .at(path)?;
@@ -62,7 +61,7 @@ pub fn load_model_with(path: &Path, policy: &ReadPolicy) -> Result<ModelData, Ru
 
 fn primitive_data(
     asset: &BakedAsset,
-    baked: &sketch_formats::PrimitiveBake,
+    baked: sketch_formats::PrimitiveBake,
 ) -> Result<PrimitiveData, DataError> {
     let at = |e: DataError| {
         DataError::new(format!(
@@ -95,17 +94,25 @@ fn primitive_data(
             positions.len()
         ))));
     }
-    let indices = accessor::triangle_list(primitive.mode(), &raw_indices)
-        .into_iter()
-        .flatten()
-        .collect();
+    let indices = match primitive.mode() {
+        gltf::mesh::Mode::Triangles => {
+            let whole = raw_indices.len() - raw_indices.len() % 3;
+            let mut indices = raw_indices;
+            indices.truncate(whole);
+            indices
+        }
+        mode => accessor::triangle_list(mode, &raw_indices)
+            .into_iter()
+            .flatten()
+            .collect(),
+    };
     Ok(PrimitiveData {
         mesh: baked.mesh,
         primitive: baked.primitive,
         positions,
         normals,
-        directions: baked.directions.clone(),
-        weights: baked.weights.clone(),
+        directions: baked.directions,
+        weights: baked.weights,
         indices,
     })
 }

@@ -39,16 +39,21 @@ pub fn colour_corners(indices: &[u32], vertex_count: usize) -> CornerColours {
         indices: Vec::with_capacity(indices.len()),
     };
     for triangle in indices.chunks_exact(3) {
-        let reused = |p: &[u8; 3]| {
-            (0..3)
-                .filter(|&k| copies[triangle[k] as usize][p[k] as usize] != NONE)
-                .count()
+        // Which colours each corner's vertex already has, as bits: three lookups a triangle
+        // rather than three a permutation (this loop is a third of `Scene::add` at 1M vertices).
+        let has = |k: usize| {
+            let slots = &copies[triangle[k] as usize];
+            (0..3).fold(0u8, |bits, c| bits | (u8::from(slots[c] != NONE) << c))
         };
+        let has = [has(0), has(1), has(2)];
+        let reused = |p: &[u8; 3]| (0..3).map(|k| (has[k] >> p[k]) & 1).sum::<u8>();
         // The first best, so that equal choices always fall the same way.
         let mut best = &PERMUTATIONS[0];
+        let mut most = reused(best);
         for p in &PERMUTATIONS[1..] {
-            if reused(p) > reused(best) {
-                best = p;
+            let n = reused(p);
+            if n > most {
+                (best, most) = (p, n);
             }
         }
         for k in 0..3 {

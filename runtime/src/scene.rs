@@ -69,13 +69,20 @@ pub(crate) struct Objects {
     capacity: usize,
 }
 
-/// The vertex record of gbuffer.wgsl.
+/// The vertex record of gbuffer.wgsl. Unit vectors (and the weight, in [0, 1]) as 16-bit
+/// signed normalised integers (a step of 3e-5), which the vertex fetch turns back into floats:
+/// 32 bytes a vertex rather than 48, for a third less to build and upload at load.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct GpuVertex {
     position: [f32; 4],
-    normal: [f32; 4],
-    direction: [f32; 4],
+    normal: [i16; 4],
+    direction: [i16; 4],
+}
+
+/// `value` in [-1, 1] as a `Snorm16` vertex component.
+fn snorm16(value: f32) -> i16 {
+    (value.clamp(-1.0, 1.0) * 32767.0).round() as i16
 }
 
 impl Scene {
@@ -389,35 +396,62 @@ impl Scene {
                     primitive.mesh, primitive.primitive
                 )));
             }
-            let colours = crate::corners::colour_corners(&primitive.indices, n);
-            let vertices: Vec<GpuVertex> = colours
-                .source
-                .iter()
-                .zip(&colours.colour)
-                .map(|(&source, &colour)| {
-                    let i = source as usize;
-                    let [px, py, pz] = primitive.positions[i];
-                    let [nx, ny, nz] = primitive.normals[i];
-                    let [dx, dy, dz] = primitive.directions[i];
-                    GpuVertex {
-                        // w: the vertex's corner colour, its varying slot in the G-buffer.
-                        position: [px, py, pz, colour as f32],
-                        normal: [nx, ny, nz, 0.0],
-                        direction: [dx, dy, dz, primitive.weights[i]],
+            let colour = || crate::corners::colour_corners(&primitive.indices, n);
+            let measure = || {
+                let (lo, hi) = primitive.positions.iter().fold(
+                    (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                    |(a, b), p| (a.min(Vec3::from(*p)), b.max(Vec3::from(*p))),
+                );
+                (
+                    (hi - lo).length(),
+                    longest_edge(&primitive.positions, &primitive.indices),
+                )
+            };
+            // A large mesh is coloured on a second core while this one measures it (a thread
+            // costs more than a small mesh's colouring; one that cannot start is no error).
+            let (colours, (size, longest_edge)) = if primitive.indices.len() >= 300_000 {
+                std::thread::scope(|scope| {
+                    match std::thread::Builder::new().spawn_scoped(scope, colour) {
+                        Ok(colouring) => {
+                            let measured = measure();
+                            (colouring.join().unwrap_or_else(|_| colour()), measured)
+                        }
+                        Err(_) => (colour(), measure()),
                     }
                 })
-                .collect();
-            let (lo, hi) = primitive.positions.iter().fold(
-                (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-                |(a, b), p| (a.min(Vec3::from(*p)), b.max(Vec3::from(*p))),
-            );
-            let size = (hi - lo).length();
-            let longest_edge = longest_edge(&primitive.positions, &primitive.indices);
-            let vertex_buffer = crate::passes::buffer_init(
+            } else {
+                (colour(), measure())
+            };
+            let vertex = |(&source, &colour): (&u32, &u8)| {
+                let i = source as usize;
+                let [px, py, pz] = primitive.positions[i];
+                let [nx, ny, nz] = primitive.normals[i];
+                let [dx, dy, dz] = primitive.directions[i];
+                GpuVertex {
+                    // w: the vertex's corner colour, its varying slot in the G-buffer.
+                    position: [px, py, pz, colour as f32],
+                    normal: [nx, ny, nz, 0.0].map(snorm16),
+                    direction: [dx, dy, dz, primitive.weights[i]].map(snorm16),
+                }
+            };
+            let vertex_size = std::mem::size_of::<GpuVertex>();
+            let vertex_buffer = crate::passes::buffer_filled(
                 device,
                 "sketch vertices",
                 wgpu::BufferUsages::VERTEX,
-                bytemuck::cast_slice(&vertices),
+                colours.source.len() * vertex_size,
+                |mut mapped| {
+                    // In pieces that stay in the cache, straight into the mapped memory.
+                    const PIECE: usize = 4096;
+                    let mut piece = Vec::with_capacity(PIECE);
+                    for (k, sources) in colours.source.chunks(PIECE).enumerate() {
+                        piece.clear();
+                        piece.extend(sources.iter().zip(&colours.colour[k * PIECE..]).map(vertex));
+                        let at = k * PIECE * vertex_size;
+                        let bytes: &[u8] = bytemuck::cast_slice(&piece);
+                        mapped.slice(at..at + bytes.len()).copy_from_slice(bytes);
+                    }
+                },
             );
             let index_buffer = crate::passes::buffer_init(
                 device,

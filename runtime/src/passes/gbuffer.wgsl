@@ -25,6 +25,7 @@ struct Object {
 @group(1) @binding(0) var<uniform> object: Object;
 
 // scene.rs, GpuVertex
+// (the normal and the direction arrive as Snorm16x4, fetched as floats)
 struct Vertex {
     // w: the corner colour (0, 1 or 2)
     @location(0) position: vec4<f32>,

@@ -334,8 +334,23 @@ pub fn buffer_init(
     usage: wgpu::BufferUsages,
     contents: &[u8],
 ) -> wgpu::Buffer {
+    buffer_filled(device, label, usage, contents.len(), |mut mapped| {
+        mapped.copy_from_slice(contents)
+    })
+}
+
+/// A buffer of `usage` and `len` bytes that `fill` writes in place, in the mapped memory: a
+/// large mesh is written in small pieces instead of built in a vector of its own and copied
+/// (fresh pages cost as much as the copy on the software driver).
+pub fn buffer_filled(
+    device: &wgpu::Device,
+    label: &str,
+    usage: wgpu::BufferUsages,
+    len: usize,
+    fill: impl FnOnce(wgpu::WriteOnly<'_, [u8]>),
+) -> wgpu::Buffer {
     // Mapped buffers are sized in whole 4-byte words, and at least one.
-    let size = (contents.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+    let size = (len as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: size.max(wgpu::COPY_BUFFER_ALIGNMENT),
@@ -343,7 +358,7 @@ pub fn buffer_init(
         mapped_at_creation: true,
     });
     if let Ok(mut mapped) = buffer.get_mapped_range_mut(..) {
-        mapped.slice(..contents.len()).copy_from_slice(contents);
+        fill(mapped.slice(..len));
     }
     buffer.unmap();
     buffer

@@ -1,0 +1,84 @@
+//! Load time of a baked model: `load_model` (read, parse, validate) and `Scene::add` (corner
+//! colouring, vertex building, upload, until the GPU has it), beside the time to read the file's
+//! bytes alone: `cargo bench --bench load [-- VERTICES]` (default 1M, a torus baked first).
+//! Runs on whatever adapter wgpu finds; the adapter is printed with the figures.
+
+mod support;
+
+use glam::Mat4;
+use sketch_runtime::internal::colour_corners;
+use sketch_runtime::{Headless, Scene};
+use std::time::Instant;
+use support::{median, torus_ply};
+
+const RUNS: usize = 7;
+
+fn main() {
+    sketch_runtime::internal::quiet_vulkan_device_select();
+    let vertices: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(1_000_000);
+    let dir = tempfile::tempdir().unwrap();
+    let (ply, glb) = (dir.path().join("torus.ply"), dir.path().join("torus.glb"));
+    // torus_ply makes about half as many vertices as triangles.
+    torus_ply(&ply, 2 * vertices);
+    sketch_bake::bake(
+        &ply,
+        &glb,
+        &sketch_bake::Params::default(),
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
+    let bytes = std::fs::metadata(&glb).unwrap().len();
+    let gpu = Headless::new().unwrap();
+    let renderer = gpu.renderer((1920, 1080)).unwrap();
+
+    let seconds = |start: Instant| start.elapsed().as_secs_f64();
+    let (mut read, mut load, mut add, mut colour) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut counts = (0, 0);
+    for _ in 0..RUNS {
+        let start = Instant::now();
+        let raw = std::fs::read(&glb).unwrap();
+        read.push(seconds(start));
+        drop(raw);
+
+        let start = Instant::now();
+        let model = sketch_runtime::load_model(&glb).unwrap();
+        load.push(seconds(start));
+        counts = (
+            model.primitives.iter().map(|p| p.positions.len()).sum(),
+            model.primitives.iter().map(|p| p.indices.len() / 3).sum(),
+        );
+
+        // The part of Scene::add that depends only on the asset.
+        let start = Instant::now();
+        for p in &model.primitives {
+            std::hint::black_box(colour_corners(&p.indices, p.positions.len()));
+        }
+        colour.push(seconds(start));
+
+        let start = Instant::now();
+        let mut scene = Scene::new();
+        scene
+            .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+            .unwrap();
+        gpu.wait().unwrap();
+        add.push(seconds(start));
+    }
+    let (read, load, add, colour) = (median(read), median(load), median(add), median(colour));
+    println!("adapter: {} ({:?})", gpu.adapter.name, gpu.adapter.backend);
+    println!(
+        "mesh: torus, {} vertices, {} triangles; baked file {:.1} MB; median of {RUNS} runs",
+        counts.0,
+        counts.1,
+        bytes as f64 / 1e6
+    );
+    println!("{:<34} {:>8.3} s", "read the file (std::fs::read)", read);
+    println!("{:<34} {:>8.3} s", "load_model", load);
+    println!("{:<34} {:>8.3} s", "Scene::add (CPU + upload + wait)", add);
+    println!("{:<34} {:>8.3} s", "  of which corner colouring", colour);
+    println!("{:<34} {:>8.3} s", "load_model + Scene::add", load + add);
+}
