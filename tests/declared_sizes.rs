@@ -56,7 +56,8 @@ fn declared_sizes_beyond_the_limits_allocate_nothing_large() {
     // 2^31 vertices on a 36-byte buffer: over max_elements.
     let gltf = at("huge.gltf");
     std::fs::write(&gltf, triangle_gltf(1 << 31, 36)).unwrap();
-    let err = sketch_bake::mesh::load_model(&gltf, 1e-6, &ReadPolicy::default()).unwrap_err();
+    let err = sketch_bake::mesh::load_model(&gltf, &Default::default(), &ReadPolicy::default())
+        .unwrap_err();
     assert!(
         err.to_string()
             .contains("accessor 0: count: 2147483648 is over the limit"),
@@ -66,7 +67,7 @@ fn declared_sizes_beyond_the_limits_allocate_nothing_large() {
     // The same with the limit raised out of the way: the accessor's bounds check refuses it.
     let mut open = ReadPolicy::default();
     open.limits.max_elements = u64::MAX;
-    let err = sketch_bake::mesh::load_model(&gltf, 1e-6, &open).unwrap_err();
+    let err = sketch_bake::mesh::load_model(&gltf, &Default::default(), &open).unwrap_err();
     assert!(
         err.to_string().contains("2147483648 elements need"),
         "{err}"

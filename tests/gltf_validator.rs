@@ -57,8 +57,12 @@ fn baked_assets_pass_the_khronos_validator() {
         "dragon_res4.ply",
     ] {
         // The bake's own import: OBJ and PLY become glTF documents here.
-        let model =
-            sketch_bake::mesh::load_model(&mesh_path(name), 1e-6, &Default::default()).unwrap();
+        let model = sketch_bake::mesh::load_model(
+            &mesh_path(name),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
         sources.push((name.to_owned(), model.document));
     }
     let external = write_external_gltf(dir.path());

@@ -33,7 +33,7 @@ fn main() {
         let vertex_count = torus_ply(&input, n);
         let params = Params::default();
         let t = Instant::now();
-        let model = mesh::load_model(&input, 1e-6, &Default::default()).unwrap();
+        let model = mesh::load_model(&input, &Default::default(), &Default::default()).unwrap();
         let welded =
             mesh::weld_surface(&model.meshes[0].positions, &model.meshes[0].triangles, 1e-6);
         let load_weld = seconds(t);

@@ -107,7 +107,7 @@ pub struct Cache {
 #[derive(Debug)]
 struct RememberedSource {
     path: PathBuf,
-    weld_tolerance: f64,
+    weld: crate::WeldParams,
     limits: sketch_formats::Limits,
     model: Arc<SourceModel>,
 }
@@ -159,17 +159,17 @@ impl Cache {
         self
     }
 
-    /// `path` loaded with `weld_tolerance`. A watch session keeps the last few: when the file's
+    /// `path` loaded with the weld parameters `weld`. A watch session keeps the last few: when the file's
     /// bytes are those loaded before, it skips parsing and welding (a TAM-only rebake then does
     /// not read the mesh again). Only OBJ and PLY, which are the whole source: a glTF's buffers
     /// and images may lie in other files.
     pub fn source_model(
         &self,
         path: &Path,
-        weld_tolerance: f64,
+        weld: &crate::WeldParams,
         policy: &ReadPolicy,
     ) -> Result<Arc<SourceModel>, BakeError> {
-        let load = || load_model(path, weld_tolerance, policy).map(Arc::new);
+        let load = || load_model(path, weld, policy).map(Arc::new);
         let Some(sources) = &self.sources else {
             return load();
         };
@@ -186,7 +186,7 @@ impl Cache {
             let mut sources = lock();
             let same = |s: &RememberedSource| {
                 s.path == path
-                    && s.weld_tolerance == weld_tolerance
+                    && s.weld == *weld
                     && s.limits == policy.limits
                     && s.model.hash == hash
             };
@@ -199,7 +199,7 @@ impl Cache {
             }
         }
         // Loaded from the bytes just hashed: the file is read once.
-        let model = Arc::new(load_model_from(path, &bytes, weld_tolerance, policy)?);
+        let model = Arc::new(load_model_from(path, &bytes, weld, policy)?);
         let mut sources = lock();
         sources.retain(|s| s.path != path);
         if sources.len() == REMEMBERED_SOURCES {
@@ -207,7 +207,7 @@ impl Cache {
         }
         sources.push(RememberedSource {
             path: path.to_owned(),
-            weld_tolerance,
+            weld: weld.clone(),
             limits: policy.limits.clone(),
             model: model.clone(),
         });
@@ -380,6 +380,13 @@ fn prune(dir: &Path, limit: u64) {
 mod tests {
     use super::*;
 
+    fn weld(tolerance: f64) -> crate::WeldParams {
+        crate::WeldParams {
+            tolerance,
+            ..Default::default()
+        }
+    }
+
     #[test]
     fn a_watch_session_reads_a_source_again_only_when_its_bytes_change() {
         let dir = tempfile::tempdir().unwrap();
@@ -390,24 +397,24 @@ mod tests {
         write(0.0);
         let watching = Cache::disabled().in_memory();
         let first = watching
-            .source_model(&path, 1e-6, &ReadPolicy::default())
+            .source_model(&path, &weld(1e-6), &ReadPolicy::default())
             .unwrap();
         assert!(Arc::ptr_eq(
             &first,
             &watching
-                .source_model(&path, 1e-6, &ReadPolicy::default())
+                .source_model(&path, &weld(1e-6), &ReadPolicy::default())
                 .unwrap()
         ));
         // Another weld tolerance, or new bytes: read again.
         assert!(!Arc::ptr_eq(
             &first,
             &watching
-                .source_model(&path, 1e-3, &ReadPolicy::default())
+                .source_model(&path, &weld(1e-3), &ReadPolicy::default())
                 .unwrap()
         ));
         write(0.5);
         let edited = watching
-            .source_model(&path, 1e-6, &ReadPolicy::default())
+            .source_model(&path, &weld(1e-6), &ReadPolicy::default())
             .unwrap();
         assert!(!Arc::ptr_eq(&first, &edited));
         assert_ne!(first.hash, edited.hash);
@@ -415,10 +422,10 @@ mod tests {
         let plain = Cache::disabled();
         assert!(!Arc::ptr_eq(
             &plain
-                .source_model(&path, 1e-6, &ReadPolicy::default())
+                .source_model(&path, &weld(1e-6), &ReadPolicy::default())
                 .unwrap(),
             &plain
-                .source_model(&path, 1e-6, &ReadPolicy::default())
+                .source_model(&path, &weld(1e-6), &ReadPolicy::default())
                 .unwrap()
         ));
     }

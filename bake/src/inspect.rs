@@ -36,7 +36,7 @@ pub struct FileReport {
 /// Loads, welds and analyses `path`.
 pub fn inspect(path: &Path, params: &Params, progress: Progress) -> Result<FileReport, BakeError> {
     let model = progress.stage(&format!("loading {}", path.display()), || {
-        load_model(path, params.weld.tolerance, &params.input.policy())
+        load_model(path, &params.weld, &params.input.policy())
     })?;
     let meshes = progress.stage("welding and topology", || {
         model

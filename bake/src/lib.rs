@@ -22,7 +22,7 @@ pub mod watch;
 
 pub use cache::{Cache, Reuse};
 pub use error::BakeError;
-pub use params::Params;
+pub use params::{Params, WeldParams};
 pub use pipeline::{
     bake, bake_batch, output_container, BakeReport, BatchJob, BatchReport, MeshSummary,
 };

@@ -49,11 +49,17 @@ impl InputParams {
 pub struct WeldParams {
     /// Merge distance, relative to the bounding-box diagonal of the mesh.
     pub tolerance: f64,
+    /// Degrees: normals computed for an OBJ or PLY without them are smooth only across edges
+    /// whose faces meet at less than this.
+    pub crease_angle: f32,
 }
 
 impl Default for WeldParams {
     fn default() -> Self {
-        WeldParams { tolerance: 1e-6 }
+        WeldParams {
+            tolerance: 1e-6,
+            crease_angle: 180.0,
+        }
     }
 }
 
@@ -82,6 +88,14 @@ pub const DEFAULT_CONFIG: &str = r#"# sketch-bake parameter file.
 # of each mesh. Results are mapped back to every original vertex: the output keeps the source's
 # vertices, seams included.
 tolerance = 1e-6
+# Degrees. An OBJ or PLY without normals gets normals smoothed only across edges whose faces meet
+# at less than this (Blender's auto smooth), so CAD parts keep their creases: a vertex on a crease
+# is written once per side. 180 (the default) smooths across every edge; 0 shades every face flat.
+# 30 is Blender's default and right for CAD parts, but coarse scans have edges that steep too: at
+# 30 the bundled 1,839-vertex bunny gets 325 crease copies and facets on its ears, the 5,205-vertex
+# dragon 4,615. A glTF without normals is shaded flat over its own vertices (glTF 2.0, 3.7.2.1),
+# whatever this says.
+crease_angle = 180.0
 
 # Principal curvature directions of the welded surface.
 [curvature]
@@ -293,6 +307,12 @@ impl Params {
             return Err(format!(
                 "weld.tolerance = {} is outside [0, 0.1) (it is relative to the bounding-box diagonal)",
                 self.weld.tolerance
+            ));
+        }
+        if !(0.0..=180.0).contains(&self.weld.crease_angle) {
+            return Err(format!(
+                "weld.crease_angle = {} is outside [0, 180] degrees",
+                self.weld.crease_angle
             ));
         }
         Ok(())

@@ -149,6 +149,13 @@ fn bake_mesh(
     let (directions, singular_faces) = (field.directions, field.singular_faces);
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
+    // A glTF primitive without normals is to be shaded flat (glTF 2.0, 3.7.2.1): its normals are
+    // taken over its own vertices, not the welded surface, so a primitive whose vertices are split
+    // per face (as flat shading needs) gets each face's normal.
+    let own_normals = std::cell::OnceCell::new();
+    let own_normals = || {
+        own_normals.get_or_init(|| crate::mesh::vertex_normals(&mesh.positions, &mesh.triangles))
+    };
     for range in &mesh.primitives {
         let welded_of = |v: usize| welded.remap[range.first_vertex + v] as usize;
         let vertices = 0..range.vertex_count;
@@ -175,7 +182,7 @@ fn bake_mesh(
             normals.push((
                 (mesh.mesh, range.primitive),
                 vertices
-                    .map(|v| welded.normals[welded_of(v)].to_array())
+                    .map(|v| own_normals()[range.first_vertex + v].to_array())
                     .collect(),
             ));
         }
@@ -355,7 +362,7 @@ fn mesh_stages(
     progress: Progress,
 ) -> Result<(std::sync::Arc<crate::mesh::SourceModel>, Vec<MeshBake>), BakeError> {
     let model = progress.stage(&format!("loading {}", input.display()), || {
-        cache.source_model(input, params.weld.tolerance, &params.input.policy())
+        cache.source_model(input, &params.weld, &params.input.policy())
     })?;
     let baked = progress.stage("curvature and stroke field", || {
         model

@@ -175,8 +175,12 @@ fn real_meshes_give_unit_tangent_finite_deterministic_directions() {
         "suzanne_seams.glb",
         "box_textured.glb",
     ] {
-        let model =
-            sketch_bake::mesh::load_model(&dir.join(name), 1e-6, &Default::default()).unwrap();
+        let model = sketch_bake::mesh::load_model(
+            &dir.join(name),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
         for mesh in &model.meshes {
             let w = sketch_bake::mesh::weld_surface(&mesh.positions, &mesh.triangles, 1e-6);
             let graph = edge_graph(&w.positions, &w.triangles);

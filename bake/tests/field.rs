@@ -132,8 +132,12 @@ fn singularities_of_the_real_meshes() {
         "bunny_38k.glb",
         "suzanne_seams.glb",
     ] {
-        let model =
-            sketch_bake::mesh::load_model(&dir.join(name), 1e-6, &Default::default()).unwrap();
+        let model = sketch_bake::mesh::load_model(
+            &dir.join(name),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
         let mesh = &model.meshes[0];
         let p = prepare(&mesh.positions, &mesh.triangles);
         let (frames, all) = fields(&p);
@@ -162,8 +166,12 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
         "bunny_38k.glb",
         "suzanne_seams.glb",
     ] {
-        let model =
-            sketch_bake::mesh::load_model(&dir.join(name), 1e-6, &Default::default()).unwrap();
+        let model = sketch_bake::mesh::load_model(
+            &dir.join(name),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
         let mesh = &model.meshes[0];
         let p = prepare(&mesh.positions, &mesh.triangles);
         let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);

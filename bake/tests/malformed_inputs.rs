@@ -42,7 +42,7 @@ impl Rng {
 fn refused(dir: &Path, name: &str, bytes: &[u8]) -> bool {
     let path = dir.join(name);
     std::fs::write(&path, bytes).unwrap();
-    match sketch_bake::mesh::load_model(&path, 1e-6, &Default::default()) {
+    match sketch_bake::mesh::load_model(&path, &Default::default(), &Default::default()) {
         Ok(model) => {
             for mesh in &model.meshes {
                 let welded =

@@ -1,9 +1,10 @@
 //! The load stage: any supported file in, a glTF document and its surfaces out.
 
 use super::{
-    parse_obj, parse_ply, surface_meshes, weld_surface, RawMesh, SurfaceMesh, WeldedSurface,
+    crease_normals, parse_obj, parse_ply, surface_meshes, weld_surface, RawMesh, SurfaceMesh,
+    WeldedSurface,
 };
-use crate::BakeError;
+use crate::{BakeError, WeldParams};
 use glam::Vec3;
 use sketch_formats::{GltfDocument, Located, ReadPolicy};
 use std::path::Path;
@@ -56,14 +57,16 @@ pub struct SourceModel {
 /// Reads `path`: GLB / glTF kept whole, OBJ / PLY converted to a one-mesh glTF. Fails with the file
 /// name and the problem on anything unreadable, out of range or without triangles.
 /// Files a glTF names are read as `policy` allows.
+/// `weld` is the weld stage's parameters (the tolerance, and the crease angle of the normals an
+/// OBJ or PLY without them gets).
 pub fn load_model(
     path: &Path,
-    weld_tolerance: f64,
+    weld: &WeldParams,
     policy: &ReadPolicy,
 ) -> Result<SourceModel, BakeError> {
     SourceFormat::of(path)?;
     let bytes = read_source(path, policy)?;
-    load_model_from(path, &bytes, weld_tolerance, policy)
+    load_model_from(path, &bytes, weld, policy)
 }
 
 /// The bytes of the source file `path`: a regular file within the policy's size limit.
@@ -79,9 +82,10 @@ pub fn read_source(path: &Path, policy: &ReadPolicy) -> Result<Vec<u8>, BakeErro
 pub fn load_model_from(
     path: &Path,
     bytes: &[u8],
-    weld_tolerance: f64,
+    weld: &WeldParams,
     policy: &ReadPolicy,
 ) -> Result<SourceModel, BakeError> {
+    let weld_tolerance = weld.tolerance;
     let format = SourceFormat::of(path)?;
     let (document, welded) = match format {
         SourceFormat::Glb | SourceFormat::Gltf => {
@@ -90,11 +94,9 @@ pub fn load_model_from(
         SourceFormat::Obj => {
             let text = std::str::from_utf8(bytes)
                 .map_err(|_| BakeError::input(path, "OBJ file is not UTF-8 text"))?;
-            raw_to_document(path, parse_obj(text), weld_tolerance)?
+            raw_to_document(path, parse_obj(text), weld)?
         }
-        SourceFormat::Ply => {
-            raw_to_document(path, parse_ply(bytes, &policy.limits), weld_tolerance)?
-        }
+        SourceFormat::Ply => raw_to_document(path, parse_ply(bytes, &policy.limits), weld)?,
     };
     let normals_computed = welded.is_some();
     let mut meshes = surface_meshes(&document).at(path)?;
@@ -121,13 +123,14 @@ pub fn load_model_from(
 type WeldedFrom = (WeldedSurface, Vec<[u32; 3]>);
 
 /// Converts an OBJ / PLY mesh to glTF; when it has no normals, they are computed on the welded
-/// surface, which is returned too.
+/// surface with creases kept (a vertex on a crease is written once per side), and the welded
+/// surface is returned too.
 fn raw_to_document(
     path: &Path,
     raw: Result<RawMesh, String>,
-    weld_tolerance: f64,
+    weld: &WeldParams,
 ) -> Result<(GltfDocument, Option<WeldedFrom>), BakeError> {
-    let raw = raw.map_err(|message| BakeError::input(path, message))?;
+    let mut raw = raw.map_err(|message| BakeError::input(path, message))?;
     if raw.triangles.is_empty() {
         return Err(BakeError::input(path, "contains no triangles"));
     }
@@ -139,16 +142,42 @@ fn raw_to_document(
             .map(|v| Vec3::from(v).try_normalize().unwrap_or(Vec3::Z).to_array())
             .collect(),
         None => {
-            // Smooth normals over the welded surface, so seams introduced by UV splits do not show.
+            // Over the welded surface, so seams introduced by UV splits do not show, and split
+            // where faces meet at a crease.
             let positions: Vec<Vec3> = raw.positions.iter().copied().map(Vec3::from).collect();
-            let welded = weld_surface(&positions, &raw.triangles, weld_tolerance);
-            let normals = welded
-                .remap
-                .iter()
-                .map(|&w| welded.normals[w as usize].to_array())
-                .collect();
-            welded_surface = Some(welded);
-            normals
+            let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance);
+            if weld.crease_angle >= 180.0 {
+                // Smooth across every edge: the welded surface's own normals.
+                let normals = welded.remap.iter();
+                let normals = normals
+                    .map(|&w| welded.normals[w as usize].to_array())
+                    .collect();
+                welded_surface = Some(welded);
+                normals
+            } else {
+                let split = crease_normals(
+                    &welded.positions,
+                    &welded.triangles,
+                    &welded.remap,
+                    &raw.triangles,
+                    weld.crease_angle.to_radians(),
+                );
+                // The copies come after the source's vertices and coincide with them, so welding
+                // the split mesh again gives this surface, with the copies mapped as their sources.
+                let copies = &split.source[raw.positions.len()..];
+                for &s in copies {
+                    welded.remap.push(welded.remap[s as usize]);
+                    raw.positions.push(raw.positions[s as usize]);
+                }
+                if let Some(texcoords) = raw.texcoords.as_mut() {
+                    for &s in copies {
+                        texcoords.push(texcoords[s as usize]);
+                    }
+                }
+                raw.triangles = split.triangles;
+                welded_surface = Some(welded);
+                split.normals.iter().map(|n| n.to_array()).collect()
+            }
         }
     };
     let indices: Vec<u32> = raw.triangles.iter().flatten().copied().collect();
@@ -179,7 +208,11 @@ mod tests {
         // Two triangles with a split seam (vertices 2/4 and 3/5 coincide).
         let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 5 6\n";
         std::fs::write(&path, obj).unwrap();
-        let model = load_model(&path, 1e-4, &ReadPolicy::default()).unwrap();
+        let weld = WeldParams {
+            tolerance: 1e-4,
+            ..Default::default()
+        };
+        let model = load_model(&path, &weld, &ReadPolicy::default()).unwrap();
         assert!(model.normals_computed);
         let mesh = &model.meshes[0];
         let kept = mesh.welded(1e-4);
@@ -193,5 +226,29 @@ mod tests {
             "and it is what welding again gives"
         );
         assert!(matches!(mesh.welded(1e-3), Cow::Owned(_)));
+    }
+
+    #[test]
+    fn crease_copies_weld_back_to_the_surface_they_were_split_from() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cube.obj");
+        let mut obj = String::new();
+        for i in 0..8 {
+            obj += &format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
+        }
+        obj += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+        std::fs::write(&path, obj).unwrap();
+        let weld = WeldParams {
+            crease_angle: 30.0,
+            ..Default::default()
+        };
+        let model = load_model(&path, &weld, &ReadPolicy::default()).unwrap();
+        let mesh = &model.meshes[0];
+        assert_eq!(mesh.positions.len(), 24);
+        let kept = mesh.welded(weld.tolerance);
+        assert!(matches!(kept, Cow::Borrowed(_)), "the load's weld is kept");
+        let again = weld_surface(&mesh.positions, &mesh.triangles, weld.tolerance);
+        assert_eq!(*kept, again, "and it is what welding the split mesh gives");
+        assert_eq!(again.positions.len(), 8);
     }
 }

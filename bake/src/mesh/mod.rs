@@ -14,7 +14,7 @@ mod weld;
 
 pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
 pub use load::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
-pub use normals::vertex_normals;
+pub use normals::{crease_normals, vertex_normals, CreaseNormals};
 pub use obj::parse_obj;
 pub use ply::parse_ply;
 pub use topology::{topology, Topology};

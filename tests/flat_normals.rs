@@ -1,0 +1,155 @@
+//! Normals the bake adds keep the model's look (issue #15, first part): a glTF primitive without
+//! normals stays flat-shaded, in the baked file a plain viewer reads and in our frames; an OBJ
+//! without normals is smoothed unless a crease angle is asked for, and then keeps its creases.
+
+mod common;
+mod render_support;
+
+use glam::Vec3;
+use render_support::*;
+use sketch_runtime::{Camera, ModelData, RenderParams};
+
+fn bake_file(source: &std::path::Path, params: &sketch_bake::Params) -> ModelData {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = dir.path().join("baked.glb");
+    sketch_bake::bake(
+        source,
+        &glb,
+        params,
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
+    sketch_runtime::load_model(&glb).unwrap()
+}
+
+fn small_tam() -> sketch_bake::Params {
+    let mut params = sketch_bake::Params::default();
+    params.tam.size = 256;
+    params
+}
+
+/// The largest angle, in degrees, between a vertex normal and its triangle's face normal.
+fn worst_corner_against_face(model: &ModelData) -> f32 {
+    let mut worst = 0.0f32;
+    for p in &model.primitives {
+        for t in p.indices.chunks_exact(3) {
+            let q = [0, 1, 2].map(|k| Vec3::from(p.positions[t[k] as usize]));
+            let face = (q[1] - q[0]).cross(q[2] - q[0]).normalize();
+            for &i in t {
+                let n = Vec3::from(p.normals[i as usize]);
+                worst = worst.max(n.dot(face).clamp(-1.0, 1.0).acos().to_degrees());
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn a_gltf_without_normals_stays_flat_in_the_file_and_in_frames() {
+    let model = bake_file(&common::mesh_path("box_textured.glb"), &small_tam());
+    let worst = worst_corner_against_face(&model);
+    assert!(
+        worst < 0.01,
+        "every vertex normal is its face's normal (worst {worst}°)"
+    );
+
+    // Seen from a corner, three faces: n·l is one value over each face (the occlusion, which
+    // darkens the tone towards the edges, is left out).
+    let (lo, hi) = model.bounds().unwrap();
+    let camera = Camera::framing((lo, hi), 0.6, 0.45, 0.75, 1.2);
+    let size = (320, 240);
+    let params = RenderParams {
+        occlusion_strength: 0.0,
+        ..Default::default()
+    };
+    let r = render(&model, size, camera, params);
+    let mut faces: std::collections::BTreeMap<[i32; 3], (f32, f32, usize)> = Default::default();
+    for (i, n) in r.aovs.normal.iter().enumerate() {
+        if r.aovs.coverage[i] < 1.0 {
+            continue;
+        }
+        let key = n.map(|c| (c * 20.0).round() as i32);
+        let tone = r.aovs.tone[i];
+        let e = faces.entry(key).or_insert((f32::MAX, f32::MIN, 0));
+        *e = (e.0.min(tone), e.1.max(tone), e.2 + 1);
+    }
+    let big: Vec<_> = faces.values().filter(|(_, _, n)| *n >= 500).collect();
+    println!("faces seen (min tone, max tone, pixels): {big:?}");
+    assert_eq!(big.len(), 3, "three faces seen from a corner: {faces:?}");
+    for (lo, hi, _) in big {
+        assert!(
+            hi - lo <= 0.01,
+            "the tone is constant over a face: {lo}..{hi}"
+        );
+    }
+}
+
+/// A cube of 8 shared vertices without normals, as CAD tools write OBJ.
+fn cube_obj(path: &std::path::Path) {
+    let mut text = String::new();
+    for i in 0..8 {
+        text += &format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
+    }
+    for q in [
+        [1, 3, 4, 2],
+        [5, 6, 8, 7],
+        [1, 2, 6, 5],
+        [3, 7, 8, 4],
+        [1, 5, 7, 3],
+        [2, 4, 8, 6],
+    ] {
+        text += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn an_obj_without_normals_keeps_its_creases_when_asked_and_is_smooth_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("cube.obj");
+    cube_obj(&obj);
+
+    let smooth = bake_file(&obj, &small_tam());
+    assert_eq!(
+        smooth.primitives[0].positions.len(),
+        8,
+        "no copies by default"
+    );
+    assert!(worst_corner_against_face(&smooth) > 50.0, "smooth corners");
+
+    let mut params = small_tam();
+    params.weld.crease_angle = 30.0;
+    let creased = bake_file(&obj, &params);
+    let p = &creased.primitives[0];
+    assert_eq!(p.positions.len(), 24, "each corner once per face");
+    assert!(worst_corner_against_face(&creased) < 0.01, "flat faces");
+    // The copies share their welded vertex's stroke direction (the bake's data is per welded
+    // vertex): equal positions, equal directions.
+    for a in 0..p.positions.len() {
+        for b in 0..p.positions.len() {
+            if p.positions[a] == p.positions[b] {
+                assert_eq!(p.directions[a], p.directions[b]);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_bundled_bunny_is_still_smooth() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes/bunny.obj");
+    let model = bake_file(&path, &small_tam());
+    let p = &model.primitives[0];
+    assert_eq!(p.positions.len(), 1839, "no vertex split");
+    // Smooth shading: each normal is the angle-weighted mean of all its faces.
+    let positions: Vec<Vec3> = p.positions.iter().copied().map(Vec3::from).collect();
+    let triangles: Vec<[u32; 3]> = p
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
+    let smooth = sketch_bake::mesh::vertex_normals(&positions, &triangles);
+    for (n, s) in p.normals.iter().zip(&smooth) {
+        assert!((Vec3::from(*n) - *s).length() < 1e-4, "{n:?} against {s}");
+    }
+}
