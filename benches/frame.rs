@@ -9,7 +9,7 @@ use glam::Mat4;
 use sketch_runtime::internal::LambertReference;
 use sketch_runtime::{Camera, Headless, Scene};
 use std::time::Instant;
-use support::{median, torus_ply};
+use support::{baked_torus, median};
 
 const FRAMES: usize = 20;
 
@@ -25,16 +25,7 @@ fn main() {
         args.get(2).copied().unwrap_or(1080) as u32,
     );
     let dir = tempfile::tempdir().unwrap();
-    let (ply, glb) = (dir.path().join("torus.ply"), dir.path().join("torus.glb"));
-    torus_ply(&ply, triangles);
-    sketch_bake::bake(
-        &ply,
-        &glb,
-        &sketch_bake::Params::default(),
-        &sketch_bake::Cache::disabled(),
-        sketch_bake::Progress::hidden(),
-    )
-    .unwrap();
+    let glb = baked_torus(dir.path(), triangles);
     let model = sketch_runtime::load_model(&glb).unwrap();
     let drawn: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
 

@@ -9,7 +9,7 @@ use glam::Mat4;
 use sketch_runtime::internal::colour_corners;
 use sketch_runtime::{Headless, Scene};
 use std::time::Instant;
-use support::{median, torus_ply};
+use support::{baked_torus, median};
 
 const RUNS: usize = 7;
 
@@ -20,17 +20,8 @@ fn main() {
         .find_map(|a| a.parse().ok())
         .unwrap_or(1_000_000);
     let dir = tempfile::tempdir().unwrap();
-    let (ply, glb) = (dir.path().join("torus.ply"), dir.path().join("torus.glb"));
-    // torus_ply makes about half as many vertices as triangles.
-    torus_ply(&ply, 2 * vertices);
-    sketch_bake::bake(
-        &ply,
-        &glb,
-        &sketch_bake::Params::default(),
-        &sketch_bake::Cache::disabled(),
-        sketch_bake::Progress::hidden(),
-    )
-    .unwrap();
+    // The torus has about half as many vertices as triangles.
+    let glb = baked_torus(dir.path(), 2 * vertices);
     let bytes = std::fs::metadata(&glb).unwrap().len();
     let gpu = Headless::new().unwrap();
     let renderer = gpu.renderer((1920, 1080)).unwrap();

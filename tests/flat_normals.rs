@@ -9,20 +9,6 @@ use glam::Vec3;
 use render_support::*;
 use sketch_runtime::{Camera, ModelData, RenderParams};
 
-fn bake_file(source: &std::path::Path, params: &sketch_bake::Params) -> ModelData {
-    let dir = tempfile::tempdir().unwrap();
-    let glb = dir.path().join("baked.glb");
-    sketch_bake::bake(
-        source,
-        &glb,
-        params,
-        &sketch_bake::Cache::disabled(),
-        sketch_bake::Progress::hidden(),
-    )
-    .unwrap();
-    sketch_runtime::load_model(&glb).unwrap()
-}
-
 fn small_tam() -> sketch_bake::Params {
     let mut params = sketch_bake::Params::default();
     params.tam.size = 256;
@@ -47,7 +33,7 @@ fn worst_corner_against_face(model: &ModelData) -> f32 {
 
 #[test]
 fn a_gltf_without_normals_stays_flat_in_the_file_and_in_frames() {
-    let model = bake_file(&common::mesh_path("box_textured.glb"), &small_tam());
+    let model = bake_path(&common::mesh_path("box_textured.glb"), &small_tam());
     let worst = worst_corner_against_face(&model);
     assert!(
         worst < 0.01,
@@ -85,32 +71,13 @@ fn a_gltf_without_normals_stays_flat_in_the_file_and_in_frames() {
     }
 }
 
-/// A cube of 8 shared vertices without normals, as CAD tools write OBJ.
-fn cube_obj(path: &std::path::Path) {
-    let mut text = String::new();
-    for i in 0..8 {
-        text += &format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
-    }
-    for q in [
-        [1, 3, 4, 2],
-        [5, 6, 8, 7],
-        [1, 2, 6, 5],
-        [3, 7, 8, 4],
-        [1, 5, 7, 3],
-        [2, 4, 8, 6],
-    ] {
-        text += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
-    }
-    std::fs::write(path, text).unwrap();
-}
-
 #[test]
 fn an_obj_without_normals_keeps_its_creases_when_asked_and_is_smooth_by_default() {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("cube.obj");
-    cube_obj(&obj);
+    sketch_testkit::cube().write_obj(&obj);
 
-    let smooth = bake_file(&obj, &small_tam());
+    let smooth = bake_path(&obj, &small_tam());
     assert_eq!(
         smooth.primitives[0].positions.len(),
         8,
@@ -120,25 +87,21 @@ fn an_obj_without_normals_keeps_its_creases_when_asked_and_is_smooth_by_default(
 
     let mut params = small_tam();
     params.weld.crease_angle = 30.0;
-    let creased = bake_file(&obj, &params);
+    let creased = bake_path(&obj, &params);
     let p = &creased.primitives[0];
     assert_eq!(p.positions.len(), 24, "each corner once per face");
     assert!(worst_corner_against_face(&creased) < 0.01, "flat faces");
-    // The copies share their welded vertex's stroke direction (the bake's data is per welded
-    // vertex): equal positions, equal directions.
-    for a in 0..p.positions.len() {
-        for b in 0..p.positions.len() {
-            if p.positions[a] == p.positions[b] {
-                assert_eq!(p.directions[a], p.directions[b]);
-            }
-        }
+    // Each face is a flat region: every copy of a corner runs in its own face's plane.
+    for (d, n) in p.directions.iter().zip(&p.normals) {
+        let (d, n) = (Vec3::from(*d), Vec3::from(*n));
+        assert!(d.dot(n).abs() < 1e-4, "{d} in the plane of {n}");
     }
 }
 
 #[test]
 fn the_bundled_bunny_is_still_smooth() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes/bunny.obj");
-    let model = bake_file(&path, &small_tam());
+    let model = bake_path(&path, &small_tam());
     let p = &model.primitives[0];
     assert_eq!(p.positions.len(), 1839, "no vertex split");
     // Smooth shading: each normal is the angle-weighted mean of all its faces.

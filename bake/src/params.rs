@@ -133,6 +133,18 @@ solver = "conjugate-gradient"
 tolerance = 1e-6
 # ...or after this many iterations.
 max_iterations = 2000
+# Flat regions (the planar faces of CAD parts), where the curvature gives no direction and the
+# smoothed field wanders: triangles whose normals stay within flat_angle degrees of a seed's form a
+# region, and every region of at least flat_min_area of the mesh's area is hatched with straight
+# parallel strokes at one direction in its plane (model space: the same from every view). A
+# vertex all of whose triangles lie in one region takes its direction; the others keep the field,
+# so strokes turn smoothly into curved neighbours. flat_angle = 0 turns this off.
+flat_angle = 2.0
+flat_min_area = 0.005
+# "field": the region's mean field direction (strokes continue those of the faces around it), or
+# its longest edge where the field there has no direction. "longest-edge": along the region's
+# longest border edge.
+flat_direction = "field"
 
 # The tonal art map (TAM): tone levels of pencil hatching from white paper to the darkest, each with
 # a full mip chain, every stroke of a lighter level also in every darker one and every finer mip.

@@ -77,6 +77,84 @@ pub fn output_container(output: &Path) -> Result<Container, BakeError> {
     }
 }
 
+/// The flat regions of a mesh and, for each of its source vertices, the region whose direction
+/// it takes: the one region its triangles lie in, when its own shading normal is the region's
+/// (so a vertex on a crease shared by two faces keeps the field, and a vertex where a plane
+/// turns smoothly into a fillet takes the plane's direction, the fillet turning from it).
+struct FlatVertices {
+    regions: Vec<crate::field::FlatRegion>,
+    region_of_vertex: Vec<Option<u32>>,
+}
+
+impl FlatVertices {
+    fn direction_of(&self, vertex: usize) -> Option<glam::Vec3> {
+        self.region_of_vertex[vertex].map(|r| self.regions[r as usize].direction)
+    }
+}
+
+fn flat_vertices(
+    mesh: &SurfaceMesh,
+    welded: &crate::mesh::WeldedSurface,
+    (field, weights): (&[glam::Vec3], &[f32]),
+    params: &crate::field::FieldParams,
+) -> FlatVertices {
+    let mut out = FlatVertices {
+        regions: Vec::new(),
+        region_of_vertex: vec![None; mesh.positions.len()],
+    };
+    if params.flat_angle <= 0.0 {
+        return out;
+    }
+    // Regions on the welded surface (UV seams do not cut a face), whose triangles are the
+    // source's in the same order. A triangle counts where the curvature gives no clear direction
+    // at its corners (on a dense smooth mesh none does, which keeps this cheap there) and its
+    // shading normals are its face's (a smooth-shaded tessellated curve's are not).
+    let same = params.flat_angle.to_radians().cos();
+    let shaded_flat: Vec<bool> = mesh
+        .triangles
+        .iter()
+        .zip(&welded.triangles)
+        .map(|(t, w)| {
+            let p = t.map(|i| mesh.positions[i as usize]);
+            let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+            w.iter().all(|&i| weights[i as usize] < 0.5)
+                && t.iter()
+                    .all(|&i| mesh.normals[i as usize].dot(face) >= same)
+        })
+        .collect();
+    let (region_of_triangle, regions) = crate::field::flat_regions(
+        &welded.positions,
+        &welded.triangles,
+        &shaded_flat,
+        field,
+        (
+            params.flat_angle.to_radians(),
+            params.flat_min_area,
+            params.flat_direction,
+        ),
+    );
+    const MIXED: Option<u32> = Some(u32::MAX);
+    for (t, region) in mesh.triangles.iter().zip(&region_of_triangle) {
+        let Some(region) = *region else { continue };
+        for &v in t {
+            let slot = &mut out.region_of_vertex[v as usize];
+            *slot = match *slot {
+                None => Some(region),
+                Some(r) if r == region => Some(r),
+                Some(_) => MIXED,
+            };
+        }
+    }
+    for (v, slot) in out.region_of_vertex.iter_mut().enumerate() {
+        let in_plane = |r: u32| mesh.normals[v].dot(regions[r as usize].normal) >= same;
+        if *slot == MIXED || slot.is_some_and(|r| !in_plane(r)) {
+            *slot = None;
+        }
+    }
+    out.regions = regions;
+    out
+}
+
 /// One mesh's baked primitives, the normals to add where the source had none, and a summary.
 type MeshBake = (
     Vec<PrimitiveBake>,
@@ -147,15 +225,9 @@ fn bake_mesh(
         },
     )?;
     let (directions, singular_faces) = (field.directions, field.singular_faces);
+    let flat = flat_vertices(mesh, &welded, (&directions, &curv.weights), &params.field);
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
-    // A glTF primitive without normals is to be shaded flat (glTF 2.0, 3.7.2.1): its normals are
-    // taken over its own vertices, not the welded surface, so a primitive whose vertices are split
-    // per face (as flat shading needs) gets each face's normal.
-    let own_normals = std::cell::OnceCell::new();
-    let own_normals = || {
-        own_normals.get_or_init(|| crate::mesh::vertex_normals(&mesh.positions, &mesh.triangles))
-    };
     for range in &mesh.primitives {
         let welded_of = |v: usize| welded.remap[range.first_vertex + v] as usize;
         let vertices = 0..range.vertex_count;
@@ -164,7 +236,10 @@ fn bake_mesh(
             primitive: range.primitive,
             directions: vertices
                 .clone()
-                .map(|v| directions[welded_of(v)].to_array())
+                .map(|v| match flat.direction_of(range.first_vertex + v) {
+                    Some(d) => d.to_array(),
+                    None => directions[welded_of(v)].to_array(),
+                })
                 .collect(),
             curvatures: vertices
                 .clone()
@@ -181,8 +256,9 @@ fn bake_mesh(
         if !range.has_normals {
             normals.push((
                 (mesh.mesh, range.primitive),
+                // Over its own vertices: see SurfaceMesh::normals.
                 vertices
-                    .map(|v| own_normals()[range.first_vertex + v].to_array())
+                    .map(|v| mesh.normals[range.first_vertex + v].to_array())
                     .collect(),
             ));
         }

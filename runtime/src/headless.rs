@@ -96,20 +96,13 @@ impl Headless {
         scene: &Scene,
     ) -> Result<Frame, RuntimeError> {
         let (width, height) = renderer.size();
-        let target = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("sketch headless frame"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: renderer.target_format(),
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let target = crate::targets::frame_texture(
+            &self.device,
+            "sketch headless frame",
+            (width, height),
+            renderer.target_format(),
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         let view = target.create_view(&Default::default());
         renderer.prepare(&self.device, &self.queue, camera, scene)?;
         // The submit in error scopes too: this is the host's side of the API.

@@ -17,35 +17,47 @@ pub struct Target {
     pub view: wgpu::TextureView,
 }
 
+/// A single-level 2D texture of `size` to render into.
+pub fn frame_texture(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 impl Target {
     fn new(
         device: &wgpu::Device,
         label: &str,
-        (width, height): (u32, u32),
+        size: (u32, u32),
         format: wgpu::TextureFormat,
     ) -> Target {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: match format.is_depth_stencil_format() {
-                // Read by the passes through the ids target (see `Targets::ids`).
-                true => wgpu::TextureUsages::RENDER_ATTACHMENT,
-                false => {
-                    wgpu::TextureUsages::RENDER_ATTACHMENT
-                        | wgpu::TextureUsages::TEXTURE_BINDING
-                        | wgpu::TextureUsages::COPY_SRC
-                }
-            },
-            view_formats: &[],
-        });
+        let usage = match format.is_depth_stencil_format() {
+            // Read by the passes through the ids target (see `Targets::ids`).
+            true => wgpu::TextureUsages::RENDER_ATTACHMENT,
+            false => {
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC
+            }
+        };
+        let texture = frame_texture(device, label, size, format, usage);
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         Target { texture, view }
     }

@@ -7,5 +7,5 @@ mod mesh;
 mod process;
 
 pub use ktx2::{patterned_texture, texture};
-pub use mesh::{bounds, grid, torus, Mesh, TORUS_RADII};
+pub use mesh::{bounds, cube, grid, torus, Mesh, TORUS_RADII};
 pub use process::output_within;

@@ -55,6 +55,30 @@ pub fn torus(nu: usize, nv: usize) -> Mesh {
     })
 }
 
+/// The unit cube [0, 1]³ with its 8 corners shared by its 12 triangles (wound outward), as CAD
+/// tools write one without normals.
+pub fn cube() -> Mesh {
+    let positions = (0..8u32)
+        .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+        .collect();
+    let quads: [[u32; 4]; 6] = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let triangles = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
 /// The smallest box holding `points`; `None` for none.
 pub fn bounds(points: impl IntoIterator<Item = Vec3>) -> Option<(Vec3, Vec3)> {
     points.into_iter().fold(None, |b, p| {

@@ -58,6 +58,21 @@ pub fn bake(mesh: &Mesh, name: &str) -> ModelData {
     sketch_runtime::load_model(&glb).unwrap()
 }
 
+/// Bakes the file at `source` with `params` and loads it for drawing.
+pub fn bake_path(source: &Path, params: &sketch_bake::Params) -> ModelData {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = dir.path().join("baked.glb");
+    sketch_bake::bake(
+        source,
+        &glb,
+        params,
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
+    sketch_runtime::load_model(&glb).unwrap()
+}
+
 /// A frame and its intermediate images.
 pub struct Rendered {
     pub frame: Frame,

@@ -21,7 +21,10 @@ use num_complex_lite::C;
 use rayon::prelude::*;
 pub use solve::{Convergence, System};
 
+mod flat;
 pub mod solve;
+
+pub use flat::{flat_regions, FlatDirection, FlatRegion};
 use serde::{Deserialize, Serialize};
 
 /// Minimal complex numbers (two f64), enough for the field.
@@ -85,6 +88,13 @@ pub struct FieldParams {
     pub tolerance: f64,
     /// Conjugate gradients: stop after this many iterations anyway.
     pub max_iterations: u32,
+    /// Degrees: triangles within this of a seed's normal form one flat region; 0 turns flat
+    /// regions off.
+    pub flat_angle: f32,
+    /// A flat region gets one direction when its area is at least this fraction of the mesh's.
+    pub flat_min_area: f32,
+    /// How a flat region's direction is chosen.
+    pub flat_direction: FlatDirection,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -105,6 +115,9 @@ impl Default for FieldParams {
             solver: Solver::ConjugateGradient,
             tolerance: 1e-6,
             max_iterations: 2000,
+            flat_angle: 2.0,
+            flat_min_area: 0.005,
+            flat_direction: FlatDirection::Field,
         }
     }
 }
@@ -438,6 +451,12 @@ impl FieldParams {
         if !(self.alignment > 0.0 && self.alignment.is_finite()) || self.iterations > 10_000 {
             return Err(
                 "field.alignment must be > 0 and field.iterations at most 10000".to_owned(),
+            );
+        }
+        if !(0.0..=30.0).contains(&self.flat_angle) || !(0.0..=1.0).contains(&self.flat_min_area) {
+            return Err(
+                "field.flat_angle must be in [0, 30] degrees and field.flat_min_area in [0, 1]"
+                    .to_owned(),
             );
         }
         Ok(())

@@ -21,6 +21,10 @@ pub struct SurfaceMesh {
     pub mesh: usize,
     pub name: String,
     pub positions: Vec<Vec3>,
+    /// The shading normal of each vertex: the source's `NORMAL` (made unit), or for a primitive
+    /// without one the normals the bake adds (angle-weighted over its own vertices: flat where
+    /// they are split per face, as glTF asks of a primitive without normals).
+    pub normals: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
     pub primitives: Vec<PrimitiveRange>,
     /// Primitives that are not triangles (points, lines), which the bake leaves as they are.
@@ -55,6 +59,7 @@ pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError>
             mesh: mesh.index(),
             name: mesh.name().unwrap_or("").to_owned(),
             positions: Vec::new(),
+            normals: Vec::new(),
             triangles: Vec::new(),
             primitives: Vec::new(),
             skipped_primitives: 0,
@@ -101,6 +106,25 @@ pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError>
             }
             let base = surface.positions.len() as u32;
             let local = accessor::triangle_list(mode, &indices);
+            let normals = match primitive.get(&gltf::Semantic::Normals) {
+                Some(a) => accessor::read_f32::<3>(&a, &doc.bin)
+                    .map_err(at)?
+                    .into_iter()
+                    .map(|n| Vec3::from(n).try_normalize().unwrap_or(Vec3::Z))
+                    .collect(),
+                None => {
+                    let p: Vec<Vec3> = positions.iter().copied().map(Vec3::from).collect();
+                    super::vertex_normals(&p, &local)
+                }
+            };
+            if normals.len() != positions.len() {
+                return Err(at(DataError::new(format!(
+                    "NORMAL has {} values for {} vertices",
+                    normals.len(),
+                    positions.len()
+                ))));
+            }
+            surface.normals.extend(normals);
             surface
                 .triangles
                 .extend(local.iter().map(|t| t.map(|i| i + base)));

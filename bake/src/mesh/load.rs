@@ -232,12 +232,7 @@ mod tests {
     fn crease_copies_weld_back_to_the_surface_they_were_split_from() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("cube.obj");
-        let mut obj = String::new();
-        for i in 0..8 {
-            obj += &format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
-        }
-        obj += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
-        std::fs::write(&path, obj).unwrap();
+        sketch_testkit::cube().write_obj(&path);
         let weld = WeldParams {
             crease_angle: 30.0,
             ..Default::default()

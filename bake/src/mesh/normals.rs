@@ -165,29 +165,12 @@ pub fn crease_normals(
 mod tests {
     use super::*;
 
-    /// A cube of 8 shared vertices, 12 triangles, outward.
-    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p: Vec<Vec3> = (0..8)
-            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let t = quads
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .collect();
-        (p, t)
-    }
-
     #[test]
     fn a_cube_is_split_into_flat_faces_and_a_smooth_mesh_is_not() {
-        let (p, t) = cube();
+        let sketch_testkit::Mesh {
+            positions: p,
+            triangles: t,
+        } = sketch_testkit::cube();
         let identity: Vec<u32> = (0..8).collect();
         let split = crease_normals(&p, &t, &identity, &t, 30f32.to_radians());
         assert_eq!(split.source.len(), 24, "each corner in three flat groups");

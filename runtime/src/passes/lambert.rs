@@ -178,23 +178,14 @@ impl LambertReference {
         for mesh in &meshes {
             pass.prepare(queue, mesh, &ObjectUniform::new(view, transform, 1, 1.0));
         }
-        let (width, height) = renderer.size();
-        let depth = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("lambert depth"),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
+        let depth = crate::targets::frame_texture(
+            device,
+            "lambert depth",
+            renderer.size(),
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
         LambertReference {
             pass,
             meshes,
