@@ -92,6 +92,9 @@ impl FlatVertices {
     }
 }
 
+/// How far a triangle's shading normals may be from its face's for it to be part of a plane.
+const SHADED_FLAT_DEGREES: f32 = 0.25;
+
 fn flat_vertices(
     mesh: &SurfaceMesh,
     welded: &crate::mesh::WeldedSurface,
@@ -107,9 +110,12 @@ fn flat_vertices(
     }
     // Regions on the welded surface (UV seams do not cut a face), whose triangles are the
     // source's in the same order. A triangle counts where the curvature gives no clear direction
-    // at its corners (on a dense smooth mesh none does, which keeps this cheap there) and its
-    // shading normals are its face's (a smooth-shaded tessellated curve's are not).
+    // at its corners and its shading normals are its face's within SHADED_FLAT_DEGREES: a
+    // plane's are to float precision, a smooth-shaded tessellated curve's are off by half a step
+    // (0.36 degrees on the 1M-vertex benchmark torus), which keeps it out before any region is
+    // grown: growing regions over the torus's unconfident third cost 2.5 s of its 6 s bake.
     let same = params.flat_angle.to_radians().cos();
+    let shading = SHADED_FLAT_DEGREES.to_radians().cos();
     let shaded_flat: Vec<bool> = mesh
         .triangles
         .iter()
@@ -119,7 +125,7 @@ fn flat_vertices(
             let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
             w.iter().all(|&i| weights[i as usize] < 0.5)
                 && t.iter()
-                    .all(|&i| mesh.normals[i as usize].dot(face) >= same)
+                    .all(|&i| mesh.normals[i as usize].dot(face) >= shading)
         })
         .collect();
     let (region_of_triangle, regions) = crate::field::flat_regions(
