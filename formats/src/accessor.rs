@@ -142,6 +142,19 @@ pub fn read_indices(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u32>, D
     })
 }
 
+/// [`triangle_list`] as a flat index list, for drawing: a TRIANGLES list is kept as it is (a
+/// trailing incomplete triangle dropped), without a copy.
+pub fn triangle_indices(mode: gltf::mesh::Mode, mut indices: Vec<u32>) -> Vec<u32> {
+    if mode == gltf::mesh::Mode::Triangles {
+        indices.truncate(indices.len() - indices.len() % 3);
+        return indices;
+    }
+    triangle_list(mode, &indices)
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
 /// The triangles of a TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN primitive, with glTF's winding
 /// rules; other modes give none.
 pub fn triangle_list(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<[u32; 3]> {
@@ -186,6 +199,19 @@ mod tests {
             vec![[1, 2, 0], [2, 3, 0]]
         );
         assert!(triangle_list(Mode::Lines, &[0, 1, 2]).is_empty());
+        for mode in [
+            Mode::Triangles,
+            Mode::TriangleStrip,
+            Mode::TriangleFan,
+            Mode::Lines,
+        ] {
+            let indices = vec![0, 1, 2, 3, 4, 5, 6];
+            let flat: Vec<u32> = triangle_list(mode, &indices)
+                .into_iter()
+                .flatten()
+                .collect();
+            assert_eq!(triangle_indices(mode, indices), flat, "{mode:?}");
+        }
     }
 
     #[test]

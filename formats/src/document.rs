@@ -9,6 +9,7 @@ use crate::{DataError, FormatError, Limits, Located, ReadPolicy};
 use base64::Engine as _;
 use serde_json::{json, Map, Value};
 use std::borrow::Cow;
+use std::ops::Range;
 use std::path::Path;
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
@@ -74,12 +75,12 @@ impl GltfDocument {
     /// [`GltfDocument::parse`] under `policy`: what the file declares is checked against its
     /// limits before anything is read or allocated, and referenced files are read as it allows.
     pub fn parse_with(bytes: &[u8], path: &Path, policy: &ReadPolicy) -> Result<Self, FormatError> {
-        let (json_bytes, glb_bin) = if is_glb(bytes) {
-            split_glb(bytes).at(path)?
-        } else {
-            (bytes, None)
-        };
-        Self::parse_parts(json_bytes, glb_bin.map(Cow::Borrowed), path, policy)
+        if !is_glb(bytes) {
+            return Self::parse_parts(bytes, None, path, policy);
+        }
+        let (json, bin) = split_glb(bytes).at(path)?;
+        let bin = bin.map(|range| Cow::Borrowed(&bytes[range]));
+        Self::parse_parts(&bytes[json], bin, path, policy)
     }
 
     /// [`GltfDocument::parse_with`] of bytes it may keep: a GLB's binary chunk becomes the
@@ -93,12 +94,9 @@ impl GltfDocument {
         if !is_glb(&bytes) {
             return Self::parse_with(&bytes, path, policy);
         }
-        let (json_bytes, glb_bin) = split_glb(&bytes).at(path)?;
-        let start = |part: &[u8]| part.as_ptr() as usize - bytes.as_ptr() as usize;
-        let json_range = start(json_bytes)..start(json_bytes) + json_bytes.len();
-        let bin_range = glb_bin.map(|b| start(b)..start(b) + b.len());
-        let json = bytes[json_range].to_vec();
-        let bin = bin_range.map(|range| {
+        let (json, bin) = split_glb(&bytes).at(path)?;
+        let json = bytes[json].to_vec();
+        let bin = bin.map(|range| {
             let len = range.len();
             bytes.copy_within(range, 0);
             bytes.truncate(len);
@@ -514,7 +512,8 @@ fn is_glb(bytes: &[u8]) -> bool {
     bytes.len() >= 4 && read_u32(bytes, 0) == Some(GLB_MAGIC)
 }
 
-fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), DataError> {
+/// Where a GLB's JSON chunk and its binary chunk (if any) lie in `bytes`.
+fn split_glb(bytes: &[u8]) -> Result<(Range<usize>, Option<Range<usize>>), DataError> {
     let version = read_u32(bytes, 4).unwrap_or(0);
     if version != 2 {
         return Err(DataError::new(format!(
@@ -534,14 +533,12 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), DataError> {
     while offset + 8 <= declared {
         let len = read_u32(bytes, offset).unwrap_or(0) as usize;
         let kind = read_u32(bytes, offset + 4).unwrap_or(0);
-        let data = bytes
-            .get(offset + 8..offset + 8 + len)
-            .filter(|_| offset + 8 + len <= declared)
-            .ok_or_else(|| {
-                DataError::new(format!(
-                    "truncated GLB: chunk at byte {offset} runs past the end"
-                ))
-            })?;
+        let data = offset + 8..offset + 8 + len;
+        if data.end > declared {
+            return Err(DataError::new(format!(
+                "truncated GLB: chunk at byte {offset} runs past the end"
+            )));
+        }
         match kind {
             CHUNK_JSON if json.is_none() => json = Some(data),
             CHUNK_BIN if bin.is_none() && json.is_some() => bin = Some(data),

@@ -94,18 +94,7 @@ fn primitive_data(
             positions.len()
         ))));
     }
-    let indices = match primitive.mode() {
-        gltf::mesh::Mode::Triangles => {
-            let whole = raw_indices.len() - raw_indices.len() % 3;
-            let mut indices = raw_indices;
-            indices.truncate(whole);
-            indices
-        }
-        mode => accessor::triangle_list(mode, &raw_indices)
-            .into_iter()
-            .flatten()
-            .collect(),
-    };
+    let indices = accessor::triangle_indices(primitive.mode(), raw_indices);
     Ok(PrimitiveData {
         mesh: baked.mesh,
         primitive: baked.primitive,

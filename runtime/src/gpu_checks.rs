@@ -4,47 +4,29 @@
 
 use crate::RuntimeError;
 
+/// A limit of `wgpu::Limits`, by the field that holds it.
+type LimitField = fn(&mut wgpu::Limits) -> &mut u32;
+
 /// The least the passes need of each limit they depend on, with what needs it.
-const NEEDS: [(Need, u32, &str); 5] = [
+const NEEDS: [(LimitField, u32, &str); 5] = [
     (
-        Need::StorageBuffers,
+        |l| &mut l.max_storage_buffers_per_shader_stage,
         1,
         "storage buffers in fragment shaders (the interior pass reads each draw's stroke cells from one; WebGL2 has none)",
     ),
-    (Need::ColourAttachments, 3, "colour attachments (the G-buffer's)"),
+    (|l| &mut l.max_color_attachments, 3, "colour attachments (the G-buffer's)"),
     (
-        Need::AttachmentBytes,
+        |l| &mut l.max_color_attachment_bytes_per_sample,
         32,
         "bytes of colour attachments a pixel (the G-buffer's)",
     ),
-    (Need::BindGroups, 4, "bind groups (the interior pass's)"),
+    (|l| &mut l.max_bind_groups, 4, "bind groups (the interior pass's)"),
     (
-        Need::SampledTextures,
+        |l| &mut l.max_sampled_textures_per_shader_stage,
         8,
         "sampled textures a shader stage",
     ),
 ];
-
-#[derive(Clone, Copy)]
-enum Need {
-    StorageBuffers,
-    ColourAttachments,
-    AttachmentBytes,
-    BindGroups,
-    SampledTextures,
-}
-
-impl Need {
-    fn limit(self, limits: &mut wgpu::Limits) -> &mut u32 {
-        match self {
-            Need::StorageBuffers => &mut limits.max_storage_buffers_per_shader_stage,
-            Need::ColourAttachments => &mut limits.max_color_attachments,
-            Need::AttachmentBytes => &mut limits.max_color_attachment_bytes_per_sample,
-            Need::BindGroups => &mut limits.max_bind_groups,
-            Need::SampledTextures => &mut limits.max_sampled_textures_per_shader_stage,
-        }
-    }
-}
 
 /// The downlevel capabilities the passes need, with what needs them.
 const DOWNLEVEL_NEEDS: [(wgpu::DownlevelFlags, &str); 1] = [(
@@ -57,8 +39,8 @@ const DOWNLEVEL_NEEDS: [(wgpu::DownlevelFlags, &str); 1] = [(
 /// they come, so a host that wants larger ones asks for more.
 pub(crate) fn required_limits() -> wgpu::Limits {
     let mut limits = wgpu::Limits::downlevel_defaults();
-    for (need, least, _) in NEEDS {
-        let limit = need.limit(&mut limits);
+    for (field, least, _) in NEEDS {
+        let limit = field(&mut limits);
         *limit = (*limit).max(least);
     }
     limits
@@ -66,8 +48,8 @@ pub(crate) fn required_limits() -> wgpu::Limits {
 
 /// `Unsupported` naming the first limit in `limits` below what the passes need.
 fn check_limits(mut limits: wgpu::Limits) -> Result<(), RuntimeError> {
-    for (need, least, what) in NEEDS {
-        let has = *need.limit(&mut limits);
+    for (field, least, what) in NEEDS {
+        let has = *field(&mut limits);
         if has < least {
             return Err(RuntimeError::Unsupported(format!(
                 "{least} {what}; the device allows {has}"

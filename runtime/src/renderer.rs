@@ -259,9 +259,10 @@ impl SketchRenderer {
         target: &wgpu::TextureView,
         scene: &Scene,
     ) -> Result<(), RuntimeError> {
-        self.check_target(target)?;
-        for pass in PASSES {
-            self.record(pass, encoder, target, scene);
+        if let Some(frame) = self.frame_context(target, scene)? {
+            for pass in PASSES {
+                self.passes.record(pass, encoder, &frame);
+            }
         }
         Ok(())
     }
@@ -275,17 +276,48 @@ impl SketchRenderer {
         target: &wgpu::TextureView,
         scene: &Scene,
     ) -> Result<Vec<(&'static str, wgpu::CommandBuffer)>, RuntimeError> {
-        self.check_target(target)?;
+        let frame = self.frame_context(target, scene)?;
         Ok(PASSES
             .into_iter()
             .map(|pass| {
                 let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some(pass.name()),
                 });
-                self.record(pass, &mut encoder, target, scene);
+                if let Some(frame) = &frame {
+                    self.passes.record(pass, &mut encoder, frame);
+                }
                 (pass.name(), encoder.finish())
             })
             .collect())
+    }
+
+    /// What the passes record this frame from, once the target is checked; `None` for a scene
+    /// without a model, which draws nothing.
+    fn frame_context<'a>(
+        &'a self,
+        output: &'a wgpu::TextureView,
+        scene: &'a Scene,
+    ) -> Result<Option<FrameContext<'a>>, RuntimeError> {
+        self.check_target(output)?;
+        let (Some(style), Some(objects)) = (scene.style(), scene.objects()) else {
+            return Ok(None);
+        };
+        let size = self.targets.size;
+        // For the frame size it was made for: a resize since `prepare` covers everything.
+        let covered = match *self.covered.lock().unwrap_or_else(|e| e.into_inner()) {
+            (rect, prepared) if prepared == size => rect,
+            _ => PixelRect::full(size),
+        };
+        Ok(Some(FrameContext {
+            targets: &self.targets,
+            frame: &self.frame_group,
+            scene,
+            style,
+            objects,
+            covered,
+            show: self.params.show,
+            output,
+        }))
     }
 
     /// A target the composite can draw into: its pipelines' format (or the sRGB sibling a view
@@ -306,35 +338,6 @@ impl SketchRenderer {
             )));
         }
         Ok(())
-    }
-
-    fn record(
-        &self,
-        pass: Pass,
-        encoder: &mut wgpu::CommandEncoder,
-        output: &wgpu::TextureView,
-        scene: &Scene,
-    ) {
-        let (Some(style), Some(objects)) = (scene.style(), scene.objects()) else {
-            return;
-        };
-        let size = self.targets.size;
-        // For the frame size it was made for: a resize since `prepare` covers everything.
-        let covered = match *self.covered.lock().unwrap_or_else(|e| e.into_inner()) {
-            (rect, prepared) if prepared == size => rect,
-            _ => PixelRect::full(size),
-        };
-        let frame = FrameContext {
-            targets: &self.targets,
-            frame: &self.frame_group,
-            scene,
-            style,
-            objects,
-            covered,
-            show: self.params.show,
-            output,
-        };
-        self.passes.record(pass, encoder, &frame);
     }
 
     /// The intermediate textures, for AOVs.

@@ -49,15 +49,15 @@ pub fn flat_regions(
     field: &[Vec3],
     (angle, min_area, policy): (f32, f32, FlatDirection),
 ) -> (Vec<Option<u32>>, Vec<FlatRegion>) {
-    let cross = |t: &[u32; 3]| {
-        let p = t.map(|i| positions[i as usize]);
-        (p[1] - p[0]).cross(p[2] - p[0])
-    };
-    let areas: Vec<f32> = triangles.iter().map(|t| 0.5 * cross(t).length()).collect();
-    let normals: Vec<Vec3> = triangles
+    let crosses: Vec<Vec3> = triangles
         .iter()
-        .map(|t| cross(t).normalize_or_zero())
+        .map(|t| {
+            let p = t.map(|i| positions[i as usize]);
+            (p[1] - p[0]).cross(p[2] - p[0])
+        })
         .collect();
+    let areas: Vec<f32> = crosses.iter().map(|c| 0.5 * c.length()).collect();
+    let normals: Vec<Vec3> = crosses.iter().map(|c| c.normalize_or_zero()).collect();
     let total: f32 = areas.iter().sum();
     // Only the triangles that may be in a region need their neighbours.
     let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
@@ -114,7 +114,7 @@ pub fn flat_regions(
             region_of[f as usize] = Some(id);
         }
         let direction = match policy {
-            FlatDirection::Field => mean_field(positions, triangles, field, &members, normal),
+            FlatDirection::Field => mean_field(triangles, &areas, field, &members, normal),
             FlatDirection::LongestEdge => None,
         }
         .unwrap_or_else(|| longest_boundary_edge(positions, triangles, &members));
@@ -186,31 +186,23 @@ fn plane_axes(normal: Vec3) -> (Vec3, Vec3) {
 /// The area-weighted mean line direction (doubled angles) of `field` at the members' corners,
 /// in the plane; None where the directions cancel out.
 fn mean_field(
-    positions: &[Vec3],
     triangles: &[[u32; 3]],
+    areas: &[f32],
     field: &[Vec3],
     members: &[u32],
     normal: Vec3,
 ) -> Option<Vec3> {
     let (u, v) = plane_axes(normal);
-    let mut sum = glam::Vec2::ZERO;
+    let (mut sum, mut total) = (glam::Vec2::ZERO, 0.0f32);
     for &f in members {
-        let t = triangles[f as usize];
-        let p = t.map(|i| positions[i as usize]);
-        let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
-        for &i in &t {
+        let area = areas[f as usize];
+        for &i in &triangles[f as usize] {
             let d = field[i as usize];
             let angle = 2.0 * d.dot(v).atan2(d.dot(u));
             sum += area * glam::Vec2::new(angle.cos(), angle.sin());
+            total += area;
         }
     }
-    let total: f32 = members
-        .iter()
-        .map(|&f| {
-            let p = triangles[f as usize].map(|i| positions[i as usize]);
-            1.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
-        })
-        .sum();
     // Less than a fifth of the directions agreeing: the field has no direction here.
     if sum.length() < 0.2 * total {
         return None;

@@ -11,14 +11,19 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
             continue;
         }
         for k in 0..3 {
-            let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
-            let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
-            sums[t[k] as usize] += face * a.dot(b).clamp(-1.0, 1.0).acos();
+            sums[t[k] as usize] += face * corner_angle(&p, k);
         }
     }
     sums.into_iter()
         .map(|n| n.try_normalize().unwrap_or(Vec3::Z))
         .collect()
+}
+
+/// The angle of triangle `p` at its corner `k`, the weight of its face in the corner's normal.
+fn corner_angle(p: &[Vec3; 3], k: usize) -> f32 {
+    let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
+    let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
+    a.dot(b).clamp(-1.0, 1.0).acos()
 }
 
 /// Normals for a mesh that has none, smooth only across edges whose faces meet at less than
@@ -117,9 +122,7 @@ pub fn crease_normals(
             let tri = welded_triangles[t];
             let corner = tri.iter().position(|&w| w as usize == v).unwrap_or(0);
             let p = tri.map(|i| welded_positions[i as usize]);
-            let e1 = (p[(corner + 1) % 3] - p[corner]).normalize_or_zero();
-            let e2 = (p[(corner + 2) % 3] - p[corner]).normalize_or_zero();
-            normals[ids[r] as usize] += faces[t] * e1.dot(e2).clamp(-1.0, 1.0).acos();
+            normals[ids[r] as usize] += faces[t] * corner_angle(&p, corner);
             // Every corner of v in this triangle (a degenerate one may hold v twice).
             for (c, &w) in tri.iter().enumerate() {
                 if w as usize == v {
