@@ -1,7 +1,9 @@
-//! Load time of a baked model: `load_model` (read, parse, validate) and `Scene::add` (corner
-//! colouring, vertex building, upload, until the GPU has it), beside the time to read the file's
-//! bytes alone: `cargo bench --bench load [-- VERTICES]` (default 1M, a torus baked first).
-//! Runs on whatever adapter wgpu finds; the adapter is printed with the figures.
+//! Load time of a baked model: `load_model` (read, parse, validate) and `Scene::add` (vertex
+//! building, upload, until the GPU has it), beside the time to read the file's bytes alone:
+//! `cargo bench --bench load [-- VERTICES]` (default 1M, a torus baked first). Also
+//! `Scene::add` of the same model without its baked corner colouring, as an asset baked before
+//! the format carried it, which the runtime colours at load. Runs on whatever adapter wgpu
+//! finds; the adapter is printed with the figures.
 
 mod support;
 
@@ -27,8 +29,8 @@ fn main() {
     let renderer = gpu.renderer((1920, 1080)).unwrap();
 
     let seconds = |start: Instant| start.elapsed().as_secs_f64();
-    let (mut read, mut load, mut add, mut colour) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut read, mut load, mut add, mut add_uncoloured, mut colour) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut counts = (0, 0);
     for _ in 0..RUNS {
         let start = Instant::now();
@@ -44,7 +46,7 @@ fn main() {
             model.primitives.iter().map(|p| p.indices.len() / 3).sum(),
         );
 
-        // The part of Scene::add that depends only on the asset.
+        // What Scene::add does for an asset without the bake's corner colouring.
         let start = Instant::now();
         for p in &model.primitives {
             std::hint::black_box(colour_corners(&p.indices, p.positions.len()));
@@ -58,8 +60,28 @@ fn main() {
             .unwrap();
         gpu.wait().unwrap();
         add.push(seconds(start));
+        drop(scene);
+
+        let mut uncoloured = model;
+        for p in &mut uncoloured.primitives {
+            p.corners = None;
+        }
+        let start = Instant::now();
+        let mut scene = Scene::new();
+        scene
+            .add(
+                &gpu.device,
+                &gpu.queue,
+                &renderer,
+                &uncoloured,
+                Mat4::IDENTITY,
+            )
+            .unwrap();
+        gpu.wait().unwrap();
+        add_uncoloured.push(seconds(start));
     }
     let (read, load, add, colour) = (median(read), median(load), median(add), median(colour));
+    let add_uncoloured = median(add_uncoloured);
     println!("adapter: {} ({:?})", gpu.adapter.name, gpu.adapter.backend);
     println!(
         "mesh: torus, {} vertices, {} triangles; baked file {:.1} MB; median of {RUNS} runs",
@@ -70,6 +92,8 @@ fn main() {
     println!("{:<34} {:>8.3} s", "read the file (std::fs::read)", read);
     println!("{:<34} {:>8.3} s", "load_model", load);
     println!("{:<34} {:>8.3} s", "Scene::add (CPU + upload + wait)", add);
-    println!("{:<34} {:>8.3} s", "  of which corner colouring", colour);
     println!("{:<34} {:>8.3} s", "load_model + Scene::add", load + add);
+    println!("an asset without baked corner colours (baked before the format carried them):");
+    println!("{:<34} {:>8.3} s", "  Scene::add", add_uncoloured);
+    println!("{:<34} {:>8.3} s", "  of which corner colouring", colour);
 }

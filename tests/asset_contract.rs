@@ -306,3 +306,30 @@ fn ktx2_files_in_assets_read_with_the_ktx2_crate() {
     assert_eq!(reader.header().level_count, 7);
     assert_eq!(reader.header().format, Some(::ktx2::Format::R8_UNORM));
 }
+
+#[test]
+fn corner_colours_of_another_type_or_that_do_not_fit_the_triangles_are_refused() {
+    fn corners(doc: &mut GltfDocument) -> &mut serde_json::Value {
+        &mut doc.json["meshes"][0]["primitives"][0]["extensions"][EXTENSION_NAME]["corners"]
+    }
+    // Floats where the format says UNSIGNED_BYTE: the formats reader refuses.
+    let (_dir, out) = write_then_edit(|doc| {
+        let floats = doc.push_f32_accessor(&[[1.0f32]; 24]);
+        corners(doc)["vertexColours"] = json!(floats);
+    });
+    let err = read_baked(&out).unwrap_err().to_string();
+    assert!(
+        err.contains("edited.glb") && err.contains("corners.vertexColours"),
+        "{err}"
+    );
+    // Every vertex in colour 2 alone, which no triangle can be drawn in: loading refuses.
+    let (_dir, out) = write_then_edit(|doc| {
+        let only_colour_2 = doc.push_u8_accessor(&[0b100; 24]);
+        corners(doc)["vertexColours"] = json!(only_colour_2);
+    });
+    let err = sketch_runtime::load_model(&out).unwrap_err().to_string();
+    assert!(
+        err.contains("edited.glb") && err.contains("is not drawn in"),
+        "{err}"
+    );
+}

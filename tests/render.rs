@@ -243,6 +243,38 @@ fn the_same_inputs_give_the_same_pixels() {
 }
 
 #[test]
+fn an_asset_without_baked_corner_colours_draws_the_same_pixels() {
+    // The bake stores each primitive's corner colouring (SPEC 3.3); for an asset baked before
+    // that, the runtime colours the corners at load by the same rule, so both draw the same
+    // frame. On the bunny, whose irregular triangles need half again as many vertex copies.
+    let bunny = bake_path(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes/bunny.obj"),
+        &sketch_bake::Params::default(),
+    );
+    let corners = bunny.primitives[0]
+        .corners
+        .as_ref()
+        .expect("baked corner colours");
+    let vertices = bunny.primitives[0].positions.len();
+    assert!(
+        corners.copy_count() > vertices * 5 / 4,
+        "{} copies",
+        corners.copy_count()
+    );
+    let mut old = bunny.clone();
+    for p in &mut old.primitives {
+        p.corners = None;
+    }
+    let camera = front_camera(&bunny, 30.0, 20.0);
+    let baked = render(&bunny, (256, 256), camera, RenderParams::default());
+    let coloured_at_load = render(&old, (256, 256), camera, RenderParams::default());
+    assert!(
+        baked.frame.rgba == coloured_at_load.frame.rgba,
+        "the frames differ"
+    );
+}
+
+#[test]
 fn limiting_the_screen_passes_to_the_models_rectangle_changes_no_pixel() {
     // The screen passes shade only the rectangle that the models' boxes project to, grown by
     // the reach of the lines (runtime/src/cover.rs). Two specks in opposite corners widen that

@@ -258,6 +258,8 @@ fn bake_mesh(
                 .clone()
                 .map(|v| curv.weights[welded_of(v)])
                 .collect(),
+            // At the write stage, from the document's own triangles.
+            corners: None,
         });
         if !range.has_normals {
             normals.push((
@@ -280,6 +282,37 @@ fn bake_mesh(
         field: field_reuse,
     };
     Ok((primitives, normals, summary))
+}
+
+/// The corner colouring the runtime draws with (SPEC 3.3), over each primitive's triangles as
+/// the document stores them: asset-only work that would otherwise be done at every load.
+fn colour_corners(
+    document: &sketch_formats::GltfDocument,
+    primitives: &mut [PrimitiveBake],
+) -> Result<(), sketch_formats::DataError> {
+    use rayon::prelude::*;
+    let gltf = document.typed()?;
+    primitives.par_iter_mut().try_for_each(|baked| {
+        let primitive = gltf
+            .meshes()
+            .nth(baked.mesh)
+            .and_then(|m| m.primitives().nth(baked.primitive))
+            .ok_or_else(|| {
+                sketch_formats::DataError::new(format!(
+                    "mesh {} primitive {} does not exist",
+                    baked.mesh, baked.primitive
+                ))
+            })?;
+        let at = |e: sketch_formats::DataError| {
+            sketch_formats::DataError::new(format!(
+                "mesh {} primitive {}: {e}",
+                baked.mesh, baked.primitive
+            ))
+        };
+        baked.corners =
+            Some(sketch_formats::corners::colour_primitive(&primitive, &document.bin).map_err(at)?);
+        Ok(())
+    })
 }
 
 /// The field stage's result, as cached.
@@ -493,6 +526,8 @@ fn write_output(
         bake.added_normals.extend(normals);
         meshes.push(summary);
     }
+    colour_corners(&model.document, &mut bake.primitives)
+        .map_err(|e| BakeError::input(input, e.to_string()))?;
     progress.stage(&format!("writing {}", output.display()), || {
         write_baked(output, &model.document, &bake, container, &storage)
     })?;

@@ -110,15 +110,53 @@ pub fn read_f32<const N: usize>(
     };
     debug_assert_eq!(dims_len(dims), N);
     let found = elements(accessor, bin, &[DataType::F32], dims)?;
-    Ok(each(found, 4 * N)
-        .map(|e| {
-            let mut out = [0.0f32; N];
-            for (value, b) in out.iter_mut().zip(e.chunks_exact(4)) {
-                *value = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-            }
-            out
-        })
-        .collect())
+    let mut out = crate::large::vec_with_capacity(found.2);
+    let (bytes, stride, count) = found;
+    if stride == 4 * N {
+        // Tightly packed (what writers produce): one flat loop the compiler turns into a copy.
+        out.resize(count, [0.0; N]);
+        let values = out.as_flattened_mut();
+        for (v, b) in values.iter_mut().zip(bytes.chunks_exact(4)) {
+            *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        return Ok(out);
+    }
+    out.extend(each(found, 4 * N).map(|e| {
+        let mut value = [0.0f32; N];
+        for (v, b) in value.iter_mut().zip(e.chunks_exact(4)) {
+            *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        value
+    }));
+    Ok(out)
+}
+
+/// Reads an UNSIGNED_BYTE SCALAR accessor (not normalized).
+pub fn read_u8(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u8>, DataError> {
+    let found = elements(accessor, bin, &[DataType::U8], Dimensions::Scalar)?;
+    let mut out = crate::large::vec_with_capacity(found.2);
+    out.extend(each(found, 1).map(|b| b[0]));
+    Ok(out)
+}
+
+/// The triangles of a triangle primitive as a flat index list ([`triangle_indices`]), its
+/// indices checked to lie below `vertex_count` (a primitive without indices draws its
+/// vertices in order).
+pub fn primitive_triangle_indices(
+    primitive: &gltf::Primitive,
+    bin: &[u8],
+    vertex_count: usize,
+) -> Result<Vec<u32>, DataError> {
+    let indices = match primitive.indices() {
+        Some(a) => read_indices(&a, bin)?,
+        None => (0..vertex_count as u32).collect(),
+    };
+    if let Some(bad) = indices.iter().find(|&&i| i as usize >= vertex_count) {
+        return Err(DataError::new(format!(
+            "index {bad} out of range ({vertex_count} vertices)"
+        )));
+    }
+    Ok(triangle_indices(primitive.mode(), indices))
 }
 
 /// Reads an index accessor (u8, u16 or u32) as u32.
@@ -131,15 +169,21 @@ pub fn read_indices(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u32>, D
     )?;
     let size = accessor.data_type().size();
     let found = (bytes, stride, count);
-    Ok(match size {
-        1 => each(found, 1).map(|b| b[0] as u32).collect(),
-        2 => each(found, 2)
-            .map(|b| u16::from_le_bytes([b[0], b[1]]) as u32)
-            .collect(),
-        _ => each(found, 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-            .collect(),
-    })
+    let mut out = crate::large::vec_with_capacity(count);
+    if size == 4 && stride == 4 {
+        // Tightly packed u32 (what writers produce): a loop the compiler turns into a copy.
+        out.resize(count, 0);
+        for (v, b) in out.iter_mut().zip(bytes.chunks_exact(4)) {
+            *v = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        return Ok(out);
+    }
+    match size {
+        1 => out.extend(each(found, 1).map(|b| b[0] as u32)),
+        2 => out.extend(each(found, 2).map(|b| u16::from_le_bytes([b[0], b[1]]) as u32)),
+        _ => out.extend(each(found, 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))),
+    }
+    Ok(out)
 }
 
 /// [`triangle_list`] as a flat index list, for drawing: a TRIANGLES list is kept as it is (a

@@ -1,5 +1,6 @@
 //! Reading and writing a whole baked asset: the source glTF plus the `SKETCH_pencil` data.
 
+use crate::corners::CornerColours;
 use crate::extension::*;
 use crate::ktx2::{Ktx2Texture, TexelFormat};
 use crate::{Container, DataError, FormatError, GltfDocument, Limits, Located, ReadPolicy};
@@ -20,6 +21,10 @@ pub struct PrimitiveBake {
     pub curvatures: Vec<[f32; 2]>,
     /// Confidence of the direction, 0 (umbilic / flat) to 1.
     pub weights: Vec<f32>,
+    /// The corner colouring of the primitive's triangles (SPEC 3.3); assets baked before it
+    /// existed have none, and a reader colours their corners itself. Read back, only its
+    /// vertex count is checked here: [`CornerColours::check`] it against the triangles.
+    pub corners: Option<CornerColours>,
 }
 
 /// Textures every baked asset carries.
@@ -119,6 +124,12 @@ fn check_primitive(bake: &PrimitiveBake, vertices: usize) -> Result<(), DataErro
         (DIRECTION_ATTRIBUTE, bake.directions.len()),
         (CURVATURES_ATTRIBUTE, bake.curvatures.len()),
         (WEIGHT_ATTRIBUTE, bake.weights.len()),
+        (
+            "corners.vertexColours",
+            bake.corners
+                .as_ref()
+                .map_or(vertices, |c| c.vertex_colours.len()),
+        ),
     ] {
         if len != vertices {
             return Err(DataError::new(format!(
@@ -244,6 +255,9 @@ pub fn bake_document(
             )));
         }
         check_primitive(data, position_count(&gltf, mesh, primitive)?)?;
+        if let Some(corners) = &data.corners {
+            check_corners(corners, &gltf, source, mesh, primitive)?;
+        }
     }
     if let Some(extra) = bake
         .primitives
@@ -270,11 +284,17 @@ pub fn bake_document(
     for &(mesh, primitive) in &wanted {
         check_has_normals(&doc.json, mesh, primitive)?;
     }
-    let extension = PrimitiveExtension {
-        principal_direction: bake.principal_direction,
-        ..PrimitiveExtension::default()
-    };
     for data in &bake.primitives {
+        let mut extension = PrimitiveExtension {
+            principal_direction: bake.principal_direction,
+            ..PrimitiveExtension::default()
+        };
+        if let Some(corners) = &data.corners {
+            extension.corners = Some(CornerAccessors {
+                vertex_colours: doc.push_u8_accessor(&corners.vertex_colours),
+                triangle_colours: doc.push_u8_accessor(&corners.triangle_colours),
+            });
+        }
         let direction = doc.push_f32_accessor(&data.directions);
         let curvatures = doc.push_f32_accessor(&data.curvatures);
         let weights: Vec<[f32; 1]> = data.weights.iter().map(|&w| [w]).collect();
@@ -318,6 +338,27 @@ pub fn bake_document(
     set_extension(&mut doc.json, json!(root));
     doc.declare_extension_used(EXTENSION_NAME);
     Ok(doc)
+}
+
+/// Checks a corner colouring against the triangles of `source`'s primitive.
+fn check_corners(
+    corners: &CornerColours,
+    gltf: &gltf::Document,
+    source: &GltfDocument,
+    mesh: usize,
+    primitive: usize,
+) -> Result<(), DataError> {
+    let at = |e: DataError| DataError::new(format!("mesh {mesh} primitive {primitive}: {e}"));
+    let vertices = position_count(gltf, mesh, primitive)?;
+    let triangles = gltf
+        .meshes()
+        .nth(mesh)
+        .and_then(|m| m.primitives().nth(primitive))
+        .ok_or_else(|| at(DataError::new("does not exist")))
+        .and_then(|p| {
+            crate::accessor::primitive_triangle_indices(&p, &source.bin, vertices).map_err(at)
+        })?;
+    corners.check(&triangles, vertices).map_err(at)
 }
 
 fn set_extension(object: &mut Value, value: Value) {
@@ -472,6 +513,22 @@ fn read_primitive(
             .ok_or_else(|| DataError::new(format!("{at}: attribute {name} is missing")))
     };
     let named = |name: &str, e: DataError| DataError::new(format!("{at}: {name}: {e}"));
+    let colours = |what: &str, index: usize| {
+        let accessor = gltf.accessors().nth(index).ok_or_else(|| {
+            DataError::new(format!(
+                "{at}: corners.{what} names accessor {index}, which does not exist"
+            ))
+        })?;
+        crate::accessor::read_u8(&accessor, &document.bin)
+            .map_err(|e| DataError::new(format!("{at}: corners.{what}: {e}")))
+    };
+    let corners = match ext.corners {
+        Some(c) => Some(CornerColours {
+            vertex_colours: colours("vertexColours", c.vertex_colours)?,
+            triangle_colours: colours("triangleColours", c.triangle_colours)?,
+        }),
+        None => None,
+    };
     Ok(PrimitiveBake {
         mesh,
         primitive,
@@ -484,5 +541,6 @@ fn read_primitive(
             .into_iter()
             .map(|[w]| w)
             .collect(),
+        corners,
     })
 }

@@ -211,6 +211,17 @@ impl GltfDocument {
         push(&mut self.json, "accessors", accessor)
     }
 
+    /// Appends a tightly packed UNSIGNED_BYTE SCALAR accessor that is not a vertex attribute
+    /// (its bufferView has no target) and returns its index.
+    pub fn push_u8_accessor(&mut self, values: &[u8]) -> usize {
+        let view = self.push_buffer_view(values, None);
+        push(
+            &mut self.json,
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5121, "count": values.len(), "type": "SCALAR" }),
+        )
+    }
+
     /// Appends a u32 index accessor and returns its index.
     pub fn push_index_accessor(&mut self, indices: &[u32]) -> usize {
         const ELEMENT_ARRAY_BUFFER: u32 = 34963;

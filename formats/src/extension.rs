@@ -88,6 +88,19 @@ pub struct PrimitiveExtension {
     pub curvatures: String,
     /// Attribute name of the SCALAR float confidence weight in [0, 1].
     pub weight: String,
+    /// The corner colouring the runtime draws with (SPEC 3.3); optional, later in version 1.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub corners: Option<CornerAccessors>,
+}
+
+/// The accessors (not vertex attributes) of a primitive's corner colouring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct CornerAccessors {
+    /// UNSIGNED_BYTE SCALAR, one per vertex: the colours it is drawn in, as bits 0 to 2.
+    pub vertex_colours: usize,
+    /// UNSIGNED_BYTE SCALAR, one per triangle: its corners' colours, as a permutation index.
+    pub triangle_colours: usize,
 }
 
 impl Default for PrimitiveExtension {
@@ -97,6 +110,7 @@ impl Default for PrimitiveExtension {
             principal_direction: PrincipalDirection::Maximum,
             curvatures: CURVATURES_ATTRIBUTE.to_owned(),
             weight: WEIGHT_ATTRIBUTE.to_owned(),
+            corners: None,
         }
     }
 }

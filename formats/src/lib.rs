@@ -5,16 +5,19 @@
 //! - [`ktx2`]: KTX 2.0 2D-array textures with mip chains.
 //! - [`document`]: a glTF document as JSON + one binary buffer, read from and written to GLB / glTF.
 //! - [`accessor`]: bounds-checked accessor reads.
+//! - [`corners`]: the corner colouring the runtime draws with.
 //! - [`asset`]: a whole baked asset, written and read back with every check of the contract.
 //! - [`ReadPolicy`] and [`Limits`]: which files a file may make us read, and how much it may declare.
 
 pub mod accessor;
 pub mod asset;
 mod atomic;
+pub mod corners;
 pub mod document;
 mod error;
 pub mod extension;
 pub mod ktx2;
+mod large;
 mod policy;
 
 pub use asset::{

@@ -255,7 +255,7 @@ pub fn read_regular_file(path: &Path, max_bytes: u64) -> Result<Vec<u8>, FormatE
             ),
         ));
     }
-    let mut bytes = Vec::with_capacity(len as usize);
+    let mut bytes = crate::large::vec_with_capacity(len as usize);
     // `take` bounds the read even if the file grows while it is read.
     (&mut file)
         .take(max_bytes + 1)
@@ -280,7 +280,7 @@ pub fn read_regular_prefix(path: &Path, len: u64) -> Result<Vec<u8>, FormatError
             format!("truncated: {len} bytes declared, the file has {size}"),
         ));
     }
-    let mut bytes = Vec::with_capacity(len as usize);
+    let mut bytes = crate::large::vec_with_capacity(len as usize);
     file.take(len)
         .read_to_end(&mut bytes)
         .map_err(|e| FormatError::io(path, e))?;

@@ -3,6 +3,7 @@
 
 use crate::RuntimeError;
 use glam::Mat4;
+use sketch_formats::corners::CornerColours;
 use sketch_formats::{
     accessor, read_baked_with, BakedAsset, BakedTextures, DataError, Located, ReadPolicy,
 };
@@ -20,6 +21,9 @@ pub struct PrimitiveData {
     pub weights: Vec<f32>,
     /// Triangle list (strips and fans converted).
     pub indices: Vec<u32>,
+    /// The bake's corner colouring of `indices`, checked against them; `None` for an asset
+    /// baked before the format carried it, which `Scene::add` then colours itself.
+    pub corners: Option<CornerColours>,
 }
 
 /// A node that draws a mesh, with its transform from mesh space to scene space.
@@ -84,17 +88,11 @@ fn primitive_data(
     };
     let positions = read3(gltf::Semantic::Positions).map_err(at)?;
     let normals = read3(gltf::Semantic::Normals).map_err(at)?;
-    let raw_indices = match primitive.indices() {
-        Some(a) => accessor::read_indices(&a, bin).map_err(at)?,
-        None => (0..positions.len() as u32).collect(),
-    };
-    if let Some(bad) = raw_indices.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(at(DataError::new(format!(
-            "index {bad} out of range ({} vertices)",
-            positions.len()
-        ))));
+    let indices =
+        accessor::primitive_triangle_indices(&primitive, bin, positions.len()).map_err(at)?;
+    if let Some(corners) = &baked.corners {
+        corners.check(&indices, positions.len()).map_err(at)?;
     }
-    let indices = accessor::triangle_indices(primitive.mode(), raw_indices);
     Ok(PrimitiveData {
         mesh: baked.mesh,
         primitive: baked.primitive,
@@ -103,6 +101,7 @@ fn primitive_data(
         directions: baked.directions,
         weights: baked.weights,
         indices,
+        corners: baked.corners,
     })
 }
 

@@ -24,11 +24,11 @@
 
 mod asset;
 mod camera;
-mod corners;
 mod cover;
 mod error;
 mod gpu_checks;
 mod headless;
+mod mesh_upload;
 mod params;
 mod passes;
 mod reload;
@@ -49,9 +49,9 @@ pub use sketch_formats::{Limits, ReadPolicy};
 /// What the crate's own viewer and frame benchmark use beyond the API; not part of it.
 #[doc(hidden)]
 pub mod internal {
-    pub use crate::corners::colour_corners;
     pub use crate::headless::read_texture;
     pub use crate::passes::lambert::LambertReference;
+    pub use sketch_formats::corners::colour_corners;
 
     /// Turns off Mesa's Vulkan device-select layer where there is no desktop session: the
     /// layer (an implicit layer of Debian's mesa-vulkan-drivers) asks Wayland for the display's

@@ -69,22 +69,6 @@ pub(crate) struct Objects {
     capacity: usize,
 }
 
-/// The vertex record of gbuffer.wgsl. Unit vectors (and the weight, in [0, 1]) as 16-bit
-/// signed normalised integers (a step of 3e-5), which the vertex fetch turns back into floats:
-/// 32 bytes a vertex rather than 48, for a third less to build and upload at load.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct GpuVertex {
-    position: [f32; 4],
-    normal: [i16; 4],
-    direction: [i16; 4],
-}
-
-/// `value` in [-1, 1] as a `Snorm16` vertex component.
-fn snorm16(value: f32) -> i16 {
-    (value.clamp(-1.0, 1.0) * 32767.0).round() as i16
-}
-
 impl Scene {
     pub fn new() -> Scene {
         Scene::default()
@@ -99,7 +83,7 @@ impl Scene {
         model: &ModelData,
         transform: Mat4,
     ) -> Result<ModelId, RuntimeError> {
-        let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
+        let uploaded = self.upload(device, queue, renderer.layouts(), model, transform)?;
         if self.style.is_none() {
             self.set_style(device, queue, renderer, &model.textures)?;
         }
@@ -119,7 +103,7 @@ impl Scene {
         model: &ModelData,
     ) -> Result<(), RuntimeError> {
         let transform = self.model(id)?.transform;
-        let uploaded = self.upload(device, renderer.layouts(), model, transform)?;
+        let uploaded = self.upload(device, queue, renderer.layouts(), model, transform)?;
         self.set_style(device, queue, renderer, &model.textures)?;
         let more = uploaded
             .draws
@@ -347,6 +331,7 @@ impl Scene {
     fn upload(
         &self,
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         layouts: &Layouts,
         model: &ModelData,
         transform: Mat4,
@@ -354,7 +339,8 @@ impl Scene {
         let max = device.limits().max_buffer_size;
         for primitive in &model.primitives {
             // The G-buffer's vertex copies: at most one per index.
-            let bytes = primitive.indices.len() as u64 * std::mem::size_of::<GpuVertex>() as u64;
+            let bytes = primitive.indices.len() as u64
+                * std::mem::size_of::<crate::mesh_upload::GpuVertex>() as u64;
             if bytes > max {
                 return Err(RuntimeError::Unsupported(format!(
                     "buffers of {bytes} bytes (mesh {} primitive {}'s vertices; the device's buffers hold at most {max})",
@@ -363,13 +349,14 @@ impl Scene {
             }
         }
         validated(device, "uploading a model", || {
-            self.create_draws(device, layouts, model, transform)
+            self.create_draws(device, queue, layouts, model, transform)
         })?
     }
 
     fn create_draws(
         &self,
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         layouts: &Layouts,
         model: &ModelData,
         transform: Mat4,
@@ -396,69 +383,7 @@ impl Scene {
                     primitive.mesh, primitive.primitive
                 )));
             }
-            let colour = || crate::corners::colour_corners(&primitive.indices, n);
-            let measure = || {
-                let (lo, hi) = primitive.positions.iter().fold(
-                    (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-                    |(a, b), p| (a.min(Vec3::from(*p)), b.max(Vec3::from(*p))),
-                );
-                (
-                    (hi - lo).length(),
-                    longest_edge(&primitive.positions, &primitive.indices),
-                )
-            };
-            // A large mesh is coloured on a second core while this one measures it (a thread
-            // costs more than a small mesh's colouring; one that cannot start is no error).
-            let (colours, (size, longest_edge)) = if primitive.indices.len() >= 300_000 {
-                std::thread::scope(|scope| {
-                    match std::thread::Builder::new().spawn_scoped(scope, colour) {
-                        Ok(colouring) => {
-                            let measured = measure();
-                            (colouring.join().unwrap_or_else(|_| colour()), measured)
-                        }
-                        Err(_) => (colour(), measure()),
-                    }
-                })
-            } else {
-                (colour(), measure())
-            };
-            let vertex = |(&source, &colour): (&u32, &u8)| {
-                let i = source as usize;
-                let [px, py, pz] = primitive.positions[i];
-                let [nx, ny, nz] = primitive.normals[i];
-                let [dx, dy, dz] = primitive.directions[i];
-                GpuVertex {
-                    // w: the vertex's corner colour, its varying slot in the G-buffer.
-                    position: [px, py, pz, colour as f32],
-                    normal: [nx, ny, nz, 0.0].map(snorm16),
-                    direction: [dx, dy, dz, primitive.weights[i]].map(snorm16),
-                }
-            };
-            let vertex_size = std::mem::size_of::<GpuVertex>();
-            let vertex_buffer = crate::passes::buffer_filled(
-                device,
-                "sketch vertices",
-                wgpu::BufferUsages::VERTEX,
-                colours.source.len() * vertex_size,
-                |mut mapped| {
-                    // In pieces that stay in the cache, straight into the mapped memory.
-                    const PIECE: usize = 4096;
-                    let mut piece = Vec::with_capacity(PIECE);
-                    for (k, sources) in colours.source.chunks(PIECE).enumerate() {
-                        piece.clear();
-                        piece.extend(sources.iter().zip(&colours.colour[k * PIECE..]).map(vertex));
-                        let at = k * PIECE * vertex_size;
-                        let bytes: &[u8] = bytemuck::cast_slice(&piece);
-                        mapped.slice(at..at + bytes.len()).copy_from_slice(bytes);
-                    }
-                },
-            );
-            let index_buffer = crate::passes::buffer_init(
-                device,
-                "sketch indices",
-                wgpu::BufferUsages::INDEX,
-                bytemuck::cast_slice(&colours.indices),
-            );
+            let buffers = crate::mesh_upload::upload_primitive(device, queue, primitive)?;
             for instance in model.instances.iter().filter(|i| i.mesh == primitive.mesh) {
                 for p in &primitive.positions {
                     let q = instance.world.transform_point3(Vec3::from(*p));
@@ -475,11 +400,11 @@ impl Scene {
                     node_world: instance.world,
                     object,
                     bind_group,
-                    indices: index_buffer.clone(),
-                    vertices: vertex_buffer.clone(),
-                    index_count: colours.indices.len() as u32,
-                    size,
-                    longest_edge,
+                    indices: buffers.indices.clone(),
+                    vertices: buffers.vertices.clone(),
+                    index_count: buffers.index_count,
+                    size: buffers.size,
+                    longest_edge: buffers.longest_edge,
                 });
             }
         }
@@ -629,14 +554,6 @@ fn upload_texture(
 }
 
 /// The longest edge of the triangles `indices` over `positions`.
-fn longest_edge(positions: &[[f32; 3]], indices: &[u32]) -> f32 {
-    indices
-        .chunks_exact(3)
-        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| Vec3::from(positions[a as usize]).distance(Vec3::from(positions[b as usize])))
-        .fold(0.0, f32::max)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -49,11 +49,13 @@ pub fn test_bake(doc: &GltfDocument) -> Bake {
     let primitives = triangle_primitives(&doc.json)
         .into_iter()
         .map(|(mesh, primitive)| {
-            let n = gltf
+            let prim = gltf
                 .meshes()
                 .nth(mesh)
                 .and_then(|m| m.primitives().nth(primitive))
-                .and_then(|p| p.get(&gltf::Semantic::Positions))
+                .expect("a triangle primitive");
+            let n = prim
+                .get(&gltf::Semantic::Positions)
                 .map(|a| a.count())
                 .expect("POSITION");
             PrimitiveBake {
@@ -68,6 +70,7 @@ pub fn test_bake(doc: &GltfDocument) -> Bake {
                     .collect(),
                 curvatures: (0..n).map(|i| [1.0 + i as f32 * 0.01, -0.5]).collect(),
                 weights: (0..n).map(|i| i as f32 / n as f32).collect(),
+                corners: Some(corners::colour_primitive(&prim, &doc.bin).unwrap()),
             }
         })
         .collect();

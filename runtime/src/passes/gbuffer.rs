@@ -28,7 +28,7 @@ impl GBufferPass {
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<crate::scene::GpuVertex>() as u64,
+                    array_stride: std::mem::size_of::<crate::mesh_upload::GpuVertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
                     attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Snorm16x4, 2 => Snorm16x4],
                 })],

@@ -51,6 +51,8 @@ pub fn square(direction: [f32; 3]) -> (GltfDocument, Bake) {
             directions: vec![direction; 4],
             curvatures: vec![[0.0, 0.0]; 4],
             weights: vec![0.0; 4],
+            // As an asset baked before the format carried corner colours.
+            corners: None,
         }],
         added_normals: Vec::new(),
         textures: BakedTextures {
