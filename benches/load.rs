@@ -29,6 +29,16 @@ fn main() {
     let renderer = gpu.renderer((1920, 1080)).unwrap();
 
     let seconds = |start: Instant| start.elapsed().as_secs_f64();
+    // Scene::add into a new scene, until the GPU has it.
+    let timed_add = |model: &sketch_runtime::ModelData| {
+        let start = Instant::now();
+        let mut scene = Scene::new();
+        scene
+            .add(&gpu.device, &gpu.queue, &renderer, model, Mat4::IDENTITY)
+            .unwrap();
+        gpu.wait().unwrap();
+        seconds(start)
+    };
     let (mut read, mut load, mut add, mut add_uncoloured, mut colour) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut counts = (0, 0);
@@ -53,32 +63,12 @@ fn main() {
         }
         colour.push(seconds(start));
 
-        let start = Instant::now();
-        let mut scene = Scene::new();
-        scene
-            .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
-            .unwrap();
-        gpu.wait().unwrap();
-        add.push(seconds(start));
-        drop(scene);
-
+        add.push(timed_add(&model));
         let mut uncoloured = model;
         for p in &mut uncoloured.primitives {
             p.corners = None;
         }
-        let start = Instant::now();
-        let mut scene = Scene::new();
-        scene
-            .add(
-                &gpu.device,
-                &gpu.queue,
-                &renderer,
-                &uncoloured,
-                Mat4::IDENTITY,
-            )
-            .unwrap();
-        gpu.wait().unwrap();
-        add_uncoloured.push(seconds(start));
+        add_uncoloured.push(timed_add(&uncoloured));
     }
     let (read, load, add, colour) = (median(read), median(load), median(add), median(colour));
     let add_uncoloured = median(add_uncoloured);
