@@ -1,6 +1,7 @@
 //! Flat faces of CAD parts hatched with straight parallel strokes (issue #15): in frames of
 //! `fandisk.glb` and `box_textured.glb` from three views, every planar region of the picture of
-//! at least 5,000 px (at 1000×750; scaled to this size) has one stroke direction.
+//! at least 5,000 px (at 1000×750; scaled to this size) has one stroke direction, and it is the
+//! direction the bake chose for that face in model space, projected, in every view.
 
 mod common;
 mod render_support;
@@ -51,7 +52,88 @@ fn parallelism(r: &Rendered, pixels: &[usize]) -> f32 {
     ((c * c + s * s).sqrt() / pixels.len() as f64) as f32
 }
 
-fn check(name: &str, params: &sketch_bake::Params, expect: impl Fn(f32) -> bool) -> Vec<f32> {
+/// The doubled-angle mean of `angles` (lines, radians), in [0, π), and how well they agree
+/// (the length of the mean of e^{2iθ}: 1 = all the same line).
+fn mean_line(angles: impl Iterator<Item = f32>) -> Option<(f32, f32)> {
+    let (mut c, mut s, mut n) = (0.0f64, 0.0f64, 0);
+    for a in angles {
+        (c, s, n) = (
+            c + (2.0 * a as f64).cos(),
+            s + (2.0 * a as f64).sin(),
+            n + 1,
+        );
+    }
+    (n > 0).then(|| {
+        let angle = (0.5 * s.atan2(c)).rem_euclid(std::f64::consts::PI);
+        (angle as f32, ((c * c + s * s).sqrt() / n as f64) as f32)
+    })
+}
+
+/// The screen angle of the baked direction of every visible triangle whose centre falls in
+/// `region`: each triangle's mean vertex direction, placed by its node, projected at its centre.
+fn baked_angles_in(
+    model: &sketch_runtime::ModelData,
+    r: &Rendered,
+    camera: &Camera,
+    region: &[usize],
+) -> Vec<f32> {
+    let inside: std::collections::HashSet<usize> = region.iter().copied().collect();
+    let (lo, hi) = model.bounds().unwrap();
+    let step = 1e-3 * (hi - lo).length();
+    let mut angles = Vec::new();
+    for instance in &model.instances {
+        for p in model.primitives.iter().filter(|p| p.mesh == instance.mesh) {
+            for t in p.indices.chunks_exact(3) {
+                let at = |k: usize| glam::Vec3::from(p.positions[t[k] as usize]);
+                let centre = instance
+                    .world
+                    .transform_point3((at(0) + at(1) + at(2)) / 3.0);
+                let d0 = glam::Vec3::from(p.directions[t[0] as usize]);
+                let direction = (0..3)
+                    .map(|k| glam::Vec3::from(p.directions[t[k] as usize]))
+                    .fold(glam::Vec3::ZERO, |sum, d| sum + d * d.dot(d0).signum());
+                let direction = instance
+                    .world
+                    .transform_vector3(direction)
+                    .normalize_or_zero();
+                // Facing the camera, and facing it as the face seen at its pixel does (the
+                // depth cannot tell faces apart under a long lens).
+                let normal = instance
+                    .world
+                    .transform_vector3((at(1) - at(0)).cross(at(2) - at(0)))
+                    .normalize_or_zero();
+                if normal.dot(camera.eye - centre) <= 0.0 {
+                    continue;
+                }
+                let view_normal = camera.view().transform_vector3(normal);
+                let (Some((a, _)), Some((b, _))) = (
+                    project(camera, SIZE, centre),
+                    project(camera, SIZE, centre + direction * step),
+                ) else {
+                    continue;
+                };
+                let (x, y) = (a.x as i64, a.y as i64);
+                if x < 0 || y < 0 || x >= SIZE.0 as i64 || y >= SIZE.1 as i64 {
+                    continue;
+                }
+                let pixel = (y as u32 * SIZE.0 + x as u32) as usize;
+                let seen = glam::Vec3::from(r.aovs.normal[pixel]);
+                if inside.contains(&pixel) && view_normal.dot(seen) > 0.99 {
+                    let d = b - a;
+                    angles.push(d.y.atan2(d.x));
+                }
+            }
+        }
+    }
+    angles
+}
+
+fn check(
+    name: &str,
+    params: &sketch_bake::Params,
+    check_directions: bool,
+    expect: impl Fn(f32) -> bool,
+) -> Vec<f32> {
     let model = bake_path(&common::mesh_path(name), params);
     let bounds = model.bounds().unwrap();
     let mut all = Vec::new();
@@ -68,10 +150,28 @@ fn check(name: &str, params: &sketch_bake::Params, expect: impl Fn(f32) -> bool)
         );
         for region in regions {
             let p = parallelism(&r, &region);
+            let (drawn, _) = mean_line(region.iter().map(|&i| r.aovs.stroke_angle[i])).unwrap();
+            let baked = baked_angles_in(&model, &r, &camera, &region);
+            let (chosen, agreement) = mean_line(baked.iter().copied())
+                .unwrap_or_else(|| panic!("{name} at yaw {yaw}: no triangle centre in a region"));
+            let off = line_difference_degrees(chosen, drawn);
             println!(
-                "{name}, yaw {yaw}: planar region of {} px, P = {p:.3}",
-                region.len()
+                "{name}, yaw {yaw}: planar region of {} px, P = {p:.3}, {off:.2}° from the baked direction of its {} triangles",
+                region.len(),
+                baked.len()
             );
+            if check_directions {
+                // One direction for the face in model space (its triangles' projections agree)
+                // and drawn as it was baked, so the same from every view.
+                assert!(
+                    agreement >= 0.99,
+                    "{name} at yaw {yaw}: the face's triangles have several baked directions ({agreement:.3})"
+                );
+                assert!(
+                    off <= 5.0,
+                    "{name} at yaw {yaw}: strokes {off:.1}° from the face's baked direction"
+                );
+            }
             assert!(
                 expect(p),
                 "{name} at yaw {yaw}: P = {p:.3} over {} px",
@@ -84,11 +184,11 @@ fn check(name: &str, params: &sketch_bake::Params, expect: impl Fn(f32) -> bool)
 }
 
 #[test]
-fn planar_faces_of_cad_parts_are_hatched_in_one_direction() {
+fn planar_faces_of_cad_parts_are_hatched_in_one_direction_the_same_in_every_view() {
     let mut params = sketch_bake::Params::default();
     params.tam.size = 256;
     for name in ["fandisk.glb", "box_textured.glb"] {
-        check(name, &params, |p| p >= 0.95);
+        check(name, &params, true, |p| p >= 0.95);
     }
 }
 
@@ -98,7 +198,7 @@ fn without_flat_regions_the_field_wanders_on_fandisk() {
     let mut params = sketch_bake::Params::default();
     params.tam.size = 256;
     params.field.flat_angle = 0.0;
-    let ps = check("fandisk.glb", &params, |_| true);
+    let ps = check("fandisk.glb", &params, false, |_| true);
     assert!(
         ps.iter().any(|&p| p < 0.9),
         "some plane of fandisk is hatched in several directions: {ps:?}"
