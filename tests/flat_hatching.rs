@@ -12,7 +12,8 @@ use sketch_runtime::{Camera, RenderParams};
 const SIZE: (u32, u32) = (500, 375);
 
 /// The planar regions of a frame: pixels whose view-space normal is the same (within 1e-3)
-/// over the 9×9 window around them, grouped by that normal; with at least `min` pixels.
+/// over the 9×9 window around them, grouped by that normal and split into connected pieces
+/// (parallel faces of an assembly's parts are different faces); with at least `min` pixels.
 fn planar_regions(r: &Rendered, min: usize) -> Vec<Vec<usize>> {
     let (w, h) = (SIZE.0 as i32, SIZE.1 as i32);
     let a = &r.aovs;
@@ -38,7 +39,33 @@ fn planar_regions(r: &Rendered, min: usize) -> Vec<Vec<usize>> {
             }
         }
     }
-    groups.into_values().filter(|g| g.len() >= min).collect()
+    groups
+        .into_values()
+        .flat_map(connected_pieces)
+        .filter(|g| g.len() >= min)
+        .collect()
+}
+
+/// `pixels` split into 4-connected pieces.
+fn connected_pieces(pixels: Vec<usize>) -> Vec<Vec<usize>> {
+    let w = SIZE.0 as usize;
+    let mut left: std::collections::HashSet<usize> = pixels.into_iter().collect();
+    let mut pieces = Vec::new();
+    while let Some(&seed) = left.iter().next() {
+        left.remove(&seed);
+        let (mut piece, mut stack) = (Vec::new(), vec![seed]);
+        while let Some(i) = stack.pop() {
+            piece.push(i);
+            for j in [i.wrapping_sub(1), i + 1, i.wrapping_sub(w), i + w] {
+                if left.remove(&j) {
+                    stack.push(j);
+                }
+            }
+        }
+        piece.sort_unstable();
+        pieces.push(piece);
+    }
+    pieces
 }
 
 /// Parallelism of the strokes over `pixels`: |mean of e^{2iθ}| of the stroke directions the
@@ -52,31 +79,30 @@ fn parallelism(r: &Rendered, pixels: &[usize]) -> f32 {
     ((c * c + s * s).sqrt() / pixels.len() as f64) as f32
 }
 
-/// The doubled-angle mean of `angles` (lines, radians), in [0, π), and how well they agree
-/// (the length of the mean of e^{2iθ}: 1 = all the same line).
-fn mean_line(angles: impl Iterator<Item = f32>) -> Option<(f32, f32)> {
-    let (mut c, mut s, mut n) = (0.0f64, 0.0f64, 0);
-    for a in angles {
-        (c, s, n) = (
-            c + (2.0 * a as f64).cos(),
-            s + (2.0 * a as f64).sin(),
-            n + 1,
-        );
+/// The doubled-angle mean of `lines` (angle in radians, weight), in [0, π), and how well they
+/// agree (the length of the weighted mean of e^{2iθ}: 1 = all the same line).
+fn mean_line(lines: impl Iterator<Item = (f32, f32)>) -> Option<(f32, f32)> {
+    let (mut c, mut s, mut total) = (0.0f64, 0.0f64, 0.0f64);
+    for (a, w) in lines {
+        let (a, w) = (2.0 * a as f64, w as f64);
+        (c, s, total) = (c + w * a.cos(), s + w * a.sin(), total + w);
     }
-    (n > 0).then(|| {
+    (total > 0.0).then(|| {
         let angle = (0.5 * s.atan2(c)).rem_euclid(std::f64::consts::PI);
-        (angle as f32, ((c * c + s * s).sqrt() / n as f64) as f32)
+        (angle as f32, ((c * c + s * s).sqrt() / total) as f32)
     })
 }
 
 /// The screen angle of the baked direction of every visible triangle whose centre falls in
-/// `region`: each triangle's mean vertex direction, placed by its node, projected at its centre.
+/// `region`, with its area on screen: each triangle's mean vertex direction, placed by its node,
+/// projected at its centre (by area, because a plate's many slivers around its holes are a
+/// small part of what is drawn).
 fn baked_angles_in(
     model: &sketch_runtime::ModelData,
     r: &Rendered,
     camera: &Camera,
     region: &[usize],
-) -> Vec<f32> {
+) -> Vec<(f32, f32)> {
     let inside: std::collections::HashSet<usize> = region.iter().copied().collect();
     let (lo, hi) = model.bounds().unwrap();
     let step = 1e-3 * (hi - lo).length();
@@ -97,16 +123,18 @@ fn baked_angles_in(
                     .transform_vector3(direction)
                     .normalize_or_zero();
                 // Facing the camera, and facing it as the face seen at its pixel does (the
-                // depth cannot tell faces apart under a long lens).
-                let normal = instance
-                    .world
-                    .transform_vector3((at(1) - at(0)).cross(at(2) - at(0)))
-                    .normalize_or_zero();
+                // depth cannot tell faces apart under a long lens): its shading normal, placed by
+                // the node's normal matrix (an assembly's nodes may mirror their parts).
+                let shading = (0..3)
+                    .map(|k| glam::Vec3::from(p.normals[t[k] as usize]))
+                    .sum::<glam::Vec3>();
+                let normal_matrix = glam::Mat3::from_mat4(instance.world).inverse().transpose();
+                let normal = (normal_matrix * shading).normalize_or_zero();
                 if normal.dot(camera.eye - centre) <= 0.0 {
                     continue;
                 }
                 let view_normal = camera.view().transform_vector3(normal);
-                let (Some((a, _)), Some((b, _))) = (
+                let (Some((a, depth)), Some((b, _))) = (
                     project(camera, SIZE, centre),
                     project(camera, SIZE, centre + direction * step),
                 ) else {
@@ -118,9 +146,21 @@ fn baked_angles_in(
                 }
                 let pixel = (y as u32 * SIZE.0 + x as u32) as usize;
                 let seen = glam::Vec3::from(r.aovs.normal[pixel]);
-                if inside.contains(&pixel) && view_normal.dot(seen) > 0.99 {
+                // Not hidden: an assembly's hollow parts have inner walls parallel to the faces.
+                let visible = (r.aovs.depth[pixel] - depth).abs() < 2e-3;
+                if inside.contains(&pixel) && view_normal.dot(seen) > 0.99 && visible {
+                    let corners: Vec<glam::Vec2> = (0..3)
+                        .filter_map(|k| {
+                            project(camera, SIZE, instance.world.transform_point3(at(k)))
+                        })
+                        .map(|(q, _)| q)
+                        .collect();
+                    let area = match corners[..] {
+                        [q0, q1, q2] => 0.5 * (q1 - q0).perp_dot(q2 - q0).abs(),
+                        _ => 0.0,
+                    };
                     let d = b - a;
-                    angles.push(d.y.atan2(d.x));
+                    angles.push((d.y.atan2(d.x), area));
                 }
             }
         }
@@ -128,20 +168,28 @@ fn baked_angles_in(
     angles
 }
 
+/// Three views of the whole model through a long lens (6° of view, as the blueprint's
+/// near-orthographic views): under a wide one, parallel strokes on a plane converge towards its
+/// vanishing point, as they should, and that alone takes P from 1 to 0.95 on fandisk's top face
+/// at 43°. Yaw and pitch in radians, then fov and distance as for `Camera::framing`.
+const WHOLE_VIEWS: [(f32, f32, f32, f32); 3] = [
+    (0.6, 0.45, 0.1, 1.2),
+    (2.3, 0.35, 0.1, 1.2),
+    (-1.0, 0.6, 0.1, 1.2),
+];
+
 fn check(
     name: &str,
     params: &sketch_bake::Params,
+    views: &[(f32, f32, f32, f32)],
     check_directions: bool,
     expect: impl Fn(f32) -> bool,
 ) -> Vec<f32> {
     let model = bake_path(&common::mesh_path(name), params);
     let bounds = model.bounds().unwrap();
     let mut all = Vec::new();
-    for (yaw, pitch) in [(0.6, 0.45), (2.3, 0.35), (-1.0, 0.6)] {
-        // A long lens (6° of view, as the blueprint's near-orthographic views): under a wide
-        // one, parallel strokes on a plane converge towards its vanishing point, as they
-        // should, and that alone takes P from 1 to 0.95 on fandisk's top face at 43°.
-        let camera = Camera::framing(bounds, yaw, pitch, 0.1, 1.2);
+    for &(yaw, pitch, fov, distance) in views {
+        let camera = Camera::framing(bounds, yaw, pitch, fov, distance);
         let r = render(&model, SIZE, camera, RenderParams::default());
         let regions = planar_regions(&r, 5000 * (SIZE.0 * SIZE.1) as usize / 750_000);
         assert!(
@@ -150,7 +198,8 @@ fn check(
         );
         for region in regions {
             let p = parallelism(&r, &region);
-            let (drawn, _) = mean_line(region.iter().map(|&i| r.aovs.stroke_angle[i])).unwrap();
+            let (drawn, _) =
+                mean_line(region.iter().map(|&i| (r.aovs.stroke_angle[i], 1.0))).unwrap();
             let baked = baked_angles_in(&model, &r, &camera, &region);
             let (chosen, agreement) = mean_line(baked.iter().copied())
                 .unwrap_or_else(|| panic!("{name} at yaw {yaw}: no triangle centre in a region"));
@@ -188,8 +237,25 @@ fn planar_faces_of_cad_parts_are_hatched_in_one_direction_the_same_in_every_view
     let mut params = sketch_bake::Params::default();
     params.tam.size = 256;
     for name in ["fandisk.glb", "box_textured.glb"] {
-        check(name, &params, true, |p| p >= 0.95);
+        check(name, &params, &WHOLE_VIEWS, true, |p| p >= 0.95);
     }
+}
+
+/// The case of issue #15 that a CAD assembly gives: the 2CylinderEngine's crankcase front plate
+/// seen close (P = 0.07 when the issue was filed, 0.17 while flat regions still required a low
+/// curvature confidence), and the other planar faces of its parts in two more close views.
+/// Only P is asserted: the plate is drawn 6 to 8° from the area-weighted mean of its triangles'
+/// baked directions, because a tenth of it is hatched in a second direction.
+#[test]
+fn planar_faces_of_an_engine_assembly_seen_close_are_hatched_in_one_direction() {
+    let mut params = sketch_bake::Params::default();
+    params.tam.size = 256;
+    let close = [
+        (0.26, 0.17, 0.35, 0.45),
+        (0.5, 0.3, 0.35, 0.5),
+        (-0.4, 0.2, 0.35, 0.5),
+    ];
+    check("2CylinderEngine.glb", &params, &close, false, |p| p >= 0.9);
 }
 
 /// What it was: the smoothed field alone wanders over fandisk's planes.
@@ -198,7 +264,7 @@ fn without_flat_regions_the_field_wanders_on_fandisk() {
     let mut params = sketch_bake::Params::default();
     params.tam.size = 256;
     params.field.flat_angle = 0.0;
-    let ps = check("fandisk.glb", &params, false, |_| true);
+    let ps = check("fandisk.glb", &params, &WHOLE_VIEWS, false, |_| true);
     assert!(
         ps.iter().any(|&p| p < 0.9),
         "some plane of fandisk is hatched in several directions: {ps:?}"

@@ -51,6 +51,7 @@ fn baked_assets_pass_the_khronos_validator() {
         "box_textured.glb",
         "suzanne_seams.glb",
         "fandisk.glb",
+        "2CylinderEngine.glb",
         "cylinder_locally_refined.glb",
         "bunny.obj",
         "teapot.obj",

@@ -98,7 +98,7 @@ const SHADED_FLAT_DEGREES: f32 = 0.25;
 fn flat_vertices(
     mesh: &SurfaceMesh,
     welded: &crate::mesh::WeldedSurface,
-    (field, weights): (&[glam::Vec3], &[f32]),
+    field: &[glam::Vec3],
     params: &crate::field::FieldParams,
 ) -> FlatVertices {
     let mut out = FlatVertices {
@@ -109,23 +109,23 @@ fn flat_vertices(
         return out;
     }
     // Regions on the welded surface (UV seams do not cut a face), whose triangles are the
-    // source's in the same order. A triangle counts where the curvature gives no clear direction
-    // at its corners and its shading normals are its face's within SHADED_FLAT_DEGREES: a
-    // plane's are to float precision, a smooth-shaded tessellated curve's are off by half a step
-    // (0.36 degrees on the 1M-vertex benchmark torus), which keeps it out before any region is
-    // grown: growing regions over the torus's unconfident third cost 2.5 s of its 6 s bake.
+    // source's in the same order. A triangle counts where its shading normals are its face's
+    // within SHADED_FLAT_DEGREES: a plane's are to float precision, a smooth-shaded tessellated
+    // curve's are off by half a step (0.36 degrees on the 1M-vertex benchmark torus), which
+    // keeps it out before any region is grown (growing regions over the torus cost 2.5 s of its
+    // 6 s bake). The curvature's confidence is no test: on the planes of a CAD assembly it is
+    // often high (a mean of 0.6 on the 2CylinderEngine's flat-shaded faces), because the
+    // curvature ball around a vertex near a bolt hole or an edge takes in the crease.
     let same = params.flat_angle.to_radians().cos();
     let shading = SHADED_FLAT_DEGREES.to_radians().cos();
     let shaded_flat: Vec<bool> = mesh
         .triangles
         .iter()
-        .zip(&welded.triangles)
-        .map(|(t, w)| {
+        .map(|t| {
             let p = t.map(|i| mesh.positions[i as usize]);
             let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
-            w.iter().all(|&i| weights[i as usize] < 0.5)
-                && t.iter()
-                    .all(|&i| mesh.normals[i as usize].dot(face) >= shading)
+            t.iter()
+                .all(|&i| mesh.normals[i as usize].dot(face) >= shading)
         })
         .collect();
     let (region_of_triangle, regions) = crate::field::flat_regions(
@@ -231,7 +231,7 @@ fn bake_mesh(
         },
     )?;
     let (directions, singular_faces) = (field.directions, field.singular_faces);
-    let flat = flat_vertices(mesh, &welded, (&directions, &curv.weights), &params.field);
+    let flat = flat_vertices(mesh, &welded, &directions, &params.field);
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
     for range in &mesh.primitives {
