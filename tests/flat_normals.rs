@@ -1,6 +1,7 @@
 //! Normals the bake adds keep the model's look (issue #15, first part): a glTF primitive without
 //! normals stays flat-shaded, in the baked file a plain viewer reads and in our frames; an OBJ
-//! without normals is smoothed unless a crease angle is asked for, and then keeps its creases.
+//! without normals keeps its creases (`[weld] crease_angle`, 30° by default) and a coarse scan
+//! stays smooth.
 
 mod common;
 mod render_support;
@@ -72,22 +73,12 @@ fn a_gltf_without_normals_stays_flat_in_the_file_and_in_frames() {
 }
 
 #[test]
-fn an_obj_without_normals_keeps_its_creases_when_asked_and_is_smooth_by_default() {
+fn an_obj_without_normals_keeps_its_creases_by_default_and_is_smooth_at_180_degrees() {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("cube.obj");
     sketch_testkit::cube().write_obj(&obj);
 
-    let smooth = bake_path(&obj, &small_tam());
-    assert_eq!(
-        smooth.primitives[0].positions.len(),
-        8,
-        "no copies by default"
-    );
-    assert!(worst_corner_against_face(&smooth) > 50.0, "smooth corners");
-
-    let mut params = small_tam();
-    params.weld.crease_angle = 30.0;
-    let creased = bake_path(&obj, &params);
+    let creased = bake_path(&obj, &small_tam());
     let p = &creased.primitives[0];
     assert_eq!(p.positions.len(), 24, "each corner once per face");
     assert!(worst_corner_against_face(&creased) < 0.01, "flat faces");
@@ -96,14 +87,22 @@ fn an_obj_without_normals_keeps_its_creases_when_asked_and_is_smooth_by_default(
         let (d, n) = (Vec3::from(*d), Vec3::from(*n));
         assert!(d.dot(n).abs() < 1e-4, "{d} in the plane of {n}");
     }
+
+    let mut params = small_tam();
+    params.weld.crease_angle = 180.0;
+    let smooth = bake_path(&obj, &params);
+    assert_eq!(smooth.primitives[0].positions.len(), 8, "no copies");
+    assert!(worst_corner_against_face(&smooth) > 50.0, "smooth corners");
 }
 
 #[test]
-fn the_bundled_bunny_is_still_smooth() {
+fn the_bundled_bunny_is_still_shaded_smoothly() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes/bunny.obj");
-    let model = bake_path(&path, &small_tam());
-    let p = &model.primitives[0];
-    assert_eq!(p.positions.len(), 1839, "no vertex split");
+    let mut all_smooth = small_tam();
+    all_smooth.weld.crease_angle = 180.0;
+    let smooth = bake_path(&path, &all_smooth);
+    let p = &smooth.primitives[0];
+    assert_eq!(p.positions.len(), 1839, "no vertex split at 180 degrees");
     // Smooth shading: each normal is the angle-weighted mean of all its faces.
     let positions: Vec<Vec3> = p.positions.iter().copied().map(Vec3::from).collect();
     let triangles: Vec<[u32; 3]> = p
@@ -111,8 +110,36 @@ fn the_bundled_bunny_is_still_smooth() {
         .chunks_exact(3)
         .map(|t| [t[0], t[1], t[2]])
         .collect();
-    let smooth = sketch_bake::mesh::vertex_normals(&positions, &triangles);
-    for (n, s) in p.normals.iter().zip(&smooth) {
+    let normals = sketch_bake::mesh::vertex_normals(&positions, &triangles);
+    for (n, s) in p.normals.iter().zip(&normals) {
         assert!((Vec3::from(*n) - *s).length() < 1e-4, "{n:?} against {s}");
     }
+
+    // At the default 30 degrees the coarse scan's steep edges are not creases (they lie among
+    // edges nearly as steep): a few vertices split, and it is drawn in the same tones.
+    let default = bake_path(&path, &small_tam());
+    let copies = default.primitives[0].positions.len() - 1839;
+    let camera = Camera::framing(smooth.bounds().unwrap(), 0.5, 0.3, 0.7, 1.0);
+    let size = (320, 240);
+    let (a, b) = (
+        render(&smooth, size, camera, RenderParams::default()),
+        render(&default, size, camera, RenderParams::default()),
+    );
+    let mut differences: Vec<f32> = (0..a.aovs.tone.len())
+        .filter(|&i| a.aovs.coverage[i] >= 1.0 && b.aovs.coverage[i] >= 1.0)
+        .map(|i| (a.aovs.tone[i] - b.aovs.tone[i]).abs())
+        .collect();
+    differences.sort_by(f32::total_cmp);
+    let mean = differences.iter().sum::<f32>() / differences.len() as f32;
+    let changed =
+        differences.iter().filter(|&&d| d > 0.1).count() as f32 / differences.len() as f32;
+    println!(
+        "{copies} crease copies; tone difference mean {mean:.4}, over 0.1 at {:.2} % of the pixels",
+        100.0 * changed
+    );
+    assert!(copies < 1839 / 20, "{copies} crease copies");
+    assert!(
+        mean < 0.005 && changed < 0.015,
+        "tones differ: mean {mean}, over 0.1 at {changed}"
+    );
 }
