@@ -1,5 +1,5 @@
 //! Load time of a baked model: `load_model` (read, parse, validate) and `Scene::add` (vertex
-//! building, upload, until the GPU has it), beside the time to read the file's bytes alone:
+//! building, upload, and a submission waited for, so that the GPU has it), beside the time to read the file's bytes alone:
 //! `cargo bench --bench load [-- VERTICES]` (default 1M, a torus baked first). Also
 //! `Scene::add` of the same model without its baked corner colouring, as an asset baked before
 //! the format carried it, which the runtime colours at load. Runs on whatever adapter wgpu
@@ -29,13 +29,15 @@ fn main() {
     let renderer = gpu.renderer((1920, 1080)).unwrap();
 
     let seconds = |start: Instant| start.elapsed().as_secs_f64();
-    // Scene::add into a new scene, until the GPU has it.
+    // Scene::add into a new scene, until the GPU has it: queued writes reach the GPU with the
+    // next submission, so an empty one is submitted and waited for.
     let timed_add = |model: &sketch_runtime::ModelData| {
         let start = Instant::now();
         let mut scene = Scene::new();
         scene
             .add(&gpu.device, &gpu.queue, &renderer, model, Mat4::IDENTITY)
             .unwrap();
+        gpu.queue.submit([]);
         gpu.wait().unwrap();
         seconds(start)
     };

@@ -161,12 +161,9 @@ fn strokes_follow_the_baked_directions_on_a_cylinder_and_a_torus() {
     }
 }
 
-#[test]
-fn the_model_is_drawn_where_the_mesh_projects_on_paper() {
-    let torus = bake(&torus(96, 32), "torus");
-    let camera = front_camera(&torus, 30.0, 35.0);
-    let r = render(&torus, SIZE, camera, RenderParams::default());
-    let cpu = cpu_coverage(&torus, &camera, SIZE);
+/// The frame covers the pixels whose centres the CPU rasteriser finds inside (`cpu`): an
+/// intersection over union above 0.99.
+fn assert_covers(r: &Rendered, cpu: &[bool]) {
     let (mut both, mut either) = (0usize, 0usize);
     for (i, &inside) in cpu.iter().enumerate() {
         let drawn = r.aovs.coverage[i] > 0.0;
@@ -176,6 +173,15 @@ fn the_model_is_drawn_where_the_mesh_projects_on_paper() {
     let iou = both as f64 / either.max(1) as f64;
     println!("coverage: GPU vs CPU rasterisation IoU {iou:.4} ({either} pixels)");
     assert!(iou > 0.99, "IoU {iou}");
+}
+
+#[test]
+fn the_model_is_drawn_where_the_mesh_projects_on_paper() {
+    let torus = bake(&torus(96, 32), "torus");
+    let camera = front_camera(&torus, 30.0, 35.0);
+    let r = render(&torus, SIZE, camera, RenderParams::default());
+    let cpu = cpu_coverage(&torus, &camera, SIZE);
+    assert_covers(&r, &cpu);
     // The background is the paper: textured, not flat white, and the same colour family.
     let background: Vec<f32> = cpu
         .iter()
@@ -193,6 +199,18 @@ fn the_model_is_drawn_where_the_mesh_projects_on_paper() {
         spread > 0.01,
         "a flat background is not paper (std {spread})"
     );
+}
+
+#[test]
+fn a_mesh_large_enough_for_two_cores_is_read_and_drawn_whole() {
+    // 120,000 vertices: `load_model` reads its triangles on a second core and `Scene::add`
+    // fills its index buffer there (runtime/src/asset.rs, mesh_upload.rs).
+    let torus = bake(&torus(600, 200), "torus");
+    assert!(torus.primitives[0].positions.len() >= 100_000);
+    assert!(torus.primitives[0].indices.len() >= 300_000);
+    let camera = front_camera(&torus, 30.0, 35.0);
+    let r = render(&torus, SIZE, camera, RenderParams::default());
+    assert_covers(&r, &cpu_coverage(&torus, &camera, SIZE));
 }
 
 #[test]

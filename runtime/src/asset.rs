@@ -63,6 +63,9 @@ pub fn load_model_with(path: &Path, policy: &ReadPolicy) -> Result<ModelData, Ru
     })
 }
 
+/// Below this many vertices, a second thread costs more than it saves.
+const PARALLEL_FROM_VERTICES: usize = 100_000;
+
 fn primitive_data(
     asset: &BakedAsset,
     baked: sketch_formats::PrimitiveBake,
@@ -86,13 +89,43 @@ fn primitive_data(
             .ok_or_else(|| DataError::new(format!("no {semantic:?} attribute")))?;
         accessor::read_f32::<3>(&accessor, bin)
     };
-    let positions = read3(gltf::Semantic::Positions).map_err(at)?;
-    let normals = read3(gltf::Semantic::Normals).map_err(at)?;
-    let indices =
-        accessor::primitive_triangle_indices(&primitive, bin, positions.len()).map_err(at)?;
-    if let Some(corners) = &baked.corners {
-        corners.check(&indices, positions.len()).map_err(at)?;
-    }
+    let vertex_count = primitive
+        .get(&gltf::Semantic::Positions)
+        .map(|a| a.count())
+        .ok_or_else(|| at(DataError::new("no POSITION attribute")))?;
+    let read_streams = || {
+        Ok((
+            read3(gltf::Semantic::Positions)?,
+            read3(gltf::Semantic::Normals)?,
+        ))
+    };
+    let read_triangles = || {
+        let indices = accessor::primitive_triangle_indices(&primitive, bin, vertex_count)?;
+        if let Some(corners) = &baked.corners {
+            corners.check(&indices, vertex_count)?;
+        }
+        Ok(indices)
+    };
+    // A large primitive's triangles are read on a second core while this one reads its
+    // vertices (a thread that cannot start is no error: this one then reads both).
+    let (streams, indices): (Result<_, DataError>, Result<_, DataError>) =
+        if vertex_count >= PARALLEL_FROM_VERTICES {
+            std::thread::scope(|scope| {
+                match std::thread::Builder::new().spawn_scoped(scope, read_triangles) {
+                    Ok(thread) => {
+                        let streams = read_streams();
+                        let triangles = thread.join().unwrap_or_else(|_| {
+                            Err(DataError::new("reading the triangles failed"))
+                        });
+                        (streams, triangles)
+                    }
+                    Err(_) => (read_streams(), read_triangles()),
+                }
+            })
+        } else {
+            (read_streams(), read_triangles())
+        };
+    let ((positions, normals), indices) = (streams.map_err(at)?, indices.map_err(at)?);
     Ok(PrimitiveData {
         mesh: baked.mesh,
         primitive: baked.primitive,
