@@ -40,10 +40,11 @@ pub fn colour_corners(indices: &[u32], vertex_count: usize) -> CornerColours {
     for triangle in indices.chunks_exact(3) {
         let has = [0, 1, 2].map(|k| vertex_colours[triangle[k] as usize]);
         let reused = |p: &[u8; 3]| (0..3).map(|k| (has[k] >> p[k]) & 1).sum::<u8>();
-        let mut best = 0;
+        let (mut best, mut most) = (0, reused(&PERMUTATIONS[0]));
         for (i, p) in PERMUTATIONS.iter().enumerate().skip(1) {
-            if reused(p) > reused(&PERMUTATIONS[best]) {
-                best = i;
+            let n = reused(p);
+            if n > most {
+                (best, most) = (i, n);
             }
         }
         for (k, &colour) in PERMUTATIONS[best].iter().enumerate() {

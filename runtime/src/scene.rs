@@ -1,4 +1,4 @@
-//! Models on the GPU: each primitive's corner-coloured vertex copies (see `corners`) in a
+//! Models on the GPU: each primitive's corner-coloured vertex copies (see `mesh_upload`) in a
 //! vertex buffer and its triangles over them in an index buffer, one draw per (node instance,
 //! primitive), a storage buffer of what the interior pass needs of each draw, and the style
 //! (TAM and paper textures) the passes sample.
@@ -27,7 +27,7 @@ pub struct Draw {
     pub(crate) node_world: Mat4,
     pub(crate) object: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
-    /// Triangles over the primitive's coloured vertex copies (see `corners`).
+    /// Triangles over the primitive's coloured vertex copies (see `mesh_upload`).
     pub(crate) indices: wgpu::Buffer,
     /// The coloured vertex copies (`GpuVertex`), shared by the primitive's instances.
     pub(crate) vertices: wgpu::Buffer,
