@@ -146,7 +146,15 @@ fn raw_to_document(
             // where faces meet at a crease.
             let positions: Vec<Vec3> = raw.positions.iter().copied().map(Vec3::from).collect();
             let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance);
-            if weld.crease_angle >= 180.0 {
+            let crease_angle = weld.crease_angle.to_radians();
+            let smooth = weld.crease_angle >= 180.0
+                || super::normals::smooth_everywhere(
+                    &welded.positions,
+                    &welded.triangles,
+                    &welded.normals,
+                    crease_angle,
+                );
+            if smooth {
                 // Smooth across every edge: the welded surface's own normals.
                 let normals = welded.remap.iter();
                 let normals = normals
@@ -160,7 +168,7 @@ fn raw_to_document(
                     &welded.triangles,
                     &welded.remap,
                     &raw.triangles,
-                    weld.crease_angle.to_radians(),
+                    crease_angle,
                 );
                 // The copies come after the source's vertices and coincide with them, so welding
                 // the split mesh again gives this surface, with the copies mapped as their sources.

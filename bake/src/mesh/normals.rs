@@ -57,60 +57,80 @@ pub fn crease_edges(
     triangles: &[[u32; 3]],
     crease_angle: f32,
 ) -> std::collections::HashSet<(u32, u32)> {
-    use std::collections::HashMap;
+    use rayon::prelude::*;
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
     // 0 shades every face flat: every edge is a crease, whatever its neighbours.
     let every_edge = crease_angle <= 0.0;
-    let mut faces_of: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    for (f, t) in triangles.iter().enumerate() {
-        for k in 0..3 {
-            faces_of
-                .entry(key(t[k], t[(k + 1) % 3]))
-                .or_default()
-                .push(f as u32);
+    let normals: Vec<Vec3> = triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| positions[i as usize]);
+            (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
+        })
+        .collect();
+    // Every side of every face (edge, face, side k from corner k to k + 1), grouped by edge.
+    let mut sides: Vec<((u32, u32), u32, u8)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(f, t)| (0..3).map(move |k| (key(t[k], t[(k + 1) % 3]), f as u32, k as u8)))
+        .collect();
+    sides.par_sort_unstable();
+    let edges = || sides.chunk_by(|a, b| a.0 == b.0);
+    // The bend of each face side's edge: the angle between its faces (the steepest pair of a
+    // non-manifold edge); none for a border, or where a face is degenerate (no normal to bend by).
+    let mut bend_of_side = vec![None; 3 * triangles.len()];
+    for edge in edges() {
+        let faces: Vec<Vec3> = edge
+            .iter()
+            .map(|&(_, f, _)| normals[f as usize])
+            .filter(|n| *n != Vec3::ZERO)
+            .collect();
+        let bend = (0..faces.len())
+            .flat_map(|i| (i + 1..faces.len()).map(move |j| (i, j)))
+            .map(|(i, j)| faces[i].dot(faces[j]).clamp(-1.0, 1.0).acos())
+            .reduce(f32::max);
+        for &(_, f, k) in edge {
+            bend_of_side[3 * f as usize + k as usize] = bend;
         }
     }
-    let normal = |f: u32| {
-        let p = triangles[f as usize].map(|i| positions[i as usize]);
-        (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
-    };
-    // The angle between the faces of an edge (the steepest pair of a non-manifold one); none
-    // for a border.
-    let bend = |edge: &(u32, u32)| {
-        let faces = &faces_of[edge];
-        let pairs = faces
-            .iter()
-            .enumerate()
-            .flat_map(|(i, &a)| faces[i + 1..].iter().map(move |&b| (a, b)));
-        pairs
-            .map(|(a, b)| normal(a).dot(normal(b)).clamp(-1.0, 1.0).acos())
-            .reduce(f32::max)
-    };
-    let bends: HashMap<(u32, u32), f32> = faces_of
-        .keys()
-        .filter_map(|e| bend(e).map(|b| (*e, b)))
-        .collect();
-    bends
-        .iter()
-        .filter(|&(edge, &angle)| {
-            let flat = |b: f32| b <= CREASE_STANDS_OUT * angle;
+    edges()
+        .filter(|edge| {
+            let (_, f0, k0) = edge[0];
+            let Some(angle) = bend_of_side[3 * f0 as usize + k0 as usize] else {
+                return false;
+            };
+            let flat = |b: Option<f32>| b.is_none_or(|b| b <= CREASE_STANDS_OUT * angle);
+            let fits = |b: Option<f32>| flat(b) || b.is_some_and(|b| b >= crease_angle);
             every_edge
                 || angle >= crease_angle
-                    && faces_of[edge].iter().all(|&f| {
-                        let t = triangles[f as usize];
-                        let others: Vec<Option<f32>> = (0..3)
-                            .map(|k| key(t[k], t[(k + 1) % 3]))
-                            .filter(|other| other != edge)
-                            .map(|other| bends.get(&other).copied())
-                            .collect();
-                        // A border counts as flat: the face ends there.
-                        let fits = |b: &Option<f32>| b.is_none_or(|b| flat(b) || b >= crease_angle);
-                        let is_flat = |b: &Option<f32>| b.is_none_or(flat);
-                        others.iter().all(fits) && others.iter().any(is_flat)
+                    && edge.iter().all(|&(_, f, k)| {
+                        let others =
+                            [1, 2].map(|j| bend_of_side[3 * f as usize + (k as usize + j) % 3]);
+                        others.into_iter().all(fits) && others.into_iter().any(flat)
                     })
         })
-        .map(|(edge, _)| *edge)
+        .map(|edge| edge[0].0)
         .collect()
+}
+
+/// Whether no edge of the surface can be a crease at `crease_angle` (radians): every face's
+/// normal is within half the angle of its corners' smooth `normals`, so any two faces around a
+/// vertex are within the angle of each other. A quick test that spares a smooth scan (the 1M
+/// benchmark torus) the edge map: 11 s of its bake otherwise.
+pub fn smooth_everywhere(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    normals: &[Vec3],
+    crease_angle: f32,
+) -> bool {
+    let near = (0.5 * crease_angle).cos();
+    crease_angle > 0.0
+        && triangles.iter().all(|t| {
+            let p = t.map(|i| positions[i as usize]);
+            let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+            // A degenerate face bends nowhere (see `crease_edges`).
+            face == Vec3::ZERO || t.iter().all(|&v| normals[v as usize].dot(face) > near)
+        })
 }
 
 /// The root of `i` in a union-find forest, halving the path on the way.
