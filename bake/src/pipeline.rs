@@ -293,24 +293,19 @@ fn colour_corners(
     use rayon::prelude::*;
     let gltf = document.typed()?;
     primitives.par_iter_mut().try_for_each(|baked| {
-        let primitive = gltf
-            .meshes()
-            .nth(baked.mesh)
-            .and_then(|m| m.primitives().nth(baked.primitive))
-            .ok_or_else(|| {
-                sketch_formats::DataError::new(format!(
-                    "mesh {} primitive {} does not exist",
-                    baked.mesh, baked.primitive
-                ))
-            })?;
         let at = |e: sketch_formats::DataError| {
             sketch_formats::DataError::new(format!(
                 "mesh {} primitive {}: {e}",
                 baked.mesh, baked.primitive
             ))
         };
-        baked.corners =
-            Some(sketch_formats::corners::colour_primitive(&primitive, &document.bin).map_err(at)?);
+        let primitive = gltf
+            .meshes()
+            .nth(baked.mesh)
+            .and_then(|m| m.primitives().nth(baked.primitive))
+            .ok_or_else(|| at(sketch_formats::DataError::new("does not exist")))?;
+        let corners = sketch_formats::corners::colour_primitive(&primitive, &document.bin);
+        baked.corners = Some(corners.map_err(at)?);
         Ok(())
     })
 }

@@ -94,18 +94,16 @@ pub fn surface_meshes(doc: &GltfDocument) -> Result<Vec<SurfaceMesh>, DataError>
                     positions[i]
                 ))));
             }
-            let indices = match primitive.indices() {
-                Some(a) => accessor::read_indices(&a, &doc.bin).map_err(at)?,
-                None => (0..positions.len() as u32).collect(),
-            };
-            if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-                return Err(at(DataError::new(format!(
-                    "index {bad} out of range ({} vertices)",
-                    positions.len()
-                ))));
-            }
+            // The triangles as every reader of the document sees them (the bake's corner
+            // colouring and the runtime among them).
+            let indices =
+                accessor::primitive_triangle_indices(&primitive, &doc.bin, positions.len())
+                    .map_err(at)?;
             let base = surface.positions.len() as u32;
-            let local = accessor::triangle_list(mode, &indices);
+            let local: Vec<[u32; 3]> = indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect();
             let normals = match primitive.get(&gltf::Semantic::Normals) {
                 Some(a) => accessor::read_f32::<3>(&a, &doc.bin)
                     .map_err(at)?
