@@ -1,6 +1,7 @@
 //! Load time of a baked model: `load_model` (read, parse, validate) and `Scene::add` (vertex
 //! building, upload, and a submission waited for, so that the GPU has it), beside the time to read the file's bytes alone:
-//! `cargo bench --bench load [-- VERTICES]` (default 1M, a torus baked first). Also
+//! `cargo bench --bench load [-- VERTICES]` (default 1M, a torus baked first), or
+//! `cargo bench --bench load -- --file MODEL.glb` for an asset baked already. Also
 //! `Scene::add` of the same model without its baked corner colouring, as an asset baked before
 //! the format carried it, which the runtime colours at load. Runs on whatever adapter wgpu
 //! finds; the adapter is printed with the figures.
@@ -17,13 +18,21 @@ const RUNS: usize = 7;
 
 fn main() {
     sketch_runtime::internal::quiet_vulkan_device_select();
-    let vertices: usize = std::env::args()
-        .skip(1)
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let file = args
+        .iter()
+        .position(|a| a == "--file")
+        .and_then(|i| args.get(i + 1));
+    let vertices: usize = args
+        .iter()
         .find_map(|a| a.parse().ok())
         .unwrap_or(1_000_000);
     let dir = tempfile::tempdir().unwrap();
-    // The torus has about half as many vertices as triangles.
-    let glb = baked_torus(dir.path(), 2 * vertices);
+    let glb = match file {
+        Some(file) => std::path::PathBuf::from(file),
+        // The torus has about half as many vertices as triangles.
+        None => baked_torus(dir.path(), 2 * vertices),
+    };
     let bytes = std::fs::metadata(&glb).unwrap().len();
     let gpu = Headless::new().unwrap();
     let renderer = gpu.renderer((1920, 1080)).unwrap();
@@ -43,6 +52,7 @@ fn main() {
     };
     let (mut read, mut load, mut add, mut add_uncoloured, mut colour) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut total = Vec::new();
     let mut counts = (0, 0);
     for _ in 0..RUNS {
         let start = Instant::now();
@@ -66,26 +76,36 @@ fn main() {
         colour.push(seconds(start));
 
         add.push(timed_add(&model));
+        total.push(load[load.len() - 1] + add[add.len() - 1]);
         let mut uncoloured = model;
         for p in &mut uncoloured.primitives {
             p.corners = None;
         }
         add_uncoloured.push(timed_add(&uncoloured));
     }
-    let (read, load, add, colour) = (median(read), median(load), median(add), median(colour));
-    let add_uncoloured = median(add_uncoloured);
     println!("adapter: {} ({:?})", gpu.adapter.name, gpu.adapter.backend);
     println!(
-        "mesh: torus, {} vertices, {} triangles; baked file {:.1} MB; median of {RUNS} runs",
+        "mesh: {}, {} vertices, {} triangles; baked file {:.1} MB; median (fastest–slowest) of {RUNS} runs",
+        file.map_or("torus", |f| f.as_str()),
         counts.0,
         counts.1,
         bytes as f64 / 1e6
     );
-    println!("{:<34} {:>8.3} s", "read the file (std::fs::read)", read);
-    println!("{:<34} {:>8.3} s", "load_model", load);
-    println!("{:<34} {:>8.3} s", "Scene::add (CPU + upload + wait)", add);
-    println!("{:<34} {:>8.3} s", "load_model + Scene::add", load + add);
+    let figure = |what: &str, runs: Vec<f64>| {
+        let (fastest, slowest) = (
+            runs.iter().copied().fold(f64::MAX, f64::min),
+            runs.iter().copied().fold(0.0, f64::max),
+        );
+        println!(
+            "{what:<34} {:>8.3} s ({fastest:.3}–{slowest:.3})",
+            median(runs)
+        );
+    };
+    figure("read the file (std::fs::read)", read);
+    figure("load_model", load);
+    figure("Scene::add (CPU + upload + wait)", add);
+    figure("load_model + Scene::add", total);
     println!("an asset without baked corner colours (baked before the format carried them):");
-    println!("{:<34} {:>8.3} s", "  Scene::add", add_uncoloured);
-    println!("{:<34} {:>8.3} s", "  of which corner colouring", colour);
+    figure("  Scene::add", add_uncoloured);
+    figure("  of which corner colouring", colour);
 }

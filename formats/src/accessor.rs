@@ -113,12 +113,15 @@ pub fn read_f32<const N: usize>(
     let mut out = crate::large::vec_with_capacity(found.2);
     let (bytes, stride, count) = found;
     if stride == 4 * N {
-        // Tightly packed (what writers produce): one flat loop the compiler turns into a copy.
-        out.resize(count, [0.0; N]);
-        let values = out.as_flattened_mut();
-        for (v, b) in values.iter_mut().zip(bytes.chunks_exact(4)) {
-            *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-        }
+        // Tightly packed (what writers produce): one pass over exact chunks, whose known
+        // length lets `extend` write without a check per element (no zeroing pass first).
+        out.extend(bytes[..count * 4 * N].chunks_exact(4 * N).map(|e| {
+            let mut value = [0.0f32; N];
+            for (v, b) in value.iter_mut().zip(e.chunks_exact(4)) {
+                *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            }
+            value
+        }));
         return Ok(out);
     }
     out.extend(each(found, 4 * N).map(|e| {
@@ -172,10 +175,8 @@ pub fn read_indices(accessor: &gltf::Accessor, bin: &[u8]) -> Result<Vec<u32>, D
     let mut out = crate::large::vec_with_capacity(count);
     if size == 4 && stride == 4 {
         // Tightly packed u32 (what writers produce): a loop the compiler turns into a copy.
-        out.resize(count, 0);
-        for (v, b) in out.iter_mut().zip(bytes.chunks_exact(4)) {
-            *v = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-        }
+        let words = bytes[..count * 4].chunks_exact(4);
+        out.extend(words.map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])));
         return Ok(out);
     }
     match size {

@@ -120,6 +120,14 @@ fn check_has_normals(json: &Value, mesh: usize, primitive: usize) -> Result<(), 
 
 fn check_primitive(bake: &PrimitiveBake, vertices: usize) -> Result<(), DataError> {
     let at = format!("mesh {} primitive {}", bake.mesh, bake.primitive);
+    check_lengths(&at, bake, vertices)?;
+    check_directions(&at, &bake.directions)?;
+    check_curvatures(&at, &bake.curvatures)?;
+    check_weights(&at, &bake.weights)
+}
+
+/// Every stream of the bake has one value per vertex.
+fn check_lengths(at: &str, bake: &PrimitiveBake, vertices: usize) -> Result<(), DataError> {
     for (name, len) in [
         (DIRECTION_ATTRIBUTE, bake.directions.len()),
         (CURVATURES_ATTRIBUTE, bake.curvatures.len()),
@@ -137,7 +145,11 @@ fn check_primitive(bake: &PrimitiveBake, vertices: usize) -> Result<(), DataErro
             )));
         }
     }
-    for (i, d) in bake.directions.iter().enumerate() {
+    Ok(())
+}
+
+fn check_directions(at: &str, directions: &[[f32; 3]]) -> Result<(), DataError> {
+    for (i, d) in directions.iter().enumerate() {
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         if !(len - 1.0).abs().lt(&1e-3) {
             return Err(DataError::new(format!(
@@ -145,23 +157,30 @@ fn check_primitive(bake: &PrimitiveBake, vertices: usize) -> Result<(), DataErro
             )));
         }
     }
-    if let Some(i) = bake
-        .curvatures
+    Ok(())
+}
+
+fn check_curvatures(at: &str, curvatures: &[[f32; 2]]) -> Result<(), DataError> {
+    match curvatures
         .iter()
         .position(|k| !(k[0].is_finite() && k[1].is_finite() && k[0] >= k[1]))
     {
-        return Err(DataError::new(format!(
+        Some(i) => Err(DataError::new(format!(
             "{at}: curvatures of vertex {i} are not finite with k1 >= k2 ({:?})",
-            bake.curvatures[i]
-        )));
+            curvatures[i]
+        ))),
+        None => Ok(()),
     }
-    if let Some(i) = bake.weights.iter().position(|w| !(0.0..=1.0).contains(w)) {
-        return Err(DataError::new(format!(
+}
+
+fn check_weights(at: &str, weights: &[f32]) -> Result<(), DataError> {
+    match weights.iter().position(|w| !(0.0..=1.0).contains(w)) {
+        Some(i) => Err(DataError::new(format!(
             "{at}: weight of vertex {i} is outside [0, 1] ({})",
-            bake.weights[i]
-        )));
+            weights[i]
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn check_texture(
@@ -458,9 +477,8 @@ fn baked_from(
     let mut primitives = Vec::new();
     for (mesh, primitive) in triangle_primitives(&document.json) {
         check_has_normals(&document.json, mesh, primitive).at(path)?;
-        let data = read_primitive(&document, &gltf, mesh, primitive).at(path)?;
-        check_primitive(&data, position_count(&gltf, mesh, primitive).at(path)?).at(path)?;
-        primitives.push(data);
+        let vertices = position_count(&gltf, mesh, primitive).at(path)?;
+        primitives.push(read_primitive(&document, &gltf, (mesh, primitive), vertices).at(path)?);
     }
 
     let limits = &policy.limits;
@@ -492,11 +510,15 @@ fn baked_from(
     })
 }
 
+/// Below this many vertices, a second thread costs more than it saves.
+const PARALLEL_FROM_VERTICES: usize = 100_000;
+
+/// The bake of a primitive of `vertices` vertices, read and checked.
 fn read_primitive(
     document: &GltfDocument,
     gltf: &gltf::Document,
-    mesh: usize,
-    primitive: usize,
+    (mesh, primitive): PrimitiveKey,
+    vertices: usize,
 ) -> Result<PrimitiveBake, DataError> {
     let at = format!("mesh {mesh} primitive {primitive}");
     let prim = &document.json["meshes"][mesh]["primitives"][primitive];
@@ -522,25 +544,45 @@ fn read_primitive(
         crate::accessor::read_u8(&accessor, &document.bin)
             .map_err(|e| DataError::new(format!("{at}: corners.{what}: {e}")))
     };
-    let corners = match ext.corners {
-        Some(c) => Some(CornerColours {
-            vertex_colours: colours("vertexColours", c.vertex_colours)?,
-            triangle_colours: colours("triangleColours", c.triangle_colours)?,
-        }),
-        None => None,
+    let bin = &document.bin;
+    // The streams are read and checked in two halves, on two cores for a large primitive.
+    let read_directions = || {
+        let directions = crate::accessor::read_f32::<3>(&accessor(&ext.direction)?, bin)
+            .map_err(|e| named(&ext.direction, e))?;
+        check_directions(&at, &directions)?;
+        Ok(directions)
     };
-    Ok(PrimitiveBake {
+    let read_rest = || -> Result<_, DataError> {
+        let curvatures = crate::accessor::read_f32::<2>(&accessor(&ext.curvatures)?, bin)
+            .map_err(|e| named(&ext.curvatures, e))?;
+        check_curvatures(&at, &curvatures)?;
+        let weights = crate::accessor::read_f32::<1>(&accessor(&ext.weight)?, bin)
+            .map_err(|e| named(&ext.weight, e))?
+            .into_flattened();
+        check_weights(&at, &weights)?;
+        let corners = match &ext.corners {
+            Some(c) => Some(CornerColours {
+                vertex_colours: colours("vertexColours", c.vertex_colours)?,
+                triangle_colours: colours("triangleColours", c.triangle_colours)?,
+            }),
+            None => None,
+        };
+        Ok((curvatures, weights, corners))
+    };
+    let (directions, rest) = crate::parallel::join(
+        vertices >= PARALLEL_FROM_VERTICES,
+        read_directions,
+        read_rest,
+    );
+    let (curvatures, weights, corners) = rest?;
+    let bake = PrimitiveBake {
         mesh,
         primitive,
-        directions: crate::accessor::read_f32::<3>(&accessor(&ext.direction)?, &document.bin)
-            .map_err(|e| named(&ext.direction, e))?,
-        curvatures: crate::accessor::read_f32::<2>(&accessor(&ext.curvatures)?, &document.bin)
-            .map_err(|e| named(&ext.curvatures, e))?,
-        weights: crate::accessor::read_f32::<1>(&accessor(&ext.weight)?, &document.bin)
-            .map_err(|e| named(&ext.weight, e))?
-            .into_iter()
-            .map(|[w]| w)
-            .collect(),
+        directions: directions?,
+        curvatures,
+        weights,
         corners,
-    })
+    };
+    check_lengths(&at, &bake, vertices)?;
+    Ok(bake)
 }

@@ -75,11 +75,9 @@ pub fn colour_primitive(
 }
 
 impl CornerColours {
-    /// Checks the colouring against its primitive's triangles `indices` (indices already
-    /// checked to lie below `vertex_count`): one entry per vertex and per triangle, every
-    /// vertex with one to three colours, and each corner in a colour of its vertex.
-    pub fn check(&self, indices: &[u32], vertex_count: usize) -> Result<(), DataError> {
-        let triangles = indices.len() / 3;
+    /// The first part of [`CornerColours::check`]: one colour set per vertex and one
+    /// permutation per triangle, which is all that [`CornerColours::copies`] needs.
+    pub fn check_sizes(&self, triangles: usize, vertex_count: usize) -> Result<(), DataError> {
         if self.vertex_colours.len() != vertex_count || self.triangle_colours.len() != triangles {
             return Err(DataError::new(format!(
                 "corner colours for {} vertices and {} triangles, where the primitive has {vertex_count} vertices and {triangles} triangles",
@@ -87,36 +85,73 @@ impl CornerColours {
                 self.triangle_colours.len()
             )));
         }
-        if let Some(v) = self
+        Ok(())
+    }
+
+    /// Checks the colouring against its primitive's triangles `indices`: one entry per vertex
+    /// and per triangle, every vertex with one to three colours, and each corner an index below
+    /// `vertex_count`, in a colour of its vertex.
+    pub fn check(&self, indices: &[u32], vertex_count: usize) -> Result<(), DataError> {
+        self.check_sizes(indices.len() / 3, vertex_count)?;
+        self.check_vertex_colours()?;
+        let triangles = indices.chunks_exact(3).zip(&self.triangle_colours);
+        for (t, (triangle, &p)) in triangles.enumerate() {
+            self.check_triangle(t, [triangle[0], triangle[1], triangle[2]], p)?;
+        }
+        Ok(())
+    }
+
+    /// Part of [`CornerColours::check`]: every vertex has one to three colours.
+    pub fn check_vertex_colours(&self) -> Result<(), DataError> {
+        match self
             .vertex_colours
             .iter()
             .position(|&c| !(1..=7).contains(&c))
         {
-            return Err(DataError::new(format!(
+            Some(v) => Err(DataError::new(format!(
                 "vertex {v} has corner colours {:#b}; one to three of bits 0 to 2 are allowed",
                 self.vertex_colours[v]
-            )));
+            ))),
+            None => Ok(()),
         }
-        for (t, (triangle, &p)) in indices
-            .chunks_exact(3)
-            .zip(&self.triangle_colours)
-            .enumerate()
-        {
-            let colours = PERMUTATIONS.get(p as usize).ok_or_else(|| {
-                DataError::new(format!(
-                    "triangle {t} has corner colouring {p}; 0 to 5 exist"
-                ))
-            })?;
-            for k in 0..3 {
-                if self.vertex_colours[triangle[k] as usize] >> colours[k] & 1 == 0 {
-                    return Err(DataError::new(format!(
-                        "triangle {t}: corner {k} has colour {}, which its vertex {} is not drawn in",
-                        colours[k], triangle[k]
-                    )));
-                }
+    }
+
+    /// Part of [`CornerColours::check`], for triangle `t` (`triangle`, drawn in permutation
+    /// `p`): its corners are vertices of the colouring, each in its permutation's colour.
+    #[inline]
+    pub fn check_triangle(&self, t: usize, triangle: [u32; 3], p: u8) -> Result<(), DataError> {
+        let Some(colours) = PERMUTATIONS.get(p as usize) else {
+            return Err(self.unfit(t, triangle, p, None));
+        };
+        for k in 0..3 {
+            let drawn_in = self.vertex_colours.get(triangle[k] as usize);
+            if drawn_in.is_none_or(|c| c >> colours[k] & 1 == 0) {
+                return Err(self.unfit(t, triangle, p, Some(k)));
             }
         }
         Ok(())
+    }
+
+    /// Why triangle `t` (failing at its corner `k`, or at its permutation `p` for `None`) does
+    /// not fit the colouring: out of the loop above, which runs once per triangle at load.
+    #[cold]
+    fn unfit(&self, t: usize, triangle: [u32; 3], p: u8, corner: Option<usize>) -> DataError {
+        let (Some(k), Some(colours)) = (corner, PERMUTATIONS.get(p as usize)) else {
+            return DataError::new(format!(
+                "triangle {t} has corner colouring {p}; 0 to 5 exist"
+            ));
+        };
+        let vertex = triangle[k];
+        if vertex as usize >= self.vertex_colours.len() {
+            return DataError::new(format!(
+                "triangle {t}: corner {k} is vertex {vertex}, past the {} vertices",
+                self.vertex_colours.len()
+            ));
+        }
+        DataError::new(format!(
+            "triangle {t}: corner {k} has colour {}, which its vertex {vertex} is not drawn in",
+            colours[k]
+        ))
     }
 
     /// How many vertex copies are drawn: one per colour of each vertex.
@@ -189,6 +224,7 @@ pub struct CopyNumbers<'a> {
 
 impl CopyNumbers<'_> {
     /// The copy that draws `vertex` in `colour` (one of its colours).
+    #[inline]
     pub fn copy(&self, vertex: u32, colour: u8) -> u32 {
         let colours = self.vertex_colours[vertex as usize];
         match (colours & ((1 << colour) - 1)).count_ones() {
@@ -198,9 +234,15 @@ impl CopyNumbers<'_> {
     }
 
     /// The copies that draw `triangle`'s corners in the colours of permutation `p`.
+    #[inline]
     pub fn triangle(&self, triangle: [u32; 3], p: u8) -> [u32; 3] {
-        let colours = PERMUTATIONS[p as usize];
-        [0, 1, 2].map(|k| self.copy(triangle[k], colours[k]))
+        let c = PERMUTATIONS[p as usize];
+        // Written out: `[0, 1, 2].map(..)` was a tenth of a 1M-vertex `Scene::add`.
+        [
+            self.copy(triangle[0], c[0]),
+            self.copy(triangle[1], c[1]),
+            self.copy(triangle[2], c[2]),
+        ]
     }
 }
 
@@ -276,5 +318,13 @@ mod tests {
         let mut wrong = good.clone();
         wrong.vertex_colours[1] = 1 << PERMUTATIONS[good.triangle_colours[0] as usize][0];
         assert!(refused(wrong).contains("not drawn in"));
+        // An index past the vertices is an error, not a panic.
+        let mut past = fan;
+        past[4] = 6;
+        let err = good.check(&past, 6).unwrap_err().to_string();
+        assert!(
+            err.contains("triangle 1: corner 1 is vertex 6, past the 6"),
+            "{err}"
+        );
     }
 }

@@ -8,6 +8,56 @@
 /// Buffers below this size keep the allocator's ordinary pages.
 const ADVISE_FROM_BYTES: usize = 4 << 20;
 
+/// Files from this size are read on two cores.
+const READ_IN_HALVES_FROM_BYTES: usize = 16 << 20;
+
+/// The first `len` bytes of `file` (an error if it has fewer), in a buffer advised for huge
+/// pages. Copying a cached file out of the kernel is CPU work, most of a large asset's read, so
+/// a large file's second half is read on a second core.
+pub(crate) fn read_exactly(file: &std::fs::File, len: usize) -> std::io::Result<Vec<u8>> {
+    // Zeroed memory from the allocator is fresh pages, not yet touched: the advice still
+    // applies to them.
+    let mut bytes = vec![0u8; len];
+    advise_huge_pages(&mut bytes);
+    let (first, second) = bytes.split_at_mut(len / 2);
+    let offset = first.len() as u64;
+    let (there, here) = crate::parallel::join(
+        len >= READ_IN_HALVES_FROM_BYTES,
+        || read_exact_at(file, second, offset),
+        || read_exact_at(file, first, 0),
+    );
+    here.and(there)?;
+    Ok(bytes)
+}
+
+#[cfg(unix)]
+fn read_exact_at(file: &std::fs::File, out: &mut [u8], offset: u64) -> std::io::Result<()> {
+    std::os::unix::fs::FileExt::read_exact_at(file, out, offset)
+}
+
+#[cfg(windows)]
+fn read_exact_at(file: &std::fs::File, mut out: &mut [u8], mut offset: u64) -> std::io::Result<()> {
+    use std::os::windows::fs::FileExt;
+    while !out.is_empty() {
+        match file.seek_read(out, offset)? {
+            0 => return Err(std::io::ErrorKind::UnexpectedEof.into()),
+            n => {
+                out = &mut out[n..];
+                offset += n as u64;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(not(any(unix, windows)))]
+fn read_exact_at(file: &std::fs::File, out: &mut [u8], offset: u64) -> std::io::Result<()> {
+    use std::io::{Read, Seek};
+    let mut file = file;
+    file.seek(std::io::SeekFrom::Start(offset))?;
+    file.read_exact(out)
+}
+
 /// `Vec::with_capacity(capacity)`, advised for huge pages where that helps.
 pub(crate) fn vec_with_capacity<T>(capacity: usize) -> Vec<T> {
     let mut v = Vec::with_capacity(capacity);
@@ -36,3 +86,33 @@ fn advise_huge_pages<T>(v: &mut Vec<T>) {
 
 #[cfg(not(target_os = "linux"))]
 fn advise_huge_pages<T>(_: &mut Vec<T>) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bytes that differ from place to place, so that a half read into the wrong place shows.
+    fn numbered(len: usize) -> Vec<u8> {
+        (0..len).map(|i| (i * 7 + i / 4096) as u8).collect()
+    }
+
+    #[test]
+    fn a_file_is_read_exactly_in_one_piece_or_two() {
+        let dir = tempfile::tempdir().unwrap();
+        for len in [0, 1, 4097, READ_IN_HALVES_FROM_BYTES + 3] {
+            let path = dir.path().join(format!("{len}.bin"));
+            let bytes = numbered(len);
+            std::fs::write(&path, &bytes).unwrap();
+            let file = std::fs::File::open(&path).unwrap();
+            assert!(read_exactly(&file, len).unwrap() == bytes, "{len} bytes");
+            // A prefix is a prefix; more than the file holds is an end-of-file error.
+            assert!(read_exactly(&file, len / 2).unwrap() == bytes[..len / 2]);
+            let past = read_exactly(&file, len + 1).unwrap_err();
+            assert_eq!(
+                past.kind(),
+                std::io::ErrorKind::UnexpectedEof,
+                "{len} bytes"
+            );
+        }
+    }
+}

@@ -18,6 +18,8 @@ mod error;
 pub mod extension;
 pub mod ktx2;
 mod large;
+#[doc(hidden)]
+pub mod parallel;
 mod policy;
 
 pub use asset::{

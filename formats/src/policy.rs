@@ -10,7 +10,7 @@
 //!   bounded number of bytes.
 
 use crate::{DataError, FormatError};
-use std::io::Read;
+use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
 const MIB: u64 = 1 << 20;
@@ -255,17 +255,23 @@ pub fn read_regular_file(path: &Path, max_bytes: u64) -> Result<Vec<u8>, FormatE
             ),
         ));
     }
-    let mut bytes = crate::large::vec_with_capacity(len as usize);
-    // `take` bounds the read even if the file grows while it is read.
-    (&mut file)
-        .take(max_bytes + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| FormatError::io(path, e))?;
-    if bytes.len() as u64 > max_bytes {
-        return Err(FormatError::invalid(
+    // The size read is the size checked: a file that changes while it is read is an error.
+    let changed = || {
+        FormatError::invalid(
             path,
-            format!("the file grew past the limit of {max_bytes} bytes while it was read"),
-        ));
+            "the file changed while it was read; read it again once it is written",
+        )
+    };
+    let bytes = crate::large::read_exactly(&file, len as usize).map_err(|e| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => changed(),
+        _ => FormatError::io(path, e),
+    })?;
+    let grew = file
+        .seek(std::io::SeekFrom::Start(len))
+        .and_then(|_| file.read(&mut [0]))
+        .map_err(|e| FormatError::io(path, e))?;
+    if grew != 0 {
+        return Err(changed());
     }
     Ok(bytes)
 }

@@ -21,8 +21,9 @@ pub struct PrimitiveData {
     pub weights: Vec<f32>,
     /// Triangle list (strips and fans converted).
     pub indices: Vec<u32>,
-    /// The bake's corner colouring of `indices`, checked against them; `None` for an asset
-    /// baked before the format carried it, which `Scene::add` then colours itself.
+    /// The bake's corner colouring of `indices`, checked against them (and again by
+    /// `Scene::add`, since a host may build or edit `ModelData`); `None` for an asset baked
+    /// before the format carried it, which `Scene::add` then colours itself.
     pub corners: Option<CornerColours>,
 }
 
@@ -107,24 +108,12 @@ fn primitive_data(
         Ok(indices)
     };
     // A large primitive's triangles are read on a second core while this one reads its
-    // vertices (a thread that cannot start is no error: this one then reads both).
-    let (streams, indices): (Result<_, DataError>, Result<_, DataError>) =
-        if vertex_count >= PARALLEL_FROM_VERTICES {
-            std::thread::scope(|scope| {
-                match std::thread::Builder::new().spawn_scoped(scope, read_triangles) {
-                    Ok(thread) => {
-                        let streams = read_streams();
-                        let triangles = thread.join().unwrap_or_else(|_| {
-                            Err(DataError::new("reading the triangles failed"))
-                        });
-                        (streams, triangles)
-                    }
-                    Err(_) => (read_streams(), read_triangles()),
-                }
-            })
-        } else {
-            (read_streams(), read_triangles())
-        };
+    // vertices.
+    let (indices, streams) = sketch_formats::parallel::join(
+        vertex_count >= PARALLEL_FROM_VERTICES,
+        read_triangles,
+        read_streams,
+    );
     let ((positions, normals), indices) = (streams.map_err(at)?, indices.map_err(at)?);
     Ok(PrimitiveData {
         mesh: baked.mesh,

@@ -7,8 +7,9 @@
 
 use crate::asset::PrimitiveData;
 use crate::RuntimeError;
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 use sketch_formats::corners::colour_corners;
+use sketch_formats::DataError;
 
 /// The vertex record of gbuffer.wgsl. Unit vectors (and the weight, in [0, 1]) as 16-bit
 /// signed normalised integers (a step of 3e-5), which the vertex fetch turns back into floats:
@@ -30,36 +31,44 @@ pub(crate) struct PrimitiveBuffers {
     pub size: f32,
     /// Its longest triangle edge (mesh space): cells are at least as long (renderer.rs).
     pub longest_edge: f32,
+    /// Its bounds in scene space, over the instances it was uploaded for (`None` for none).
+    pub bounds: Option<(Vec3, Vec3)>,
 }
 
 /// Below this many indices, a second thread costs more than it saves.
 const PARALLEL_FROM_INDICES: usize = 300_000;
 
-/// Uploads `primitive`, whose streams and indices the caller has checked. The bake's corner
-/// colouring is checked against the triangles first (a host may build `ModelData` itself); an
-/// asset baked without one is coloured here.
+/// Uploads `primitive`, whose streams the caller has checked to have one entry per vertex,
+/// and measures its bounds in scene space under each of `instances` (node world transforms).
+/// Its triangles and the bake's corner colouring are checked here, on the core that writes
+/// the index buffer while the other writes the vertices; an asset baked without a colouring
+/// is coloured first.
 pub(crate) fn upload_primitive(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     primitive: &PrimitiveData,
+    instances: &[Mat4],
 ) -> Result<PrimitiveBuffers, RuntimeError> {
     let n = primitive.positions.len();
+    let invalid = |e: DataError| {
+        RuntimeError::Scene(format!(
+            "mesh {} primitive {}: {e}",
+            primitive.mesh, primitive.primitive
+        ))
+    };
     let coloured;
     let corners = match &primitive.corners {
-        Some(corners) => {
-            corners.check(&primitive.indices, n).map_err(|e| {
-                RuntimeError::Scene(format!(
-                    "mesh {} primitive {}: {e}",
-                    primitive.mesh, primitive.primitive
-                ))
-            })?;
-            corners
-        }
+        Some(corners) => corners,
         None => {
+            check_index_range(&primitive.indices, n).map_err(invalid)?;
             coloured = colour_corners(&primitive.indices, n);
             &coloured
         }
     };
+    // What the vertex copies need before the rest of the check (below) has run.
+    corners
+        .check_sizes(primitive.indices.len() / 3, n)
+        .map_err(invalid)?;
     // Whole triangles only: a host's `ModelData` may end in a partial one.
     let index_count = primitive.indices.len() / 3 * 3;
     let vertex_size = std::mem::size_of::<GpuVertex>();
@@ -77,41 +86,62 @@ pub(crate) fn upload_primitive(
         wgpu::BufferUsages::INDEX,
         index_count * 4,
     );
-    let mut fill_vertices = || {
+    // The two halves of the work are about even at 1M vertices on two cores: the triangles
+    // are checked as they are written (one pass over them), and each side measures the
+    // longest edge of half of them.
+    let (first_half, second_half) = primitive.indices[..index_count].split_at(index_count / 6 * 3);
+    let fill_indices = || {
+        corners.check_vertex_colours()?;
+        let numbers = corners.copy_numbers();
+        let mut refused = None;
+        let triangles = primitive.indices[..index_count]
+            .chunks_exact(3)
+            .zip(&corners.triangle_colours)
+            .enumerate();
+        let over_copies = triangles.map_while(|(t, (triangle, &p))| {
+            let triangle = [triangle[0], triangle[1], triangle[2]];
+            match corners.check_triangle(t, triangle, p) {
+                Ok(()) => Some(numbers.triangle(triangle, p)),
+                Err(e) => {
+                    refused = Some(e);
+                    None
+                }
+            }
+        });
+        match index_staging.as_mut() {
+            Some(staging) => write_in_pieces(staging.slice(..), over_copies),
+            // Nothing to write to (a lost device), but the check still stands.
+            None => over_copies.for_each(drop),
+        }
+        match refused {
+            Some(e) => Err(e),
+            None => Ok(longest_edge(&primitive.positions, second_half)),
+        }
+    };
+    let fill_vertices = || {
         if let Some(staging) = vertex_staging.as_mut() {
             let vertex = |(v, colour)| gpu_vertex(primitive, v, colour);
             write_in_pieces(staging.slice(..), corners.copies().map(vertex));
         }
-        bounds_diagonal(&primitive.positions)
+        let (lo, hi) = bounds(primitive.positions.iter().map(|p| Vec3::from(*p)));
+        let in_scene = instances.iter().map(|world| {
+            bounds(
+                primitive
+                    .positions
+                    .iter()
+                    .map(|p| world.transform_point3(Vec3::from(*p))),
+            )
+        });
+        let in_scene = in_scene.reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
+        let first_edge = longest_edge(&primitive.positions, first_half);
+        ((hi - lo).length(), in_scene, first_edge)
     };
-    let mut fill_indices = || {
-        if let Some(staging) = index_staging.as_mut() {
-            let numbers = corners.copy_numbers();
-            let triangles = primitive
-                .indices
-                .chunks_exact(3)
-                .zip(&corners.triangle_colours);
-            let over_copies = triangles.map(|(t, &p)| numbers.triangle([t[0], t[1], t[2]], p));
-            write_in_pieces(staging.slice(..), over_copies);
-        }
-        longest_edge(&primitive.positions, &primitive.indices)
-    };
-    let on_two_cores = (primitive.indices.len() >= PARALLEL_FROM_INDICES)
-        .then(|| {
-            std::thread::scope(|scope| {
-                // A thread that cannot start is no error: this one then does both, below.
-                let indices = std::thread::Builder::new()
-                    .spawn_scoped(scope, &mut fill_indices)
-                    .ok()?;
-                let size = fill_vertices();
-                Some((size, indices.join().unwrap_or(0.0)))
-            })
-        })
-        .flatten();
-    let (size, longest_edge) = match on_two_cores {
-        Some(measured) => measured,
-        None => (fill_vertices(), fill_indices()),
-    };
+    let (checked, (size, scene_bounds, first_edge)) = sketch_formats::parallel::join(
+        index_count >= PARALLEL_FROM_INDICES,
+        fill_indices,
+        fill_vertices,
+    );
+    let longest_edge = checked.map_err(invalid)?.max(first_edge);
     // Dropping the staging views queues the writes.
     drop((vertex_staging, index_staging));
     Ok(PrimitiveBuffers {
@@ -120,7 +150,17 @@ pub(crate) fn upload_primitive(
         index_count: index_count as u32,
         size,
         longest_edge,
+        bounds: scene_bounds,
     })
+}
+
+fn check_index_range(indices: &[u32], vertex_count: usize) -> Result<(), DataError> {
+    match indices.iter().find(|&&i| i as usize >= vertex_count) {
+        Some(i) => Err(DataError::new(format!(
+            "index {i} lies past its {vertex_count} vertices"
+        ))),
+        None => Ok(()),
+    }
 }
 
 fn gpu_vertex(primitive: &PrimitiveData, vertex: u32, colour: u8) -> GpuVertex {
@@ -189,12 +229,12 @@ fn write_in_pieces<T: bytemuck::Pod>(
     out.slice(at..).fill(0);
 }
 
-fn bounds_diagonal(positions: &[[f32; 3]]) -> f32 {
-    let (lo, hi) = positions.iter().fold(
+/// The box around `points` (an empty box, from `f32::MAX` to `f32::MIN`, around none).
+fn bounds(points: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
+    points.fold(
         (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(a, b), p| (a.min(Vec3::from(*p)), b.max(Vec3::from(*p))),
-    );
-    (hi - lo).length()
+        |(a, b), p| (a.min(p), b.max(p)),
+    )
 }
 
 fn longest_edge(positions: &[[f32; 3]], indices: &[u32]) -> f32 {

@@ -377,18 +377,17 @@ impl Scene {
             if primitive.indices.is_empty() {
                 continue;
             }
-            if primitive.indices.iter().any(|&i| i as usize >= n) {
-                return Err(RuntimeError::Scene(format!(
-                    "mesh {} primitive {}: an index past its {n} vertices",
-                    primitive.mesh, primitive.primitive
-                )));
+            let worlds: Vec<Mat4> = model
+                .instances
+                .iter()
+                .filter(|i| i.mesh == primitive.mesh)
+                .map(|i| i.world)
+                .collect();
+            let buffers = crate::mesh_upload::upload_primitive(device, queue, primitive, &worlds)?;
+            if let Some((lo, hi)) = buffers.bounds {
+                bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
             }
-            let buffers = crate::mesh_upload::upload_primitive(device, queue, primitive)?;
-            for instance in model.instances.iter().filter(|i| i.mesh == primitive.mesh) {
-                for p in &primitive.positions {
-                    let q = instance.world.transform_point3(Vec3::from(*p));
-                    bounds = Some(bounds.map_or((q, q), |(a, b)| (a.min(q), b.max(q))));
-                }
+            for &node_world in &worlds {
                 let (object, bind_group) = crate::passes::buffer_group(
                     device,
                     "sketch object",
@@ -397,7 +396,7 @@ impl Scene {
                     std::mem::size_of::<ObjectUniform>(),
                 );
                 draws.push(Draw {
-                    node_world: instance.world,
+                    node_world,
                     object,
                     bind_group,
                     indices: buffers.indices.clone(),

@@ -137,6 +137,82 @@ fn a_model_without_triangles_and_a_scene_of_100k_draws() {
     assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
 }
 
+/// A `ModelData` a host built or edited whose parts do not fit together: each is a
+/// `RuntimeError::Scene` naming the problem, nothing reaches the GPU's error handler, and the
+/// scene still draws what it had.
+#[test]
+fn a_host_model_whose_parts_do_not_fit_is_an_error() {
+    let (gpu, uncaptured) = watched_gpu();
+    let renderer = gpu.renderer((64, 64)).unwrap();
+    let camera = Camera::orbit(glam::Vec3::ZERO, 4.0, 0.0, 0.0, 0.8);
+    let mut scene = Scene::new();
+    scene
+        .add(
+            &gpu.device,
+            &gpu.queue,
+            &renderer,
+            &square(),
+            Mat4::IDENTITY,
+        )
+        .unwrap();
+
+    let edited = |edit: &dyn Fn(&mut sketch_runtime::PrimitiveData)| {
+        let mut model = square();
+        let p = &mut model.primitives[0];
+        // The square is baked without a colouring; give it the one a bake would store.
+        let coloured = sketch_runtime::internal::colour_corners(&p.indices, p.positions.len());
+        p.corners.get_or_insert(coloured);
+        edit(p);
+        model
+    };
+    let cases: [(&str, ModelData); 6] = [
+        ("past the", edited(&|p| p.indices[4] = 1_000_000)),
+        (
+            "past its",
+            edited(&|p| {
+                p.indices[4] = 1_000_000;
+                p.corners = None;
+            }),
+        ),
+        (
+            "not drawn in",
+            edited(&|p| {
+                let c = p.corners.as_mut().unwrap();
+                // Every vertex in colour 0 alone: no triangle can have three colours.
+                c.vertex_colours.fill(1);
+            }),
+        ),
+        (
+            "0 to 5 exist",
+            edited(&|p| p.corners.as_mut().unwrap().triangle_colours[0] = 9),
+        ),
+        (
+            "corner colours for",
+            edited(&|p| {
+                p.corners.as_mut().unwrap().vertex_colours.pop();
+            }),
+        ),
+        (
+            "different lengths",
+            edited(&|p| {
+                p.weights.pop();
+            }),
+        ),
+    ];
+    for (expected, model) in cases {
+        let err = scene
+            .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+            .err()
+            .unwrap_or_else(|| panic!("a model with {expected:?} was accepted"));
+        assert!(matches!(err, RuntimeError::Scene(_)), "{err}");
+        assert!(err.to_string().contains(expected), "{expected:?}: {err}");
+    }
+    let frame = gpu.render(&renderer, &camera, &scene).unwrap();
+    let nothing = gpu.render(&renderer, &camera, &Scene::new()).unwrap();
+    assert_ne!(frame.rgba, nothing.rgba, "the square is still drawn");
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}
+
 /// A WebGL2 host's device: the renderer says which capability is missing, no panic.
 #[test]
 fn a_webgl2_device_is_unsupported_with_the_capability_named() {
