@@ -12,8 +12,12 @@
 //!
 //! A watch session also keeps entries in memory (up to [`MEMORY_LIMIT`], the least recently used
 //! going first), so a rebake reads nothing back, with or without the directory.
+//!
+//! A build farm's remote cache ([`RemoteCache`]) is the last tier: asked after memory and the
+//! directory, written with them, and what it returns is kept locally too.
 
 use crate::mesh::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
+use crate::remote::{RemoteCache, RemoteStats};
 use crate::BakeError;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -88,6 +92,11 @@ impl Key {
     pub fn as_bytes(&self) -> &[u8; 32] {
         self.hash.as_bytes()
     }
+
+    /// The entry's file name in the directory, which also names it at a remote cache.
+    fn file_name(&self) -> String {
+        format!("{}-{}.bin", self.stage.name(), self.hash.to_hex())
+    }
 }
 
 /// A parameter section as key input: its JSON, which is stable (struct field order, no maps).
@@ -102,6 +111,8 @@ pub struct Cache {
     memory: Option<Mutex<Memory>>,
     /// Watch sessions only: the source models read lately, most recent last.
     sources: Option<Mutex<Vec<RememberedSource>>>,
+    /// A build farm's shared cache, asked after the directory (`remote.rs`).
+    remote: Option<Arc<RemoteCache>>,
 }
 
 #[derive(Debug)]
@@ -139,9 +150,19 @@ impl Cache {
     pub fn on_disk(dir: impl Into<PathBuf>) -> Self {
         Cache {
             dir: Some(dir.into()),
-            memory: None,
-            sources: None,
+            ..Cache::default()
         }
+    }
+
+    /// Also reads and writes entries at a remote cache, after the directory and memory.
+    pub fn with_remote(mut self, remote: RemoteCache) -> Self {
+        self.remote = Some(Arc::new(remote));
+        self
+    }
+
+    /// What this run did with the remote cache, if there is one.
+    pub fn remote_stats(&self) -> Option<RemoteStats> {
+        self.remote.as_ref().map(|r| r.stats())
     }
 
     /// Also keeps entries in memory, up to [`MEMORY_LIMIT`] (for watch sessions).
@@ -232,7 +253,7 @@ impl Cache {
 
     /// Whether anything is kept at all; keys need not be computed otherwise.
     pub fn enabled(&self) -> bool {
-        self.dir.is_some() || self.memory.is_some()
+        self.dir.is_some() || self.memory.is_some() || self.remote.is_some()
     }
 
     pub fn dir(&self) -> Option<&Path> {
@@ -240,8 +261,7 @@ impl Cache {
     }
 
     fn file(&self, key: &Key) -> Option<PathBuf> {
-        let name = format!("{}-{}.bin", key.stage.name(), key.hash.to_hex());
-        self.dir.as_ref().map(|d| d.join(name))
+        self.dir.as_ref().map(|d| d.join(key.file_name()))
     }
 
     /// The entry for `key`, if there is one that decodes and that `valid` accepts.
@@ -267,14 +287,23 @@ impl Cache {
                 }
             }
         }
-        let path = self.file(key)?;
-        let bytes = std::fs::read(&path).ok()?;
-        let value = decode(&bytes)?;
-        // Mark it as recently used, for pruning.
-        if let Ok(file) = std::fs::File::options().append(true).open(&path) {
-            let _ = file.set_modified(std::time::SystemTime::now());
+        if let Some(path) = self.file(key) {
+            if let Some(value) = std::fs::read(&path).ok().and_then(|b| {
+                let value = decode(&b)?;
+                self.remember(key, Arc::new(b));
+                Some(value)
+            }) {
+                // Mark it as recently used, for pruning.
+                if let Ok(file) = std::fs::File::options().append(true).open(&path) {
+                    let _ = file.set_modified(std::time::SystemTime::now());
+                }
+                return Some(value);
+            }
         }
-        self.remember(key, Arc::new(bytes));
+        // Last, the remote; what it has is kept here too.
+        let bytes = self.remote.as_ref()?.get(key.file_name().as_bytes())?;
+        let value = decode(&bytes)?;
+        self.keep(key, bytes);
         Some(value)
     }
 
@@ -305,6 +334,14 @@ impl Cache {
         let mut bytes = Vec::with_capacity(32 + payload.len());
         bytes.extend_from_slice(blake3::hash(&payload).as_bytes());
         bytes.extend_from_slice(&payload);
+        if let Some(remote) = &self.remote {
+            remote.put(key.file_name().as_bytes(), &bytes);
+        }
+        self.keep(key, bytes);
+    }
+
+    /// Keeps an entry's bytes in the directory and in memory.
+    fn keep(&self, key: &Key, bytes: Vec<u8>) {
         if let (Some(dir), Some(path)) = (&self.dir, self.file(key)) {
             if std::fs::create_dir_all(dir).is_ok() {
                 let _ = sketch_formats::write_atomic_unsynced(&path, &bytes);

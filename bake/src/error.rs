@@ -11,6 +11,9 @@ pub enum BakeError {
     Config { path: PathBuf, message: String },
     #[error("{0}")]
     Unfinished(String),
+    /// A command-line value that cannot be used (beyond what the parser checks).
+    #[error("{0}")]
+    Usage(String),
 }
 
 impl BakeError {

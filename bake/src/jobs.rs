@@ -120,3 +120,86 @@ fn walk(dir: &Path, skip: Option<&Path>, files: &mut Vec<PathBuf>) -> std::io::R
     }
     Ok(())
 }
+
+/// One machine's share of a batch, `index` of `count` (from 1), as `--shard K/N` gives it: N
+/// machines of a CI matrix split a batch with no coordinator, each model in exactly one shard.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let expected = || format!("{text:?}: K/N expected, with 1 <= K <= N (e.g. 2/4)");
+        let (k, n) = text.split_once('/').ok_or_else(expected)?;
+        let (index, count) = (
+            k.trim().parse().map_err(|_| expected())?,
+            n.trim().parse().map_err(|_| expected())?,
+        );
+        if index == 0 || index > count {
+            return Err(expected());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// Whether the model at `relative` (its output's path inside the batch's output
+    /// directory) is this shard's: by a hash of the path with `/` between its parts, the same
+    /// on every machine and platform.
+    pub fn holds(&self, relative: &Path) -> bool {
+        let parts: Vec<String> = relative
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .collect();
+        let hash = blake3::hash(parts.join("/").as_bytes());
+        let mut first = [0u8; 8];
+        first.copy_from_slice(&hash.as_bytes()[..8]);
+        u64::from_le_bytes(first) % self.count as u64 == (self.index - 1) as u64
+    }
+
+    /// The jobs of a batch into `root` that are this shard's.
+    pub fn jobs(&self, jobs: Vec<BatchJob>, root: &Path) -> Vec<BatchJob> {
+        jobs.into_iter()
+            .filter(|job| self.holds(job.output.strip_prefix(root).unwrap_or(&job.output)))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod shard_tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_and_split_a_batch_into_disjoint_parts_that_cover_it() {
+        assert_eq!("2/4".parse::<Shard>(), Ok(Shard { index: 2, count: 4 }));
+        for bad in ["0/4", "5/4", "1", "a/b", "1/0", "/3"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+        let root = Path::new("out");
+        let jobs: Vec<BatchJob> = (0..200)
+            .map(|i| BatchJob {
+                input: PathBuf::from(format!("in/part{i}.obj")),
+                output: root.join(format!("sub{}/part{i}.glb", i % 3)),
+            })
+            .collect();
+        let shards: Vec<Vec<BatchJob>> = (1..=4)
+            .map(|index| Shard { index, count: 4 }.jobs(jobs.clone(), root))
+            .collect();
+        let mut all: Vec<&BatchJob> = shards.iter().flatten().collect();
+        assert_eq!(all.len(), jobs.len(), "every model in exactly one shard");
+        all.sort_by(|a, b| a.output.cmp(&b.output));
+        all.dedup();
+        assert_eq!(all.len(), jobs.len());
+        for shard in &shards {
+            assert!(
+                (30..=70).contains(&shard.len()),
+                "a fair share: {}",
+                shard.len()
+            );
+        }
+    }
+}

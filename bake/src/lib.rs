@@ -17,6 +17,8 @@ pub mod mesh;
 pub mod params;
 mod pipeline;
 mod progress;
+pub mod remote;
+pub mod report;
 pub mod tam;
 pub mod watch;
 

@@ -47,9 +47,34 @@ struct Cli {
     #[arg(long, value_name = "DIR", conflicts_with = "no_cache")]
     cache: Option<PathBuf>,
 
-    /// Compute every stage; neither read nor write the stage cache.
+    /// Compute every stage; neither read nor write the stage cache (local or remote).
     #[arg(long)]
     no_cache: bool,
+
+    /// A shared stage cache that speaks the HTTP cache protocol of Bazel and Buck2 (GET / PUT
+    /// of URL/ac/.. and URL/cas/..: bazel-remote, BuildBuddy, nginx with WebDAV). The local
+    /// cache is read first; a miss asks the remote; a computed stage is written to both. A
+    /// remote that fails (down, slow, an error, wrong bytes) is turned off for the rest of the
+    /// run and reported once; the bake goes on with the same result. Default:
+    /// $SKETCH_BAKE_REMOTE_CACHE. Not used by --watch.
+    #[arg(long, value_name = "URL", conflicts_with = "no_cache")]
+    remote_cache: Option<String>,
+
+    /// Headers for the remote cache (authentication), one `Name: value` per line; also
+    /// $SKETCH_BAKE_REMOTE_HEADERS, lines of the same form. Never printed, never part of a key.
+    #[arg(long, value_name = "FILE")]
+    remote_header_file: Option<PathBuf>,
+
+    /// Seconds one request to the remote cache may take before the remote is turned off for
+    /// the run.
+    #[arg(long, value_name = "SECONDS", default_value_t = sketch_bake::remote::DEFAULT_TIMEOUT.as_secs_f64())]
+    remote_timeout: f64,
+
+    /// Bake only shard K of N of a batch (K from 1), chosen by a hash of each model's path in
+    /// the output directory: N machines of a CI matrix split a batch with no coordinator, each
+    /// model in exactly one shard. `sketch-bake merge-reports` joins their --report files.
+    #[arg(long, value_name = "K/N", conflicts_with = "watch")]
+    shard: Option<sketch_bake::jobs::Shard>,
 
     /// Write a JSON report: each model's output, its meshes, which stages came from the cache,
     /// and the failures. (A watch session logs the same per bake instead.)
@@ -105,6 +130,16 @@ enum Command {
         /// One JSON object per file instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Join the --report files of the shards of one batch (`--shard K/N`) into the report of
+    /// the whole batch: its models sorted by output; a model found in two reports is an error.
+    MergeReports {
+        /// The shards' reports.
+        #[arg(required = true)]
+        reports: Vec<PathBuf>,
+        /// The merged report.
+        #[arg(short, long, value_name = "JSON")]
+        output: PathBuf,
     },
     /// Generate the tonal art map and the paper from the parameter file (sections [tam] and
     /// [paper]) and print each tone level's mean brightness.
@@ -242,6 +277,11 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                 ))),
             }
         }
+        Some(Command::MergeReports { reports, output }) => {
+            sketch_bake::report::merge(&reports, &output)?;
+            outln!("wrote {}", output.display());
+            Ok(())
+        }
         Some(Command::Tam { preview, output }) => {
             let ((tam, paper), _) =
                 sketch_bake::tam::textures(&params, &Cache::disabled(), progress)?;
@@ -269,16 +309,20 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             Ok(())
         }
         None => {
-            let Some(output) = cli.output else {
+            let Some(output) = cli.output.clone() else {
                 unreachable!("clap requires --output");
             };
             let dir = match cli.no_cache {
                 true => None,
-                false => cli.cache.or_else(Cache::default_dir),
+                false => cli.cache.clone().or_else(Cache::default_dir),
             };
             let cache = dir.map_or_else(Cache::disabled, Cache::on_disk);
             // A watch session also keeps what it computed in memory, with or without a directory.
             let cache = if cli.watch { cache.in_memory() } else { cache };
+            let cache = match remote_cache(&cli)? {
+                Some(remote) => cache.with_remote(remote),
+                None => cache,
+            };
             // One input file bakes to the output file, unless the output is a directory.
             let single = cli.inputs.len() == 1 && !cli.inputs[0].is_dir() && !output.is_dir();
             let sources = if single {
@@ -314,6 +358,10 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                 );
             }
             let (jobs, problems) = sources.jobs();
+            let jobs = match (&cli.shard, &sources) {
+                (Some(shard), Sources::Batch { root, .. }) => shard.jobs(jobs, root),
+                _ => jobs,
+            };
             for problem in &problems {
                 eprintln!("error: {problem}");
             }
@@ -323,8 +371,18 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                 outln!("wrote {}", path.display());
             }
             let results = batch.results;
+            let remote = cache.remote_stats();
+            if let Some(failure) = remote.as_ref().and_then(|r| r.failure.as_ref()) {
+                eprintln!("warning: remote cache turned off for this run: {failure}");
+            }
             if let Some(path) = &cli.report {
-                write_report(path, &jobs, &results, cache.dir())?;
+                let report = sketch_bake::report::Report {
+                    shard: cli.shard.map(|s| format!("{}/{}", s.index, s.count)),
+                    cache: cache.dir().map(Path::to_owned),
+                    remote_cache: remote,
+                    ..sketch_bake::report::Report::new(&jobs, &results)
+                };
+                report.write(path)?;
             }
             let mut failed = not_started;
             for result in results {
@@ -349,32 +407,36 @@ fn run(cli: Cli) -> Result<(), BakeError> {
     }
 }
 
-/// The `--report` file: every model's report (or its error), in job order, and the cache used.
-fn write_report(
-    path: &Path,
-    jobs: &[sketch_bake::BatchJob],
-    results: &[Result<sketch_bake::BakeReport, BakeError>],
-    cache: Option<&Path>,
-) -> Result<(), BakeError> {
-    let models: Vec<serde_json::Value> = jobs
-        .iter()
-        .zip(results)
-        .map(|(job, result)| match result {
-            Ok(report) => serde_json::to_value(report).unwrap_or_default(),
-            Err(e) => serde_json::json!({
-                "input": job.input,
-                "output": job.output,
-                "error": e.to_string(),
-            }),
-        })
-        .collect();
-    let report = serde_json::json!({
-        "generator": sketch_bake::GENERATOR,
-        "cache": cache,
-        "models": models,
-    });
-    let text = serde_json::to_string_pretty(&report).unwrap_or_default();
-    Ok(sketch_formats::write_atomic(path, text.as_bytes())?)
+/// The remote cache the options and environment name, if any (none with --no-cache or --watch).
+fn remote_cache(cli: &Cli) -> Result<Option<sketch_bake::remote::RemoteCache>, BakeError> {
+    use sketch_bake::remote::{parse_headers, read_header_file, RemoteCache};
+    let from_env = || {
+        std::env::var("SKETCH_BAKE_REMOTE_CACHE")
+            .ok()
+            .filter(|v| !v.is_empty())
+    };
+    let url = match cli.remote_cache.clone().or_else(from_env) {
+        Some(url) if !cli.no_cache && !cli.watch => url,
+        _ => return Ok(None),
+    };
+    let mut headers = match &cli.remote_header_file {
+        Some(path) => read_header_file(path)?,
+        None => Vec::new(),
+    };
+    if let Ok(text) = std::env::var("SKETCH_BAKE_REMOTE_HEADERS") {
+        headers.extend(parse_headers(&text).map_err(|line| {
+            BakeError::Usage(format!(
+                "SKETCH_BAKE_REMOTE_HEADERS, line {line}: a `Name: value` header expected"
+            ))
+        })?);
+    }
+    let timeout = std::time::Duration::try_from_secs_f64(cli.remote_timeout)
+        .ok()
+        .filter(|t| !t.is_zero())
+        .ok_or_else(|| {
+            BakeError::Usage("--remote-timeout: a positive number of seconds expected".into())
+        })?;
+    RemoteCache::new(&url, headers, timeout).map(Some)
 }
 
 fn output_is_file(output: &Path) -> bool {
