@@ -65,3 +65,46 @@ fn an_unbaked_file_is_a_clear_error() {
         "{err}"
     );
 }
+
+/// `[output] supercompression = "zstd"`: the bake's KTX2 textures (embedded, and a sidecar TAM)
+/// store Zstandard levels, the files are smaller, and the runtime loads the same textures as
+/// from an uncompressed bake.
+#[test]
+fn zstd_supercompressed_textures_load_as_the_uncompressed_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = mesh_path("bunny.obj");
+    let bake = |name: &str, zstd: bool, sidecar: bool| {
+        let mut params = sketch_bake::Params::default();
+        if zstd {
+            params.output.supercompression = Supercompression::Zstd;
+        }
+        if sidecar {
+            params.output.tam = sketch_bake::params::TamPlacement::Sidecar;
+        }
+        let out = dir.path().join(name).join("bunny.glb");
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        let cache = sketch_bake::Cache::disabled();
+        let progress = sketch_bake::Progress::hidden();
+        sketch_bake::bake(&source, &out, &params, &cache, progress).unwrap();
+        let size = std::fs::read_dir(out.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().metadata().unwrap().len())
+            .sum::<u64>();
+        (sketch_runtime::load_model(&out).unwrap(), size)
+    };
+    let (plain, plain_size) = bake("plain", false, false);
+    for sidecar in [false, true] {
+        let (zstd, zstd_size) = bake(&format!("zstd-{sidecar}"), true, sidecar);
+        assert_eq!(zstd.textures, plain.textures, "sidecar TAM: {sidecar}");
+        assert_eq!(zstd.primitives, plain.primitives);
+        eprintln!(
+            "bunny: {plain_size} bytes plain, {zstd_size} with zstd (sidecar TAM: {sidecar})"
+        );
+        // The TAM's and the paper's graphite grain is noise: zstd takes a quarter off (zstd -19
+        // on the TAM alone, a third).
+        assert!(
+            zstd_size * 10 < plain_size * 8,
+            "{zstd_size} against {plain_size}"
+        );
+    }
+}

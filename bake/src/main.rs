@@ -147,7 +147,8 @@ enum Command {
         /// Write a contact sheet (PNG) of every tone and mip level and of the paper, to look at.
         #[arg(long, value_name = "PNG")]
         preview: Option<PathBuf>,
-        /// Write the TAM as a KTX2 file, e.g. a sidecar that many baked models share.
+        /// Write the TAM as a KTX2 file, e.g. a sidecar that many baked models share
+        /// (supercompressed as `[output] supercompression` says).
         #[arg(short, long, value_name = "KTX2")]
         output: Option<PathBuf>,
     },
@@ -303,7 +304,12 @@ fn run(cli: Cli) -> Result<(), BakeError> {
                 outln!("wrote {}", path.display());
             }
             if let Some(path) = output {
-                sketch_formats::asset::write_ktx2(&path, &tam.texture)?;
+                // As a bake writes its sidecar: `[output] supercompression` applies.
+                let bytes = tam
+                    .texture
+                    .to_bytes_with(params.output.supercompression)
+                    .map_err(|e| BakeError::input(&path, e.0))?;
+                sketch_formats::write_atomic(&path, &bytes)?;
                 outln!("wrote {}", path.display());
             }
             Ok(())

@@ -68,6 +68,7 @@ impl Default for WeldParams {
 #[serde(default, deny_unknown_fields)]
 pub struct OutputParams {
     pub tam: TamPlacement,
+    pub supercompression: sketch_formats::Supercompression,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -223,6 +224,12 @@ relief = 2.0
 # Where the tonal art map goes. "embedded": inside the glTF's buffer.
 # "sidecar": a .ktx2 file beside the output, which several models can share.
 tam = "embedded"
+# How the KTX2 textures (the TAM, embedded or sidecar, and the paper) store their mip levels.
+# "none": as they are, which every KTX2 reader and every version of sketch-runtime reads.
+# "zstd": each level compressed with Zstandard (KTX2 supercompression scheme 2), read by this
+# sketch-runtime and by KTX-Software (ktx, libktx); a quarter fewer bytes for a small model (the
+# textures' graphite grain is noise), nothing for a large one's geometry.
+supercompression = "none"
 
 # What a source file may make the bake read. A glTF names other files (buffers, images): each must
 # be a relative URI inside the source's own folder (no absolute paths, no file: or other URLs, no

@@ -357,7 +357,8 @@ pub fn bake(
             TamPlacement::Embedded => (TamStorage::Embedded, None),
             TamPlacement::Sidecar => {
                 let beside = output.parent().unwrap_or(Path::new(""));
-                let (name, path) = write_sidecar(&textures.0, beside)?;
+                let (name, path) =
+                    write_sidecar(&textures.0, beside, params.output.supercompression)?;
                 (TamStorage::Sidecar(name), Some(path))
             }
         };
@@ -393,7 +394,9 @@ pub fn bake_batch(
     })?;
     let shared = match params.output.tam {
         TamPlacement::Embedded => None,
-        TamPlacement::Sidecar => Some(write_sidecar(&textures.0, root)?.1),
+        TamPlacement::Sidecar => {
+            Some(write_sidecar(&textures.0, root, params.output.supercompression)?.1)
+        }
     };
     let results = jobs
         .par_iter()
@@ -439,10 +442,14 @@ pub struct BatchReport {
 
 /// Writes the sidecar TAM into `dir`, atomically, named by its content (so bakes with the same
 /// TAM parameters share one file); returns its name and path.
-fn write_sidecar(tam: &tam::Tam, dir: &Path) -> Result<(String, PathBuf), BakeError> {
+fn write_sidecar(
+    tam: &tam::Tam,
+    dir: &Path,
+    supercompression: sketch_formats::Supercompression,
+) -> Result<(String, PathBuf), BakeError> {
     let bytes = tam
         .texture
-        .to_bytes()
+        .to_bytes_with(supercompression)
         .map_err(|e| BakeError::input(dir, e.0))?;
     let name = format!("tam-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]);
     let path = dir.join(&name);
@@ -514,6 +521,7 @@ fn write_output(
         primitives: Vec::new(),
         added_normals: Vec::new(),
         textures: tam::baked_textures(tam_result, paper),
+        supercompression: params.output.supercompression,
     };
     let mut meshes = Vec::new();
     for (primitives, normals, summary) in baked {

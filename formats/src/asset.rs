@@ -2,7 +2,7 @@
 
 use crate::corners::CornerColours;
 use crate::extension::*;
-use crate::ktx2::{Ktx2Texture, TexelFormat};
+use crate::ktx2::{Ktx2Texture, Supercompression, TexelFormat};
 use crate::{Container, DataError, FormatError, GltfDocument, Limits, Located, ReadPolicy};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -48,6 +48,8 @@ pub struct Bake {
     /// Normals to add to primitives whose source had none.
     pub added_normals: Vec<(PrimitiveKey, Vec<[f32; 3]>)>,
     pub textures: BakedTextures,
+    /// How the embedded KTX2 textures store their levels.
+    pub supercompression: Supercompression,
 }
 
 /// Where the TAM goes.
@@ -327,7 +329,7 @@ pub fn bake_document(
 
     let embed =
         |doc: &mut GltfDocument, texture: &Ktx2Texture| -> Result<TextureSource, DataError> {
-            let view = doc.push_buffer_view(&texture.to_bytes()?, None);
+            let view = doc.push_buffer_view(&texture.to_bytes_with(bake.supercompression)?, None);
             Ok(TextureSource {
                 buffer_view: Some(view),
                 uri: None,

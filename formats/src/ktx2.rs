@@ -2,7 +2,9 @@
 //!
 //! Only what the contract needs, written and read exactly as the KTX 2.0 specification lays it out:
 //! identifier, header, index, level index, a basic data format descriptor (DFD), key/value data,
-//! then the mip levels from the smallest to the base level, each 4-byte aligned. No supercompression.
+//! then the mip levels from the smallest to the base level, each 4-byte aligned; or, with
+//! Zstandard supercompression (scheme 2), each level compressed on its own and unaligned, as the
+//! specification requires.
 
 use crate::{DataError, Limits};
 use std::collections::BTreeMap;
@@ -57,6 +59,27 @@ impl TexelFormat {
 
     fn is_srgb(self) -> bool {
         self == TexelFormat::Rgba8Srgb
+    }
+}
+
+/// How a KTX2 file stores its levels (the header's `supercompressionScheme`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Supercompression {
+    /// As they are (scheme 0): what every KTX2 reader reads.
+    #[default]
+    None,
+    /// Each level compressed with Zstandard (scheme 2), which KTX-Software (`ktx`, libktx) and
+    /// other KTX2 readers inflate.
+    Zstd,
+}
+
+impl Supercompression {
+    fn scheme(self) -> u32 {
+        match self {
+            Supercompression::None => 0,
+            Supercompression::Zstd => 2,
+        }
     }
 }
 
@@ -135,9 +158,30 @@ impl Ktx2Texture {
         Ok(())
     }
 
-    /// Serialises to KTX 2.0 bytes.
+    /// Serialises to KTX 2.0 bytes, its levels as they are.
     pub fn to_bytes(&self) -> Result<Vec<u8>, DataError> {
+        self.to_bytes_with(Supercompression::None)
+    }
+
+    /// Serialises to KTX 2.0 bytes, the levels supercompressed as `supercompression` says.
+    pub fn to_bytes_with(&self, supercompression: Supercompression) -> Result<Vec<u8>, DataError> {
         self.check_shape()?;
+        let stored: Vec<std::borrow::Cow<[u8]>> = match supercompression {
+            Supercompression::None => self.levels.iter().map(|l| l.as_slice().into()).collect(),
+            Supercompression::Zstd => self
+                .levels
+                .iter()
+                .map(|l| {
+                    let level = ruzstd::encoding::CompressionLevel::Fastest;
+                    ruzstd::encoding::compress_to_vec(l.as_slice(), level).into()
+                })
+                .collect(),
+        };
+        // Supercompressed levels are byte-aligned (KTX 2.0, section 3.9.7).
+        let alignment = match supercompression {
+            Supercompression::None => 4,
+            Supercompression::Zstd => 1,
+        };
         let level_count = self.levels.len();
         let dfd = data_format_descriptor(self.format);
         let mut key_values = self.key_values.clone();
@@ -149,7 +193,7 @@ impl Ktx2Texture {
         let dfd_offset = HEADER_LEN + level_count * LEVEL_INDEX_ENTRY_LEN;
         let kvd_offset = dfd_offset + dfd.len();
         let mut out = Vec::with_capacity(
-            kvd_offset + kvd.len() + self.levels.iter().map(|l| l.len() + 4).sum::<usize>(),
+            kvd_offset + kvd.len() + stored.iter().map(|l| l.len() + 4).sum::<usize>(),
         );
         out.extend_from_slice(&IDENTIFIER);
         for value in [
@@ -161,7 +205,7 @@ impl Ktx2Texture {
             self.layers,
             1, // faceCount
             level_count as u32,
-            0, // supercompressionScheme: none
+            supercompression.scheme(),
         ] {
             out.extend_from_slice(&value.to_le_bytes());
         }
@@ -180,20 +224,20 @@ impl Ktx2Texture {
         let mut offsets = vec![0usize; level_count];
         let mut cursor = kvd_offset + kvd.len();
         for level in (0..level_count).rev() {
-            cursor = cursor.next_multiple_of(4);
+            cursor = cursor.next_multiple_of(alignment);
             offsets[level] = cursor;
-            cursor += self.levels[level].len();
+            cursor += stored[level].len();
         }
-        for (level, data) in self.levels.iter().enumerate() {
+        for (level, data) in stored.iter().enumerate() {
             out.extend_from_slice(&(offsets[level] as u64).to_le_bytes());
             out.extend_from_slice(&(data.len() as u64).to_le_bytes());
-            out.extend_from_slice(&(data.len() as u64).to_le_bytes());
+            out.extend_from_slice(&(self.levels[level].len() as u64).to_le_bytes());
         }
         out.extend_from_slice(&dfd);
         out.extend_from_slice(&kvd);
         for level in (0..level_count).rev() {
             out.resize(offsets[level], 0);
-            out.extend_from_slice(&self.levels[level]);
+            out.extend_from_slice(&stored[level]);
         }
         Ok(out)
     }
@@ -231,11 +275,15 @@ impl Ktx2Texture {
                 "KTX2: only 2D textures are supported (pixelDepth {depth}, faceCount {faces})"
             )));
         }
-        if supercompression != 0 {
-            return Err(DataError::new(format!(
-                "KTX2: supercompression scheme {supercompression} is not supported"
-            )));
-        }
+        let supercompression = match supercompression {
+            0 => Supercompression::None,
+            2 => Supercompression::Zstd,
+            other => {
+                return Err(DataError::new(format!(
+                    "KTX2: supercompression scheme {other} is not supported (0, none, and 2, Zstandard, are)"
+                )))
+            }
+        };
         if level_count == 0 {
             return Err(DataError::new(
                 "KTX2: levelCount 0 (mips to be generated) is not supported",
@@ -271,18 +319,54 @@ impl Ktx2Texture {
             let entry = HEADER_LEN + level as usize * LEVEL_INDEX_ENTRY_LEN;
             let offset = r.u64(entry)?;
             let length = r.u64(entry + 8)?;
+            let uncompressed = r.u64(entry + 16)?;
             let expected = texture.level_len(level);
-            if length != expected as u64 {
+            let stored = match supercompression {
+                Supercompression::None => length,
+                Supercompression::Zstd => uncompressed,
+            };
+            if stored != expected as u64 {
                 return Err(DataError::new(format!(
-                    "KTX2: mip level {level} is {length} bytes, {expected} expected"
+                    "KTX2: mip level {level} is {stored} bytes, {expected} expected"
                 )));
             }
-            texture
-                .levels
-                .push(r.slice(offset as usize, expected)?.to_vec());
+            let data = r.slice(
+                usize::try_from(offset).unwrap_or(usize::MAX),
+                usize::try_from(length).unwrap_or(usize::MAX),
+            )?;
+            texture.levels.push(match supercompression {
+                Supercompression::None => data.to_vec(),
+                Supercompression::Zstd => inflate(data, expected)
+                    .map_err(|e| DataError::new(format!("KTX2: mip level {level}: {e}")))?,
+            });
         }
         Ok(texture)
     }
+}
+
+/// Zstandard `data` that must inflate to exactly `expected` bytes (checked against the level's
+/// size before this is called, so the output is bounded by what the texture's shape allows).
+fn inflate(data: &[u8], expected: usize) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let decoder = ruzstd::decoding::StreamingDecoder::new(data)
+        .map_err(|e| format!("not a Zstandard frame ({e})"))?;
+    let mut out = Vec::with_capacity(expected);
+    decoder
+        .take(expected as u64 + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| format!("Zstandard data does not decode ({e})"))?;
+    if out.len() > expected {
+        return Err(format!(
+            "Zstandard data inflates to more than the {expected} bytes expected"
+        ));
+    }
+    if out.len() < expected {
+        return Err(format!(
+            "Zstandard data inflates to {} bytes, {expected} expected",
+            out.len()
+        ));
+    }
+    Ok(out)
 }
 
 struct Reader<'a>(&'a [u8]);
@@ -484,6 +568,78 @@ mod tests {
             .collect();
         assert!(offsets.windows(2).all(|w| w[0] > w[1]), "{offsets:?}");
         assert!(offsets.iter().all(|o| o % 4 == 0));
+    }
+
+    #[test]
+    fn zstd_supercompressed_files_round_trip_and_the_ktx2_crate_inflates_them() {
+        for format in [TexelFormat::R8Unorm, TexelFormat::Rgba8Srgb] {
+            let texture = sample(format, 32, 16, 3);
+            let bytes = texture.to_bytes_with(Supercompression::Zstd).unwrap();
+            assert!(
+                bytes.len() < texture.to_bytes().unwrap().len() / 2,
+                "compressed"
+            );
+            let mut back = Ktx2Texture::from_bytes(&bytes).unwrap();
+            back.key_values.remove("KTXwriter");
+            assert_eq!(back, texture, "{format:?}");
+
+            // An independent reader sees scheme 2 and levels that inflate to ours.
+            let reader = ktx2::Reader::new(&bytes[..]).expect("ktx2 crate rejects our file");
+            let header = reader.header();
+            assert_eq!(
+                header.supercompression_scheme,
+                Some(ktx2::SupercompressionScheme::Zstandard)
+            );
+            for (i, level) in reader.levels().enumerate() {
+                assert_eq!(
+                    level.uncompressed_byte_length,
+                    texture.levels[i].len() as u64
+                );
+                let mut inflated = Vec::new();
+                std::io::Read::read_to_end(
+                    &mut ruzstd::decoding::StreamingDecoder::new(level.data).unwrap(),
+                    &mut inflated,
+                )
+                .unwrap();
+                assert_eq!(inflated, texture.levels[i], "level {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn zstd_levels_that_do_not_inflate_to_their_size_are_errors() {
+        let texture = sample(TexelFormat::R8Unorm, 16, 16, 2);
+        let bytes = texture.to_bytes_with(Supercompression::Zstd).unwrap();
+        let r = Reader(&bytes);
+        let base = HEADER_LEN; // level 0's index entry
+        let (offset, length) = (
+            r.u64(base).unwrap() as usize,
+            r.u64(base + 8).unwrap() as usize,
+        );
+        // A declared size other than the level's is refused before anything is inflated.
+        let mut declared = bytes.clone();
+        declared[base + 16..base + 24].copy_from_slice(&(1u64 << 40).to_le_bytes());
+        let err = Ktx2Texture::from_bytes(&declared).unwrap_err().to_string();
+        assert!(err.contains("mip level 0"), "{err}");
+        // Level 0 holding level 1's (smaller) stream: it inflates short.
+        let one = r.u64(base + 24).unwrap() as usize;
+        let one_len = r.u64(base + 32).unwrap() as usize;
+        let mut swapped = bytes.clone();
+        swapped[base..base + 8].copy_from_slice(&(one as u64).to_le_bytes());
+        swapped[base + 8..base + 16].copy_from_slice(&(one_len as u64).to_le_bytes());
+        let err = Ktx2Texture::from_bytes(&swapped).unwrap_err().to_string();
+        assert!(err.contains("inflates to"), "{err}");
+        // Garbage where the stream was.
+        let mut garbage = bytes.clone();
+        garbage[offset..offset + length].fill(0x55);
+        assert!(Ktx2Texture::from_bytes(&garbage).is_err());
+        // Every truncation is an error, not a panic.
+        for cut in (0..bytes.len()).step_by(7) {
+            assert!(
+                Ktx2Texture::from_bytes(&bytes[..cut]).is_err(),
+                "cut at {cut}"
+            );
+        }
     }
 
     #[test]

@@ -30,5 +30,5 @@ pub use atomic::{hold_writes, write_atomic, write_atomic_unsynced};
 pub use document::{Container, GltfDocument};
 pub use error::{DataError, FormatError, Located};
 pub use extension::{PrincipalDirection, EXTENSION_NAME, FORMAT_VERSION};
-pub use ktx2::{Ktx2Texture, TexelFormat};
+pub use ktx2::{Ktx2Texture, Supercompression, TexelFormat};
 pub use policy::{read_regular_file, read_regular_prefix, Limits, ReadPolicy};

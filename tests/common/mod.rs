@@ -75,6 +75,7 @@ pub fn test_bake(doc: &GltfDocument) -> Bake {
         })
         .collect();
     Bake {
+        supercompression: sketch_formats::Supercompression::None,
         generator: "sketch end-to-end tests".to_owned(),
         source: SourceInfo {
             name: "test".to_owned(),

@@ -38,6 +38,7 @@ pub fn square(direction: [f32; 3]) -> (GltfDocument, Bake) {
         &[0, 1, 2, 0, 2, 3],
     );
     let bake = Bake {
+        supercompression: sketch_formats::Supercompression::None,
         generator: "sketch-runtime tests".to_owned(),
         source: SourceInfo {
             name: "square".to_owned(),
