@@ -66,45 +66,71 @@ fn an_unbaked_file_is_a_clear_error() {
     );
 }
 
-/// `[output] supercompression = "zstd"`: the bake's KTX2 textures (embedded, and a sidecar TAM)
-/// store Zstandard levels, the files are smaller, and the runtime loads the same textures as
-/// from an uncompressed bake.
+/// `[output]`'s storage choices: the TAM and the paper in sidecar files beside the model, and
+/// Zstandard supercompression of the KTX2 levels (embedded or sidecar). Each loads the same
+/// textures and streams as a plain bake, and zstd makes the files smaller.
 #[test]
-fn zstd_supercompressed_textures_load_as_the_uncompressed_ones() {
+fn sidecar_and_zstd_textures_load_as_the_embedded_uncompressed_ones() {
+    use sketch_bake::params::Placement;
     let dir = tempfile::tempdir().unwrap();
     let source = mesh_path("bunny.obj");
-    let bake = |name: &str, zstd: bool, sidecar: bool| {
+    let bake = |name: &str, zstd: bool, tam: Placement, paper: Placement| {
         let mut params = sketch_bake::Params::default();
         if zstd {
             params.output.supercompression = Supercompression::Zstd;
         }
-        if sidecar {
-            params.output.tam = sketch_bake::params::TamPlacement::Sidecar;
-        }
+        params.output.tam = tam;
+        params.output.paper = paper;
         let out = dir.path().join(name).join("bunny.glb");
         std::fs::create_dir_all(out.parent().unwrap()).unwrap();
         let cache = sketch_bake::Cache::disabled();
         let progress = sketch_bake::Progress::hidden();
-        sketch_bake::bake(&source, &out, &params, &cache, progress).unwrap();
-        let size = std::fs::read_dir(out.parent().unwrap())
+        let report = sketch_bake::bake(&source, &out, &params, &cache, progress).unwrap();
+        let files: Vec<(String, u64)> = std::fs::read_dir(out.parent().unwrap())
             .unwrap()
-            .map(|e| e.unwrap().metadata().unwrap().len())
-            .sum::<u64>();
-        (sketch_runtime::load_model(&out).unwrap(), size)
+            .map(|e| e.unwrap())
+            .map(|e| {
+                (
+                    e.file_name().to_string_lossy().into_owned(),
+                    e.metadata().unwrap().len(),
+                )
+            })
+            .collect();
+        assert_eq!(files.len(), 1 + report.sidecars.len(), "{files:?}");
+        let size = files.iter().map(|f| f.1).sum::<u64>();
+        (sketch_runtime::load_model(&out).unwrap(), files, size)
     };
-    let (plain, plain_size) = bake("plain", false, false);
-    for sidecar in [false, true] {
-        let (zstd, zstd_size) = bake(&format!("zstd-{sidecar}"), true, sidecar);
-        assert_eq!(zstd.textures, plain.textures, "sidecar TAM: {sidecar}");
-        assert_eq!(zstd.primitives, plain.primitives);
-        eprintln!(
-            "bunny: {plain_size} bytes plain, {zstd_size} with zstd (sidecar TAM: {sidecar})"
-        );
-        // The TAM's and the paper's graphite grain is noise: zstd takes a quarter off (zstd -19
-        // on the TAM alone, a third).
-        assert!(
-            zstd_size * 10 < plain_size * 8,
-            "{zstd_size} against {plain_size}"
-        );
+    let (embedded, sidecar) = (Placement::Embedded, Placement::Sidecar);
+    let (plain, _, plain_size) = bake("plain", false, embedded, embedded);
+    let cases = [
+        ("paper", false, embedded, sidecar, 3),
+        ("both", false, sidecar, sidecar, 4),
+        ("zstd", true, embedded, embedded, 1),
+        ("zstd-tam", true, sidecar, embedded, 2),
+        ("zstd-both", true, sidecar, sidecar, 4),
+    ];
+    for (name, zstd, tam, paper, file_count) in cases {
+        let (model, files, size) = bake(name, zstd, tam, paper);
+        assert_eq!(model.textures, plain.textures, "{name}");
+        assert_eq!(model.primitives, plain.primitives, "{name}");
+        assert_eq!(files.len(), file_count, "{name}: {files:?}");
+        if paper == sidecar {
+            let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+            for kind in ["paper-albedo-", "paper-relief-"] {
+                assert!(
+                    names.iter().any(|n| n.starts_with(kind)),
+                    "{name}: {names:?}"
+                );
+            }
+        }
+        eprintln!("bunny, {name}: {files:?}, {size} bytes in all against {plain_size}");
+        if zstd {
+            // The TAM's and the paper's graphite grain is noise: zstd takes a quarter off
+            // (zstd -19 on the TAM alone, a third).
+            assert!(
+                size * 10 < plain_size * 8,
+                "{name}: {size} against {plain_size}"
+            );
+        }
     }
 }

@@ -43,7 +43,7 @@ impl Sources {
     ) -> Result<BatchReport, BakeError> {
         match self {
             Sources::One(job) => Ok(BatchReport {
-                sidecar: None,
+                sidecars: Vec::new(),
                 results: vec![bake(&job.input, &job.output, params, cache, progress)],
             }),
             Sources::Batch { root, .. } => bake_batch(jobs, root, params, cache, progress),

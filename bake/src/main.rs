@@ -373,7 +373,7 @@ fn run(cli: Cli) -> Result<(), BakeError> {
             }
             let not_started = problems.len();
             let batch = sources.bake(&jobs, &params, &cache, progress)?;
-            if let Some(path) = &batch.sidecar {
+            for path in &batch.sidecars {
                 outln!("wrote {}", path.display());
             }
             let results = batch.results;
@@ -460,7 +460,7 @@ fn print_report(report: &sketch_bake::BakeReport) {
             m.singular_faces
         );
     }
-    if let Some(sidecar) = &report.sidecar {
+    for sidecar in &report.sidecars {
         outln!("wrote {}", sidecar.display());
     }
     outln!("wrote {}", report.output.display());

@@ -67,13 +67,15 @@ impl Default for WeldParams {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OutputParams {
-    pub tam: TamPlacement,
+    pub tam: Placement,
+    pub paper: Placement,
     pub supercompression: sketch_formats::Supercompression,
 }
 
+/// Where a style texture goes: into each output, or one shared file beside the outputs.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum TamPlacement {
+pub enum Placement {
     #[default]
     Embedded,
     Sidecar,
@@ -224,6 +226,10 @@ relief = 2.0
 # Where the tonal art map goes. "embedded": inside the glTF's buffer.
 # "sidecar": a .ktx2 file beside the output, which several models can share.
 tam = "embedded"
+# Where the paper's two textures (albedo and relief) go, as for the TAM: "embedded", or
+# "sidecar" (paper-albedo-<hash>.ktx2 and paper-relief-<hash>.ktx2 beside the output, or at a
+# batch's root).
+paper = "embedded"
 # How the KTX2 textures (the TAM, embedded or sidecar, and the paper) store their mip levels.
 # "none": as they are, which every KTX2 reader and every version of sketch-runtime reads.
 # "zstd": each level compressed with Zstandard (KTX2 supercompression scheme 2), read by this

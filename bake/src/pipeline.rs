@@ -3,11 +3,14 @@
 use crate::cache::{self, Cache, Key, Reuse, Stage};
 use crate::curvature::Curvature;
 use crate::mesh::SurfaceMesh;
-use crate::params::TamPlacement;
+use crate::params::{OutputParams, Placement};
 use crate::{curvature, field, tam, BakeError, Params, Progress, GENERATOR};
 use sketch_formats::asset::PrimitiveKey;
 use sketch_formats::extension::SourceInfo;
-use sketch_formats::{write_baked, Bake, Container, PrimitiveBake, PrincipalDirection, TamStorage};
+use sketch_formats::{
+    write_baked, Bake, Container, Ktx2Texture, PaperStorage, PrimitiveBake, PrincipalDirection,
+    TamStorage,
+};
 use std::path::{Path, PathBuf};
 
 /// What a bake did, for the CLI to print.
@@ -15,8 +18,9 @@ use std::path::{Path, PathBuf};
 pub struct BakeReport {
     pub input: PathBuf,
     pub output: PathBuf,
-    /// The shared TAM file, when `[output] tam = "sidecar"`.
-    pub sidecar: Option<PathBuf>,
+    /// The style files written beside the output: the TAM with `[output] tam = "sidecar"`, the
+    /// paper's albedo and relief with `[output] paper = "sidecar"`.
+    pub sidecars: Vec<PathBuf>,
     pub meshes: Vec<MeshSummary>,
     /// Whether the TAM and the paper came from the cache.
     pub tam: Reuse,
@@ -353,17 +357,11 @@ pub fn bake(
     let result = (|| {
         let (model, baked) = mesh_stages?;
         let (textures, reuse) = textures?;
-        let (storage, sidecar) = match params.output.tam {
-            TamPlacement::Embedded => (TamStorage::Embedded, None),
-            TamPlacement::Sidecar => {
-                let beside = output.parent().unwrap_or(Path::new(""));
-                let (name, path) =
-                    write_sidecar(&textures.0, beside, params.output.supercompression)?;
-                (TamStorage::Sidecar(name), Some(path))
-            }
-        };
+        let beside = output.parent().unwrap_or(Path::new(""));
+        let sidecars = write_sidecars(&textures, beside, &params.output)?;
+        let storage = sidecars.storage(beside);
         write_output(
-            input, output, params, &model, baked, &textures, reuse, storage, sidecar, progress,
+            input, output, params, &model, baked, &textures, reuse, storage, sidecars, progress,
         )
     })();
     cache.finish_bake();
@@ -378,7 +376,8 @@ pub struct BatchJob {
 }
 
 /// Bakes every job, in parallel, with one TAM and paper made once for all of them. With
-/// `[output] tam = "sidecar"` the TAM is one file in `root`, which every output refers to. A
+/// `[output] tam = "sidecar"` (or `paper`) the TAM (or the paper) is one file in `root`, which
+/// every output refers to. A
 /// failing job does not stop the others; results come back in job order.
 pub fn bake_batch(
     jobs: &[BatchJob],
@@ -392,12 +391,7 @@ pub fn bake_batch(
     let (textures, reuse) = progress.stage("tonal art map and paper", || {
         tam::textures(params, cache, Progress::hidden())
     })?;
-    let shared = match params.output.tam {
-        TamPlacement::Embedded => None,
-        TamPlacement::Sidecar => {
-            Some(write_sidecar(&textures.0, root, params.output.supercompression)?.1)
-        }
-    };
+    let shared = write_sidecars(&textures, root, &params.output)?;
     let results = jobs
         .par_iter()
         .map(|job| {
@@ -406,12 +400,7 @@ pub fn bake_batch(
                 std::fs::create_dir_all(dir).map_err(|e| BakeError::input(dir, e.to_string()))?;
             }
             let (model, baked) = mesh_stages(&job.input, params, cache, Progress::hidden())?;
-            let storage = match &shared {
-                None => TamStorage::Embedded,
-                Some(path) => {
-                    TamStorage::Sidecar(relative_uri(job.output.parent().unwrap_or(root), path))
-                }
-            };
+            let storage = shared.storage(job.output.parent().unwrap_or(root));
             write_output(
                 &job.input,
                 &job.output,
@@ -421,40 +410,95 @@ pub fn bake_batch(
                 &textures,
                 reuse,
                 storage,
-                None,
+                Sidecars::default(),
                 Progress::hidden(),
             )
         })
         .collect();
     cache.finish_bake();
     Ok(BatchReport {
-        sidecar: shared,
+        sidecars: shared.paths(),
         results,
     })
 }
 
-/// What a batch did: the shared TAM file (if any) and each job's result, in job order.
+/// What a batch did: the shared style files (if any) and each job's result, in job order.
 #[derive(Debug)]
 pub struct BatchReport {
-    pub sidecar: Option<PathBuf>,
+    pub sidecars: Vec<PathBuf>,
     pub results: Vec<Result<BakeReport, BakeError>>,
 }
 
-/// Writes the sidecar TAM into `dir`, atomically, named by its content (so bakes with the same
-/// TAM parameters share one file); returns its name and path.
+/// The style files a bake or a batch wrote beside its outputs, as `[output]` asked.
+#[derive(Debug, Default)]
+struct Sidecars {
+    tam: Option<PathBuf>,
+    /// Albedo and relief.
+    paper: Option<[PathBuf; 2]>,
+}
+
+impl Sidecars {
+    /// How an output in `dir` refers to them.
+    fn storage(&self, dir: &Path) -> (TamStorage, PaperStorage) {
+        let tam = match &self.tam {
+            None => TamStorage::Embedded,
+            Some(path) => TamStorage::Sidecar(relative_uri(dir, path)),
+        };
+        let paper = match &self.paper {
+            None => PaperStorage::Embedded,
+            Some([albedo, relief]) => PaperStorage::Sidecar {
+                albedo: relative_uri(dir, albedo),
+                relief: relative_uri(dir, relief),
+            },
+        };
+        (tam, paper)
+    }
+
+    fn paths(&self) -> Vec<PathBuf> {
+        let paper = self.paper.iter().flatten();
+        self.tam.iter().chain(paper).cloned().collect()
+    }
+}
+
+/// Writes the style textures that `output` puts beside the outputs into `dir`.
+fn write_sidecars(
+    (tam, paper): &(tam::Tam, tam::Paper),
+    dir: &Path,
+    output: &OutputParams,
+) -> Result<Sidecars, BakeError> {
+    let write = |name: &str, texture: &Ktx2Texture| {
+        write_sidecar(name, texture, dir, output.supercompression)
+    };
+    Ok(Sidecars {
+        tam: match output.tam {
+            Placement::Embedded => None,
+            Placement::Sidecar => Some(write("tam", &tam.texture)?),
+        },
+        paper: match output.paper {
+            Placement::Embedded => None,
+            Placement::Sidecar => Some([
+                write("paper-albedo", &paper.albedo)?,
+                write("paper-relief", &paper.relief)?,
+            ]),
+        },
+    })
+}
+
+/// Writes `texture` into `dir` as `<what>-<hash>.ktx2`, atomically, named by its content (so
+/// bakes with the same parameters share one file); returns its path.
 fn write_sidecar(
-    tam: &tam::Tam,
+    what: &str,
+    texture: &Ktx2Texture,
     dir: &Path,
     supercompression: sketch_formats::Supercompression,
-) -> Result<(String, PathBuf), BakeError> {
-    let bytes = tam
-        .texture
+) -> Result<PathBuf, BakeError> {
+    let bytes = texture
         .to_bytes_with(supercompression)
         .map_err(|e| BakeError::input(dir, e.0))?;
-    let name = format!("tam-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]);
+    let name = format!("{what}-{}.ktx2", &blake3::hash(&bytes).to_hex()[..16]);
     let path = dir.join(&name);
     sketch_formats::write_atomic(&path, &bytes)?;
-    Ok((name, path))
+    Ok(path)
 }
 
 /// A relative URI from `dir` to `file` (both under one root), with forward slashes.
@@ -501,8 +545,8 @@ fn write_output(
     baked: Vec<MeshBake>,
     (tam_result, paper): &(tam::Tam, tam::Paper),
     [tam_reuse, paper_reuse]: [Reuse; 2],
-    storage: TamStorage,
-    sidecar: Option<PathBuf>,
+    (tam_storage, paper_storage): (TamStorage, PaperStorage),
+    sidecars: Sidecars,
     progress: Progress,
 ) -> Result<BakeReport, BakeError> {
     let container = output_container(output)?;
@@ -522,6 +566,7 @@ fn write_output(
         added_normals: Vec::new(),
         textures: tam::baked_textures(tam_result, paper),
         supercompression: params.output.supercompression,
+        paper: paper_storage,
     };
     let mut meshes = Vec::new();
     for (primitives, normals, summary) in baked {
@@ -532,12 +577,12 @@ fn write_output(
     colour_corners(&model.document, &mut bake.primitives)
         .map_err(|e| BakeError::input(input, e.to_string()))?;
     progress.stage(&format!("writing {}", output.display()), || {
-        write_baked(output, &model.document, &bake, container, &storage)
+        write_baked(output, &model.document, &bake, container, &tam_storage)
     })?;
     Ok(BakeReport {
         input: input.to_owned(),
         output: output.to_owned(),
-        sidecar,
+        sidecars: sidecars.paths(),
         meshes,
         tam: tam_reuse,
         paper: paper_reuse,

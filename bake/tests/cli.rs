@@ -482,7 +482,10 @@ fn a_directory_bakes_in_one_call_mirroring_its_tree_with_one_shared_tam() {
     std::fs::write(source.join("parts/broken.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
     std::fs::write(source.join("notes.txt"), "not a mesh").unwrap();
     let out = dir.path().join("baked");
-    let config = small_config(dir.path(), "[output]\ntam = \"sidecar\"\n");
+    let config = small_config(
+        dir.path(),
+        "[output]\ntam = \"sidecar\"\npaper = \"sidecar\"\n",
+    );
     let run = sketch_bake(&[
         "-q",
         "-c",
@@ -499,12 +502,19 @@ fn a_directory_bakes_in_one_call_mirroring_its_tree_with_one_shared_tam() {
         "{err}"
     );
     assert!(!out.join("parts/broken.glb").exists());
-    let tams: Vec<_> = std::fs::read_dir(&out)
+    let mut shared: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| e.path().extension().is_some_and(|x| x == "ktx2"))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(tams.len(), 1, "one shared TAM at the root");
+    shared.sort();
+    let kinds: Vec<&str> = shared.iter().map(|n| &n[..n.rfind('-').unwrap()]).collect();
+    assert_eq!(
+        kinds,
+        ["paper-albedo", "paper-relief", "tam"],
+        "one shared TAM and paper at the root: {shared:?}"
+    );
     // parts/fandisk.glb names ../tam-*.ktx2: above its folder, so reading it takes an asset root.
     let err = sketch_formats::read_baked(&out.join("parts/fandisk.glb")).unwrap_err();
     assert!(
@@ -516,6 +526,12 @@ fn a_directory_bakes_in_one_call_mirroring_its_tree_with_one_shared_tam() {
         let asset = sketch_formats::read_baked_with(&baked, &policy)
             .unwrap_or_else(|e| panic!("{}: {e}", baked.display()));
         assert_eq!(asset.textures.tam.width, 64);
+        assert_eq!(asset.textures.paper_albedo.layers, 1);
+        let json = String::from_utf8_lossy(&std::fs::read(&baked).unwrap()).into_owned();
+        assert!(
+            json.contains("paper-relief-"),
+            "the paper is referenced, not embedded"
+        );
     }
     // Several files in one call, into a directory, as .gltf.
     let out2 = dir.path().join("flat");

@@ -50,6 +50,19 @@ pub struct Bake {
     pub textures: BakedTextures,
     /// How the embedded KTX2 textures store their levels.
     pub supercompression: Supercompression,
+    /// Where the paper's two textures go.
+    pub paper: PaperStorage,
+}
+
+/// Where the paper's albedo and relief go.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum PaperStorage {
+    /// Inside the glTF's binary buffer.
+    #[default]
+    Embedded,
+    /// Two `.ktx2` files beside the asset, written separately with [`write_ktx2`] and shareable
+    /// by many assets, as their URIs relative to the asset.
+    Sidecar { albedo: String, relief: String },
 }
 
 /// Where the TAM goes.
@@ -335,12 +348,13 @@ pub fn bake_document(
                 uri: None,
             })
         };
+    let referenced = |uri: &String| TextureSource {
+        buffer_view: None,
+        uri: Some(uri.clone()),
+    };
     let tam_source = match tam {
         TamStorage::Embedded => embed(&mut doc, &bake.textures.tam)?,
-        TamStorage::Sidecar(uri) => TextureSource {
-            buffer_view: None,
-            uri: Some(uri.clone()),
-        },
+        TamStorage::Sidecar(uri) => referenced(uri),
     };
     let root = RootExtension {
         format_version: FORMAT_VERSION,
@@ -352,8 +366,14 @@ pub fn bake_document(
             tones: bake.textures.tam_tones.clone(),
         },
         paper: Paper {
-            albedo: embed(&mut doc, &bake.textures.paper_albedo)?,
-            relief: embed(&mut doc, &bake.textures.paper_relief)?,
+            albedo: match &bake.paper {
+                PaperStorage::Embedded => embed(&mut doc, &bake.textures.paper_albedo)?,
+                PaperStorage::Sidecar { albedo, .. } => referenced(albedo),
+            },
+            relief: match &bake.paper {
+                PaperStorage::Embedded => embed(&mut doc, &bake.textures.paper_relief)?,
+                PaperStorage::Sidecar { relief, .. } => referenced(relief),
+            },
         },
     };
     set_extension(&mut doc.json, json!(root));

@@ -24,7 +24,7 @@ mod policy;
 
 pub use asset::{
     parse_baked, read_baked, read_baked_with, write_baked, Bake, BakedAsset, BakedTextures,
-    PrimitiveBake, TamStorage,
+    PaperStorage, PrimitiveBake, TamStorage,
 };
 pub use atomic::{hold_writes, write_atomic, write_atomic_unsynced};
 pub use document::{Container, GltfDocument};

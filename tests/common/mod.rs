@@ -76,6 +76,7 @@ pub fn test_bake(doc: &GltfDocument) -> Bake {
         .collect();
     Bake {
         supercompression: sketch_formats::Supercompression::None,
+        paper: sketch_formats::PaperStorage::Embedded,
         generator: "sketch end-to-end tests".to_owned(),
         source: SourceInfo {
             name: "test".to_owned(),
