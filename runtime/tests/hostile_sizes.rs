@@ -31,6 +31,15 @@ fn square() -> ModelData {
     load_model(&common::baked_square(dir.path())).unwrap()
 }
 
+/// A scene of the square alone.
+fn square_scene(gpu: &Headless, renderer: &SketchRenderer) -> Scene {
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, renderer, &square(), Mat4::IDENTITY)
+        .unwrap();
+    scene
+}
+
 fn unsupported(result: Result<impl Sized, RuntimeError>) -> String {
     match result {
         Err(e @ RuntimeError::Unsupported(_)) => e.to_string(),
@@ -145,16 +154,7 @@ fn a_host_model_whose_parts_do_not_fit_is_an_error() {
     let (gpu, uncaptured) = watched_gpu();
     let renderer = gpu.renderer((64, 64)).unwrap();
     let camera = Camera::orbit(glam::Vec3::ZERO, 4.0, 0.0, 0.0, 0.8);
-    let mut scene = Scene::new();
-    scene
-        .add(
-            &gpu.device,
-            &gpu.queue,
-            &renderer,
-            &square(),
-            Mat4::IDENTITY,
-        )
-        .unwrap();
+    let mut scene = square_scene(&gpu, &renderer);
 
     let edited = |edit: &dyn Fn(&mut sketch_runtime::PrimitiveData)| {
         let mut model = square();
@@ -263,16 +263,7 @@ fn host_target(
 fn a_target_of_another_size_or_format_is_an_error() {
     let (gpu, uncaptured) = watched_gpu();
     let renderer = gpu.renderer((40, 30)).unwrap();
-    let mut scene = Scene::new();
-    scene
-        .add(
-            &gpu.device,
-            &gpu.queue,
-            &renderer,
-            &square(),
-            Mat4::IDENTITY,
-        )
-        .unwrap();
+    let scene = square_scene(&gpu, &renderer);
     let camera = Camera::orbit(glam::Vec3::ZERO, 3.0, 0.0, 0.0, 0.8);
     renderer
         .prepare(&gpu.device, &gpu.queue, &camera, &scene)
