@@ -180,26 +180,31 @@ mod shard_tests {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }
         let root = Path::new("out");
-        let jobs: Vec<BatchJob> = (0..200)
-            .map(|i| BatchJob {
-                input: PathBuf::from(format!("in/part{i}.obj")),
-                output: root.join(format!("sub{}/part{i}.glb", i % 3)),
-            })
-            .collect();
-        let shards: Vec<Vec<BatchJob>> = (1..=4)
-            .map(|index| Shard { index, count: 4 }.jobs(jobs.clone(), root))
-            .collect();
-        let mut all: Vec<&BatchJob> = shards.iter().flatten().collect();
-        assert_eq!(all.len(), jobs.len(), "every model in exactly one shard");
-        all.sort_by(|a, b| a.output.cmp(&b.output));
-        all.dedup();
-        assert_eq!(all.len(), jobs.len());
-        for shard in &shards {
-            assert!(
-                (30..=70).contains(&shard.len()),
-                "a fair share: {}",
-                shard.len()
-            );
+        let batch = |models: usize| -> Vec<BatchJob> {
+            (0..models)
+                .map(|i| BatchJob {
+                    input: PathBuf::from(format!("in/part{i}.obj")),
+                    output: root.join(format!("sub{}/part{i}.glb", i % 3)),
+                })
+                .collect()
+        };
+        // N from 1 to 5 over a batch of 40: every model in exactly one shard.
+        let jobs = batch(40);
+        for count in 1..=5 {
+            let shards: Vec<Vec<BatchJob>> = (1..=count)
+                .map(|index| Shard { index, count }.jobs(jobs.clone(), root))
+                .collect();
+            let mut all: Vec<&BatchJob> = shards.iter().flatten().collect();
+            assert_eq!(all.len(), jobs.len(), "{count} shards: each model once");
+            all.sort_by(|a, b| a.output.cmp(&b.output));
+            all.dedup();
+            assert_eq!(all.len(), jobs.len(), "{count} shards: no model twice");
+        }
+        // And about evenly: 200 models in 4 shards of 50 ± 20.
+        let jobs = batch(200);
+        for index in 1..=4 {
+            let share = Shard { index, count: 4 }.jobs(jobs.clone(), root).len();
+            assert!((30..=70).contains(&share), "a fair share: {share}");
         }
     }
 }

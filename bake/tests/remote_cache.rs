@@ -113,15 +113,26 @@ fn meshes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes")
 }
 
-/// A folder with the bunny and a small parameter file.
+/// The batch every test bakes: three models (two OBJ, one GLB) in `models/`, and a small
+/// parameter file. Its remote entries: the TAM and paper once, a curvature and a field per model.
+const MODELS: [(&str, &str); 3] = [
+    ("bunny.obj", "bunny.obj"),
+    ("teapot.obj", "teapot.obj"),
+    ("box_textured.glb", "parts/box.glb"),
+];
+const ENTRIES: u64 = 2 + 2 * MODELS.len() as u64;
+
 fn workspace() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(meshes().join("bunny.obj"), dir.path().join("bunny.obj")).unwrap();
+    std::fs::create_dir_all(dir.path().join("models/parts")).unwrap();
+    for (name, to) in MODELS {
+        std::fs::copy(meshes().join(name), dir.path().join("models").join(to)).unwrap();
+    }
     std::fs::write(dir.path().join("bake.toml"), "[tam]\nsize = 64\n").unwrap();
     dir
 }
 
-/// `sketch-bake bunny.obj -o OUT --cache CACHE --report REPORT ARGS...` in `dir`, with no
+/// `sketch-bake models -o OUT --cache CACHE --report OUT.report.json ARGS...` in `dir`, with no
 /// remote from the environment; its output, and the report.
 fn bake(dir: &Path, out: &str, cache: &str, args: &[&str]) -> (Output, Value) {
     let report = format!("{out}.report.json");
@@ -129,7 +140,7 @@ fn bake(dir: &Path, out: &str, cache: &str, args: &[&str]) -> (Output, Value) {
         .current_dir(dir)
         .env_remove("SKETCH_BAKE_REMOTE_CACHE")
         .env_remove("SKETCH_BAKE_REMOTE_HEADERS")
-        .args(["bunny.obj", "-o", out, "-c", "bake.toml", "-q"])
+        .args(["models", "-o", out, "-c", "bake.toml", "-q"])
         .args(["--cache", cache, "--report", &report])
         .args(args)
         .output()
@@ -139,23 +150,58 @@ fn bake(dir: &Path, out: &str, cache: &str, args: &[&str]) -> (Output, Value) {
     (output, report)
 }
 
+/// The baked files under `dir`, by path relative to it, with their bytes.
+fn outputs(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut dirs = vec![dir.to_owned()];
+    while let Some(d) = dirs.pop() {
+        for entry in std::fs::read_dir(&d).unwrap().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else {
+                let bytes = std::fs::read(&path).unwrap();
+                out.push((path.strip_prefix(dir).unwrap().to_owned(), bytes));
+            }
+        }
+    }
+    out.sort();
+    assert_eq!(
+        out.len(),
+        MODELS.len(),
+        "{:?}",
+        out.iter().map(|o| &o.0).collect::<Vec<_>>()
+    );
+    out
+}
+
 fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
-/// "reused" or "computed" for the model's curvature, field, TAM and paper.
-fn stages(report: &Value) -> Vec<String> {
-    let model = &report["models"][0];
-    let mesh = &model["meshes"][0];
-    [
-        &mesh["curvature"],
-        &mesh["field"],
-        &model["tam"],
-        &model["paper"],
-    ]
-    .iter()
-    .map(|v| v.as_str().unwrap().to_owned())
-    .collect()
+/// For each model, "reused" or "computed" for its curvature, field, TAM and paper.
+fn stages(report: &Value) -> Vec<Vec<String>> {
+    let models = report["models"].as_array().unwrap();
+    assert_eq!(models.len(), MODELS.len());
+    models
+        .iter()
+        .map(|model| {
+            let mesh = &model["meshes"][0];
+            [
+                &mesh["curvature"],
+                &mesh["field"],
+                &model["tam"],
+                &model["paper"],
+            ]
+            .iter()
+            .map(|v| v.as_str().unwrap().to_owned())
+            .collect()
+        })
+        .collect()
+}
+
+fn all(stage: &str) -> Vec<Vec<String>> {
+    vec![vec![stage.to_owned(); 4]; MODELS.len()]
 }
 
 fn remote(report: &Value) -> (u64, u64, u64, Option<String>) {
@@ -179,53 +225,81 @@ fn a_second_machine_takes_every_stage_from_the_remote_with_the_same_bytes() {
     let d = dir.path();
     let url = server.url("/");
     // Machine A: empty caches; every stage computed and written to both.
-    let (_, first) = bake(d, "a.glb", "cache-a", &["--remote-cache", &url]);
-    assert_eq!(stages(&first), [COMPUTED; 4]);
-    assert_eq!(remote(&first), (0, 4, 4, None));
-    assert_eq!(server.files("ac").len(), 4);
-    assert_eq!(server.files("cas").len(), 4);
-    // Machine B: a fresh local cache; every stage from the remote, the same file.
-    let (_, second) = bake(d, "b.glb", "cache-b", &["--remote-cache", &url]);
-    assert_eq!(stages(&second), [REUSED; 4]);
-    assert_eq!(remote(&second), (4, 0, 0, None));
-    assert_eq!(
-        std::fs::read(d.join("a.glb")).unwrap(),
-        std::fs::read(d.join("b.glb")).unwrap()
-    );
+    let (_, first) = bake(d, "a", "cache-a", &["--remote-cache", &url]);
+    assert_eq!(stages(&first), all(COMPUTED));
+    assert_eq!(remote(&first), (0, ENTRIES, ENTRIES, None));
+    assert_eq!(server.files("ac").len() as u64, ENTRIES);
+    assert_eq!(server.files("cas").len() as u64, ENTRIES);
+    // Machine B: a fresh local cache; every stage from the remote, the same files.
+    let (_, second) = bake(d, "b", "cache-b", &["--remote-cache", &url]);
+    assert_eq!(stages(&second), all(REUSED));
+    assert_eq!(remote(&second), (ENTRIES, 0, 0, None));
+    assert_eq!(outputs(&d.join("a")), outputs(&d.join("b")));
     // ... and B's local cache now holds them: a third bake there does not ask the remote.
-    let (_, third) = bake(d, "c.glb", "cache-b", &["--remote-cache", &url]);
-    assert_eq!(stages(&third), [REUSED; 4]);
+    let (_, third) = bake(d, "c", "cache-b", &["--remote-cache", &url]);
+    assert_eq!(stages(&third), all(REUSED));
     assert_eq!(remote(&third), (0, 0, 0, None));
 }
 
 #[test]
-fn corrupted_entries_are_detected_and_recomputed_and_the_remote_turned_off() {
-    let server = Nginx::start();
+fn garbage_truncated_or_deleted_entries_are_recomputed_with_the_same_bytes() {
     let dir = workspace();
     let d = dir.path();
-    let url = server.url("/");
-    bake(d, "a.glb", "cache-a", &["--remote-cache", &url]);
-    // Every stored entry loses its last byte, as a truncated upload would.
-    for file in server.files("cas") {
-        let mut bytes = std::fs::read(&file).unwrap();
-        bytes.pop();
-        std::fs::write(&file, bytes).unwrap();
+    let (_, reference) = bake(d, "reference", "cache-ref", &[]);
+    assert_eq!(stages(&reference), all(COMPUTED));
+    let expected = outputs(&d.join("reference"));
+    type Damage = fn(&Path);
+    let cases: [(&str, Damage, bool); 3] = [
+        (
+            "garbage",
+            |f| {
+                std::fs::write(f, vec![0x5a; std::fs::metadata(f).unwrap().len() as usize]).unwrap()
+            },
+            true,
+        ),
+        (
+            "truncated",
+            |f| {
+                let mut bytes = std::fs::read(f).unwrap();
+                bytes.pop();
+                std::fs::write(f, bytes).unwrap();
+            },
+            true,
+        ),
+        // Content gone but the action entry left (an evicting server): misses, not failures.
+        ("deleted", |f| std::fs::remove_file(f).unwrap(), false),
+    ];
+    for (name, damage, is_failure) in cases {
+        let server = Nginx::start();
+        let url = server.url("/");
+        bake(
+            d,
+            &format!("{name}-seed"),
+            &format!("cache-{name}-seed"),
+            &["--remote-cache", &url],
+        );
+        for file in server.files("cas") {
+            damage(&file);
+        }
+        let (output, report) = bake(d, name, &format!("cache-{name}"), &["--remote-cache", &url]);
+        assert_eq!(stages(&report), all(COMPUTED), "{name}");
+        assert_eq!(outputs(&d.join(name)), expected, "{name}");
+        let (hits, misses, writes, failure) = remote(&report);
+        assert_eq!(hits, 0, "{name}");
+        let warnings = stderr(&output).matches("remote cache turned off").count();
+        if is_failure {
+            assert_eq!(writes, 0, "{name}: turned off at the first wrong entry");
+            assert!(failure.unwrap().contains("corrupted"), "{name}");
+            assert_eq!(warnings, 1, "{name}: reported once: {}", stderr(&output));
+        } else {
+            assert_eq!(
+                (misses, writes, failure),
+                (ENTRIES, ENTRIES, None),
+                "{name}"
+            );
+            assert_eq!(warnings, 0, "{name}");
+        }
     }
-    let (output, report) = bake(d, "b.glb", "cache-b", &["--remote-cache", &url]);
-    assert_eq!(stages(&report), [COMPUTED; 4]);
-    let (hits, _, writes, failure) = remote(&report);
-    assert_eq!(
-        (hits, writes),
-        (0, 0),
-        "turned off at the first wrong entry"
-    );
-    assert!(failure.unwrap().contains("corrupted"));
-    let warnings = stderr(&output).matches("remote cache turned off").count();
-    assert_eq!(warnings, 1, "reported once: {}", stderr(&output));
-    assert_eq!(
-        std::fs::read(d.join("a.glb")).unwrap(),
-        std::fs::read(d.join("b.glb")).unwrap()
-    );
 }
 
 #[test]
@@ -233,10 +307,10 @@ fn a_remote_that_is_down_slow_or_failing_costs_nothing_but_a_warning() {
     let server = Nginx::start();
     let dir = workspace();
     let d = dir.path();
-    let (_, reference) = bake(d, "reference.glb", "cache-ref", &[]);
-    assert_eq!(stages(&reference), [COMPUTED; 4]);
+    let (_, reference) = bake(d, "reference", "cache-ref", &[]);
+    assert_eq!(stages(&reference), all(COMPUTED));
     assert!(reference["remote_cache"].is_null());
-    let expected = std::fs::read(d.join("reference.glb")).unwrap();
+    let expected = outputs(&d.join("reference"));
 
     // A server that accepts connections and never answers.
     let silent = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
@@ -248,11 +322,10 @@ fn a_remote_that_is_down_slow_or_failing_costs_nothing_but_a_warning() {
         ("failing", server.url("/broken/"), "HTTP status 500"),
     ];
     for (name, url, reason) in cases {
-        let out = format!("{name}.glb");
         let cache = format!("cache-{name}");
         let args = ["--remote-cache", &url, "--remote-timeout", "1"];
-        let (output, report) = bake(d, &out, &cache, &args);
-        assert_eq!(stages(&report), [COMPUTED; 4], "{name}");
+        let (output, report) = bake(d, name, &cache, &args);
+        assert_eq!(stages(&report), all(COMPUTED), "{name}");
         let (hits, misses, writes, failure) = remote(&report);
         assert_eq!(
             (hits, misses, writes),
@@ -265,9 +338,45 @@ fn a_remote_that_is_down_slow_or_failing_costs_nothing_but_a_warning() {
             stderr(&output).matches("remote cache turned off").count(),
             1
         );
-        assert_eq!(std::fs::read(d.join(&out)).unwrap(), expected, "{name}");
+        assert_eq!(outputs(&d.join(name)), expected, "{name}");
     }
     drop(silent);
+}
+
+#[test]
+fn a_remote_stopped_in_the_middle_of_a_batch_leaves_the_same_outputs() {
+    let dir = workspace();
+    let d = dir.path();
+    bake(d, "reference", "cache-ref", &[]);
+    let expected = outputs(&d.join("reference"));
+    let mut server = Nginx::start();
+    let url = server.url("/");
+    // Stopped as soon as the batch has written its first entry (the TAM or the paper, made
+    // before any model), while the models' stages are still to come.
+    let store = server.store.clone();
+    let pid = server.child.id();
+    let stopper = std::thread::spawn(move || {
+        let start = Instant::now();
+        while !store.join("cas").exists() && start.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+    });
+    let (output, report) = bake(d, "stopped", "cache-stopped", &["--remote-cache", &url]);
+    stopper.join().unwrap();
+    let _ = server.child.wait();
+    assert_eq!(stages(&report), all(COMPUTED));
+    assert_eq!(outputs(&d.join("stopped")), expected);
+    let (_, _, writes, failure) = remote(&report);
+    assert!(
+        writes < ENTRIES,
+        "stopped before the batch was done: {writes} writes"
+    );
+    assert!(failure.is_some(), "the stop is reported");
+    assert_eq!(
+        stderr(&output).matches("remote cache turned off").count(),
+        1
+    );
 }
 
 #[test]
@@ -283,16 +392,21 @@ fn headers_authenticate_and_are_never_printed() {
     .unwrap();
     let (output, report) = bake(
         d,
-        "a.glb",
+        "a",
         "cache-a",
         &["--remote-cache", &url, "--remote-header-file", "headers"],
     );
-    assert_eq!(remote(&report), (0, 4, 4, None), "{}", stderr(&output));
+    assert_eq!(
+        remote(&report),
+        (0, ENTRIES, ENTRIES, None),
+        "{}",
+        stderr(&output)
+    );
     // Without the header the server refuses: reported, and the bake goes on.
-    let (output, report) = bake(d, "b.glb", "cache-b", &["--remote-cache", &url]);
+    let (output, report) = bake(d, "b", "cache-b", &["--remote-cache", &url]);
     let failure = remote(&report).3.unwrap();
     assert!(failure.contains("401"), "{failure}");
-    assert_eq!(stages(&report), [COMPUTED; 4]);
+    assert_eq!(stages(&report), all(COMPUTED));
     // The same header from the environment works too.
     let out = Command::new(env!("CARGO_BIN_EXE_sketch-bake"))
         .current_dir(d)
@@ -301,22 +415,14 @@ fn headers_authenticate_and_are_never_printed() {
             "SKETCH_BAKE_REMOTE_HEADERS",
             format!("Authorization: {TOKEN}"),
         )
-        .args([
-            "bunny.obj",
-            "-o",
-            "c.glb",
-            "-c",
-            "bake.toml",
-            "--cache",
-            "cache-c",
-        ])
+        .args(["models", "-o", "c", "-c", "bake.toml", "--cache", "cache-c"])
         .args(["--report", "c.json"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let env_report: Value =
         serde_json::from_slice(&std::fs::read(d.join("c.json")).unwrap()).unwrap();
-    assert_eq!(remote(&env_report), (4, 0, 0, None));
+    assert_eq!(remote(&env_report), (ENTRIES, 0, 0, None));
     for text in [
         stderr(&output),
         stderr(&out),
