@@ -309,18 +309,9 @@ mod tests {
 
     #[test]
     fn a_remote_that_is_not_there_turns_itself_off_at_the_first_request() {
-        // A port nobody listens on: bound, then closed.
-        let port = std::net::TcpListener::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .port();
-        let remote = RemoteCache::new(
-            &format!("http://127.0.0.1:{port}"),
-            Vec::new(),
-            Duration::from_secs(2),
-        )
-        .unwrap();
+        // Port 1 (tcpmux): closed on a loopback, and never an ephemeral port of a test.
+        let remote =
+            RemoteCache::new("http://127.0.0.1:1", Vec::new(), Duration::from_secs(2)).unwrap();
         assert_eq!(remote.get(b"key"), None);
         remote.put(b"key", b"bytes");
         assert_eq!(remote.get(b"key"), None);

@@ -31,50 +31,46 @@ impl Nginx {
         for sub in ["store", "temp"] {
             std::fs::create_dir(prefix.join(sub)).unwrap();
         }
-        let port = free_port();
-        let p = prefix.display();
-        let temp = |name: &str| format!("{name} {p}/temp/{name};");
-        let conf = format!(
-            "master_process off;\ndaemon off;\npid {p}/nginx.pid;\nerror_log {p}/error.log;\n\
-             events {{ worker_connections 64; }}\n\
-             http {{\n  access_log off;\n  {}\n  {}\n  {}\n  {}\n  {}\n\
-               server {{\n    listen 127.0.0.1:{port};\n    root {p}/store;\n    client_max_body_size 0;\n\
-                 location / {{ dav_methods PUT; create_full_put_path on; }}\n\
-                 location /secure/ {{\n      if ($http_authorization != \"{TOKEN}\") {{ return 401; }}\n      dav_methods PUT; create_full_put_path on;\n    }}\n\
-                 location /broken/ {{ return 500; }}\n  }}\n}}\n",
-            temp("client_body_temp_path"),
-            temp("proxy_temp_path"),
-            temp("fastcgi_temp_path"),
-            temp("uwsgi_temp_path"),
-            temp("scgi_temp_path"),
-        );
-        std::fs::write(prefix.join("nginx.conf"), conf).unwrap();
-        let child = Command::new(NGINX)
-            .arg("-p")
-            .arg(prefix)
-            .arg("-c")
-            .arg(prefix.join("nginx.conf"))
-            .arg("-e")
-            .arg(prefix.join("error.log"))
-            .spawn()
-            .unwrap();
+        // A marker only this server's store holds: the test talks to its own nginx, not to
+        // another test's that took the same free port first.
+        let marker = format!("{}", prefix.display());
+        std::fs::write(store.join("marker"), &marker).unwrap();
         let error_log = prefix.join("error.log");
-        let server = Nginx {
-            child,
-            port,
-            store,
-            _dir: dir,
-        };
-        let start = Instant::now();
-        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-            assert!(
-                start.elapsed() < Duration::from_secs(20),
-                "nginx did not start: {}",
-                std::fs::read_to_string(&error_log).unwrap_or_default()
-            );
-            std::thread::sleep(Duration::from_millis(20));
+        for _attempt in 0..20 {
+            let port = free_port();
+            std::fs::write(prefix.join("nginx.conf"), config(prefix, port)).unwrap();
+            let mut child = Command::new(NGINX)
+                .arg("-p")
+                .arg(prefix)
+                .arg("-c")
+                .arg(prefix.join("nginx.conf"))
+                .arg("-e")
+                .arg(&error_log)
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap();
+            let start = Instant::now();
+            while start.elapsed() < Duration::from_secs(20) {
+                if child.try_wait().unwrap().is_some() {
+                    break; // it could not listen (the port was taken): try another
+                }
+                if serves(port, "/marker").is_some_and(|body| body.ends_with(&marker)) {
+                    return Nginx {
+                        child,
+                        port,
+                        store,
+                        _dir: dir,
+                    };
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
         }
-        server
+        panic!(
+            "nginx did not start: {}",
+            std::fs::read_to_string(&error_log).unwrap_or_default()
+        );
     }
 
     fn url(&self, path: &str) -> String {
@@ -102,6 +98,37 @@ impl Drop for Nginx {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+/// The configuration of a server in `prefix` on `port`.
+fn config(prefix: &Path, port: u16) -> String {
+    let p = prefix.display();
+    let temp = |name: &str| format!("{name} {p}/temp/{name};");
+    format!(
+        "master_process off;\ndaemon off;\npid {p}/nginx.pid;\nerror_log {p}/error.log;\n\
+         events {{ worker_connections 64; }}\n\
+         http {{\n  access_log off;\n  {}\n  {}\n  {}\n  {}\n  {}\n\
+           server {{\n    listen 127.0.0.1:{port};\n    root {p}/store;\n    client_max_body_size 0;\n\
+             location / {{ dav_methods PUT; create_full_put_path on; }}\n\
+             location /secure/ {{\n      if ($http_authorization != \"{TOKEN}\") {{ return 401; }}\n      dav_methods PUT; create_full_put_path on;\n    }}\n\
+             location /broken/ {{ return 500; }}\n  }}\n}}\n",
+        temp("client_body_temp_path"),
+        temp("proxy_temp_path"),
+        temp("fastcgi_temp_path"),
+        temp("uwsgi_temp_path"),
+        temp("scgi_temp_path"),
+    )
+}
+
+/// The body of a plain HTTP/1.0 GET of `path` on the loopback `port`, if anything answers.
+fn serves(port: u16, path: &str) -> Option<String> {
+    use std::io::{Read, Write};
+    let mut stream = std::net::TcpStream::connect(("127.0.0.1", port)).ok()?;
+    stream.set_read_timeout(Some(Duration::from_secs(5))).ok()?;
+    write!(stream, "GET {path} HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n").ok()?;
+    let mut response = String::new();
+    stream.read_to_string(&mut response).ok()?;
+    Some(response)
 }
 
 fn free_port() -> u16 {
@@ -315,7 +342,8 @@ fn a_remote_that_is_down_slow_or_failing_costs_nothing_but_a_warning() {
     // A server that accepts connections and never answers.
     let silent = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let silent_url = format!("http://{}/", silent.local_addr().unwrap());
-    let down_url = format!("http://127.0.0.1:{}/", free_port());
+    // Port 1 (tcpmux): closed, and out of the range the tests' servers take their ports from.
+    let down_url = "http://127.0.0.1:1/".to_owned();
     let cases = [
         ("down", down_url, "GET"),
         ("silent", silent_url, "timed out"),
