@@ -51,6 +51,9 @@ pub struct GltfDocument {
     pub json: Value,
     /// The single binary buffer every bufferView points into.
     pub bin: Vec<u8>,
+    /// The compression extensions the source used (Draco, meshopt, quantization), which reading
+    /// decoded: the document itself is plain glTF. Empty for an uncompressed source.
+    pub compression: Vec<String>,
 }
 
 impl GltfDocument {
@@ -128,8 +131,11 @@ impl GltfDocument {
         let mut document = GltfDocument {
             json,
             bin: Vec::new(),
+            compression: Vec::new(),
         };
-        document.merge_buffers(glb_bin, path, policy)?;
+        let meshopt = document.merge_buffers(glb_bin, path, policy)?;
+        document.compression =
+            crate::decompress::decode(&mut document, meshopt, &policy.limits).at(path)?;
         document.embed_images(path, policy)?;
         Ok(document)
     }
@@ -139,6 +145,7 @@ impl GltfDocument {
         GltfDocument {
             json: json!({ "asset": { "version": "2.0", "generator": generator } }),
             bin: Vec::new(),
+            compression: Vec::new(),
         }
     }
 
@@ -311,7 +318,7 @@ impl GltfDocument {
         }
     }
 
-    fn set_buffer_length(&mut self) {
+    pub(crate) fn set_buffer_length(&mut self) {
         let len = self.bin.len();
         match self.json.get_mut("buffers").and_then(Value::as_array_mut) {
             Some(buffers) if !buffers.is_empty() => buffers[0]["byteLength"] = json!(len),
@@ -319,12 +326,15 @@ impl GltfDocument {
         }
     }
 
+    /// Merges every buffer into [`Self::bin`] and points the bufferViews into it; decodes the
+    /// meshopt-compressed views on the way (their fallback buffer has no bytes to merge), and
+    /// returns the meshopt extension's name if the file used it.
     fn merge_buffers(
         &mut self,
         mut glb_bin: Option<Cow<[u8]>>,
         path: &Path,
         policy: &ReadPolicy,
-    ) -> Result<(), FormatError> {
+    ) -> Result<Option<&'static str>, FormatError> {
         let buffers = self
             .json
             .get("buffers")
@@ -344,6 +354,7 @@ impl GltfDocument {
                 })? as usize;
             let what = format!("buffer {i}");
             total = total.saturating_add(declared as u64);
+            let glb_chunk = i == 0 && glb_bin.is_some() && buffer.get("uri").is_none();
             Limits::check(
                 &format!("{what}: byteLength (all buffers together)"),
                 total,
@@ -351,6 +362,12 @@ impl GltfDocument {
                 "max_file_bytes",
             )
             .at(path)?;
+            if !glb_chunk && crate::decompress::is_meshopt_fallback(buffer) {
+                // No bytes: each view of it is decoded from a stream in another buffer.
+                bases.push(None);
+                lengths.push(declared);
+                continue;
+            }
             let data: Cow<[u8]> = match buffer.get("uri").and_then(Value::as_str) {
                 Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).at(path)?.into(),
                 // Only byteLength bytes are read, however large the file is.
@@ -362,7 +379,7 @@ impl GltfDocument {
                         })?
                         .into()
                 }
-                None if i == 0 && glb_bin.is_some() => glb_bin.take().unwrap_or_default(),
+                None if glb_chunk => glb_bin.take().unwrap_or_default(),
                 None => {
                     return Err(FormatError::invalid(
                         path,
@@ -380,7 +397,7 @@ impl GltfDocument {
                 ));
             }
             merged.resize(merged.len().next_multiple_of(8), 0);
-            bases.push(merged.len());
+            bases.push(Some(merged.len()));
             lengths.push(declared);
             match data {
                 // The first buffer, owned (the GLB chunk of a file read whole): kept, not copied.
@@ -391,6 +408,7 @@ impl GltfDocument {
                 data => merged.extend_from_slice(&data[..declared]),
             }
         }
+        let mut fallback_views = Vec::new();
         if let Some(views) = self
             .json
             .get_mut("bufferViews")
@@ -422,9 +440,21 @@ impl GltfDocument {
                     ));
                 }
                 view["buffer"] = json!(0);
-                view["byteOffset"] = json!(bases[buffer] + offset);
+                match bases[buffer] {
+                    Some(base) => view["byteOffset"] = json!(base + offset),
+                    None => fallback_views.push(i),
+                }
             }
         }
+        let meshopt = crate::decompress::decode_meshopt_views(
+            &mut self.json,
+            &mut merged,
+            &bases,
+            &lengths,
+            &fallback_views,
+            &policy.limits,
+        )
+        .at(path)?;
         self.bin = merged;
         if let Some(obj) = self.json.as_object_mut() {
             obj.remove("buffers");
@@ -432,7 +462,7 @@ impl GltfDocument {
         if !buffers.is_empty() {
             self.set_buffer_length();
         }
-        Ok(())
+        Ok(meshopt)
     }
 
     fn embed_images(&mut self, path: &Path, policy: &ReadPolicy) -> Result<(), FormatError> {
@@ -510,7 +540,9 @@ fn check_required_extensions(json: &Value) -> Result<(), DataError> {
     let required = json.get("extensionsRequired").and_then(Value::as_array);
     for name in required.into_iter().flatten() {
         let name = name.as_str().unwrap_or("?");
-        if !GEOMETRY_NEUTRAL_EXTENSIONS.contains(&name) {
+        if !GEOMETRY_NEUTRAL_EXTENSIONS.contains(&name)
+            && !crate::decompress::SUPPORTED.contains(&name)
+        {
             return Err(DataError::new(format!(
                 "requires the glTF extension {name}, which is not supported (geometry would be read wrong)"
             )));
@@ -728,6 +760,17 @@ mod tests {
 
     #[test]
     fn unsupported_required_extension_is_an_error() {
+        let text = br#"{"asset":{"version":"2.0"},"extensionsRequired":["ACME_warped_geometry"]}"#;
+        let err = GltfDocument::parse(text, Path::new("d.gltf"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("ACME_warped_geometry"), "{err}");
+    }
+
+    /// The runtime's build: compressed sources are the bake's business.
+    #[cfg(not(feature = "compressed-sources"))]
+    #[test]
+    fn without_the_feature_a_codec_is_an_unsupported_extension() {
         let text =
             br#"{"asset":{"version":"2.0"},"extensionsRequired":["KHR_draco_mesh_compression"]}"#;
         let err = GltfDocument::parse(text, Path::new("d.gltf"))

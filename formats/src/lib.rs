@@ -13,6 +13,7 @@ pub mod accessor;
 pub mod asset;
 mod atomic;
 pub mod corners;
+mod decompress;
 pub mod document;
 mod error;
 pub mod extension;
