@@ -157,6 +157,40 @@ fn real_bakes_of_every_mesh_pass_the_validator() {
 }
 
 #[test]
+fn real_bakes_of_compressed_sources_pass_the_validator() {
+    // Draco, meshopt and quantized sources (tests/data/meshes/compressed/make.sh) are written
+    // decompressed: a plain glTF, with the streams' bytes gone from the buffer.
+    let dir = tempfile::tempdir().unwrap();
+    let mut params = sketch_bake::Params::default();
+    params.tam.size = 64;
+    params.paper.size = 32;
+    let mut outputs = Vec::new();
+    let compressed = mesh_path("../compressed");
+    let mut names: Vec<_> = std::fs::read_dir(&compressed)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".glb"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 10, "{names:?}");
+    for name in names {
+        let output = dir.path().join(&name);
+        let report = sketch_bake::bake(
+            &compressed.join(&name),
+            &output,
+            &params,
+            &sketch_bake::Cache::disabled(),
+            sketch_bake::Progress::hidden(),
+        )
+        .unwrap();
+        assert!(!report.compression.is_empty(), "{name}");
+        read_baked(&output).unwrap();
+        outputs.push(output);
+    }
+    validate(&outputs);
+}
+
+#[test]
 fn the_validator_catches_a_broken_file() {
     // Guards the guard: a file with an error must fail, or the test above proves nothing.
     let dir = tempfile::tempdir().unwrap();

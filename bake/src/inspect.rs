@@ -29,6 +29,11 @@ pub struct FileReport {
     pub path: PathBuf,
     pub format: SourceFormat,
     pub blake3: String,
+    /// The compression extensions the file used (Draco, meshopt, quantization), decoded on
+    /// loading; empty for a plain file.
+    pub compression: Vec<String>,
+    /// The file's size in bytes.
+    pub bytes: u64,
     pub nodes: usize,
     pub meshes: Vec<MeshReport>,
 }
@@ -49,6 +54,8 @@ pub fn inspect(path: &Path, params: &Params, progress: Progress) -> Result<FileR
         path: path.to_owned(),
         format: model.format,
         blake3: model.hash.to_hex().to_string(),
+        compression: model.document.compression.clone(),
+        bytes: std::fs::metadata(path).map_or(0, |m| m.len()),
         nodes: model
             .document
             .json
@@ -94,7 +101,15 @@ impl fmt::Display for FileReport {
             self.nodes,
             self.meshes.len()
         )?;
-        writeln!(f, "  blake3 {}", self.blake3)?;
+        writeln!(f, "  blake3 {}, {} bytes", self.blake3, self.bytes)?;
+        match self.compression.is_empty() {
+            true => writeln!(f, "  compression: none")?,
+            false => writeln!(
+                f,
+                "  compression: {} (decoded on loading)",
+                self.compression.join(", ")
+            )?,
+        }
         for m in &self.meshes {
             let t = &m.topology;
             let name = if m.name.is_empty() {

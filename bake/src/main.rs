@@ -463,7 +463,19 @@ fn print_report(report: &sketch_bake::BakeReport) {
     for sidecar in &report.sidecars {
         outln!("wrote {}", sidecar.display());
     }
+    if !report.compression.is_empty() {
+        outln!(
+            "decoded {}: the source is {}, the output {} (its geometry uncompressed, so that any glTF viewer opens it)",
+            report.compression.join(", "),
+            megabytes(report.source_bytes),
+            megabytes(report.output_bytes)
+        );
+    }
     outln!("wrote {}", report.output.display());
+}
+
+fn megabytes(bytes: u64) -> String {
+    format!("{:.2} MB", bytes as f64 / 1e6)
 }
 
 fn main() -> ExitCode {

@@ -25,6 +25,12 @@ pub struct BakeReport {
     /// Whether the TAM and the paper came from the cache.
     pub tam: Reuse,
     pub paper: Reuse,
+    /// The compression extensions the source used, which the bake decoded (its output is
+    /// written without them, so that any glTF viewer opens it).
+    pub compression: Vec<String>,
+    /// The size of the source file and of the output (with its `.bin` for a `.gltf`), in bytes.
+    pub source_bytes: u64,
+    pub output_bytes: u64,
 }
 
 impl BakeReport {
@@ -579,6 +585,11 @@ fn write_output(
     progress.stage(&format!("writing {}", output.display()), || {
         write_baked(output, &model.document, &bake, container, &tam_storage)
     })?;
+    let size = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());
+    let output_bytes = match container {
+        Container::Glb => size(output),
+        Container::Gltf => size(output) + size(&output.with_extension("bin")),
+    };
     Ok(BakeReport {
         input: input.to_owned(),
         output: output.to_owned(),
@@ -586,6 +597,9 @@ fn write_output(
         meshes,
         tam: tam_reuse,
         paper: paper_reuse,
+        compression: model.document.compression.clone(),
+        source_bytes: size(input),
+        output_bytes,
     })
 }
 

@@ -309,7 +309,12 @@ fn accessor_offset(json: &Value, accessor: usize) -> usize {
 }
 
 fn glb(json: Value, bin: Vec<u8>) -> Vec<u8> {
-    sketch_formats::GltfDocument { json, bin }.to_glb()
+    sketch_formats::GltfDocument {
+        json,
+        bin,
+        compression: Vec::new(),
+    }
+    .to_glb()
 }
 
 #[test]
@@ -401,8 +406,21 @@ fn mesh_without_triangles() {
 fn unknown_extension() {
     assert_bad_input("model.fbx", b"Kaydara FBX Binary", "unsupported file type");
     let (mut json, bin) = box_document();
+    json["extensionsRequired"] = serde_json::json!(["ACME_warped_geometry"]);
+    json["extensionsUsed"] = serde_json::json!(["ACME_warped_geometry"]);
+    assert_bad_input("acme.glb", &glb(json, bin), "ACME_warped_geometry");
+}
+
+#[test]
+fn a_draco_stream_that_does_not_decode() {
+    // The box's own bytes taken for a Draco stream: refused with the codec named.
+    let (mut json, bin) = box_document();
     json["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
     json["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    let primitive = &mut json["meshes"][0]["primitives"][0];
+    primitive["extensions"] = serde_json::json!({
+        "KHR_draco_mesh_compression": { "bufferView": 0, "attributes": { "POSITION": 0 } }
+    });
     assert_bad_input("draco.glb", &glb(json, bin), "KHR_draco_mesh_compression");
 }
 

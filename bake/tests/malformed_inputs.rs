@@ -97,6 +97,7 @@ fn hostile_numbers_in_gltf_json_never_panic() {
             let bytes = GltfDocument {
                 json,
                 bin: doc.bin.clone(),
+                compression: Vec::new(),
             }
             .to_glb();
             refusals += refused(dir.path(), name, &bytes) as usize;
