@@ -2,109 +2,353 @@
 //! Other statements (groups, materials, lines) carry nothing the bake uses and are skipped.
 
 use super::RawMesh;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
-/// A polygon corner: (position, texcoord, normal) indices, 0-based.
-type Corner = (usize, Option<usize>, Option<usize>);
+/// Below this size a file is parsed in one piece (splitting would cost more than it saves).
+const PARALLEL_FROM_BYTES: usize = 1 << 20;
 
+/// A polygon corner: position, texcoord and normal indices, 0-based; [`NONE`] where absent.
+type Corner = [u32; 3];
+const NONE: u32 = u32::MAX;
+
+/// What the statements of a file (or of one piece of it) define, in order.
+#[derive(Default)]
+struct Statements {
+    positions: Vec<[f32; 3]>,
+    texcoords: Vec<[f32; 2]>,
+    normals: Vec<[f32; 3]>,
+    corners: Vec<Corner>,
+    /// Corners of each polygon, in order.
+    sizes: Vec<u32>,
+    /// Where the indices of a piece need the counts of the pieces before it (see [`Reach`]).
+    reach: [Reach; 3],
+    /// Corners holding a negative index, resolved within the piece: (corner, slot, index counted
+    /// from the piece's first element, which may lie before it).
+    relative: Vec<(usize, usize, i64)>,
+}
+
+/// How far one piece's indices of one kind (positions, texcoords, normals) reach outside it: an
+/// index is valid when it names an element defined before it, so a piece is valid once the
+/// pieces before it define more than `ahead` and at least `-behind` elements.
+#[derive(Clone, Copy)]
+struct Reach {
+    /// The largest (index − elements of this kind defined so far in the piece).
+    ahead: i64,
+    /// The smallest negative index resolved within the piece (0 if none).
+    behind: i64,
+}
+
+impl Default for Reach {
+    fn default() -> Self {
+        Reach {
+            ahead: i64::MIN,
+            behind: 0,
+        }
+    }
+}
+
+/// Parses an OBJ file. A large file is parsed in pieces on every core (split at line ends) and
+/// joined; any problem is reported by parsing it again in one piece, which names the line.
 pub fn parse_obj(text: &str) -> Result<RawMesh, String> {
-    let mut positions: Vec<[f32; 3]> = Vec::new();
-    let mut texcoords: Vec<[f32; 2]> = Vec::new();
-    let mut normals: Vec<[f32; 3]> = Vec::new();
-    let mut polygons: Vec<Vec<Corner>> = Vec::new();
+    let whole = || Ok(build_mesh(vec![parse_piece(text, true)?]));
+    if text.len() < PARALLEL_FROM_BYTES {
+        return whole();
+    }
+    let pieces = split_at_line_ends(text, 4 * rayon::current_num_threads());
+    let parsed: Result<Vec<Statements>, String> = pieces
+        .par_iter()
+        .map(|piece| parse_piece(piece, false))
+        .collect();
+    match parsed {
+        Ok(mut pieces) => match resolve_across(&mut pieces) {
+            true => Ok(build_mesh(pieces)),
+            false => whole(),
+        },
+        Err(_) => whole(),
+    }
+}
 
+/// `text` cut into about `count` pieces, each ending at a line end (not inside a statement that
+/// a trailing backslash continues).
+fn split_at_line_ends(text: &str, count: usize) -> Vec<&str> {
+    let bytes = text.as_bytes();
+    let mut pieces = Vec::with_capacity(count);
+    let mut start = 0;
+    for k in 1..count {
+        let mut end = (text.len() * k / count).max(start);
+        loop {
+            match bytes[end..].iter().position(|&b| b == b'\n') {
+                None => {
+                    end = text.len();
+                    break;
+                }
+                Some(i) => end += i + 1,
+            }
+            let line = &bytes[..end - 1];
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            if !line.ends_with(b"\\") {
+                break;
+            }
+        }
+        pieces.push(&text[start..end]);
+        start = end;
+        if start == text.len() {
+            break;
+        }
+    }
+    pieces.push(&text[start..]);
+    pieces
+}
+
+/// Makes the pieces' indices global (a negative index counts back from where it stands, so it
+/// needs the counts of the pieces before), and checks that every index names an element defined
+/// before it. False if one does not.
+fn resolve_across(pieces: &mut [Statements]) -> bool {
+    let mut bases = [0i64; 3];
+    for piece in pieces {
+        for (reach, base) in piece.reach.iter().zip(bases) {
+            if reach.ahead >= base || reach.behind + base < 0 {
+                return false;
+            }
+        }
+        for &(corner, slot, index) in &piece.relative {
+            piece.corners[corner][slot] = (bases[slot] + index) as u32;
+        }
+        bases[0] += piece.positions.len() as i64;
+        bases[1] += piece.texcoords.len() as i64;
+        bases[2] += piece.normals.len() as i64;
+    }
+    true
+}
+
+/// The statements of `text`. With `exact` (the whole file), every index is checked as it is read
+/// and an error names its line; otherwise (one piece of many) indices that reach outside the
+/// piece are left for [`join`] to check.
+fn parse_piece(text: &str, exact: bool) -> Result<Statements, String> {
+    let mut out = Statements::default();
     let mut joined = String::new();
     for (number, raw) in text.lines().enumerate() {
-        let line_no = number + 1;
         // A trailing backslash continues the statement on the next line.
         if let Some(head) = raw.strip_suffix('\\') {
             joined.push_str(head);
             joined.push(' ');
             continue;
         }
-        joined.push_str(raw);
-        let line = std::mem::take(&mut joined);
-        let line = line.split('#').next().unwrap_or("");
-        let mut words = line.split_whitespace();
-        let at = |msg: String| format!("line {line_no}: {msg}");
-        match words.next() {
-            Some("v") => positions.push(floats::<3>(&mut words).map_err(at)?),
-            Some("vt") => {
-                let uv = floats::<2>(&mut words).map_err(at)?;
-                texcoords.push(uv);
+        let line = match joined.is_empty() {
+            true => raw,
+            false => {
+                joined.push_str(raw);
+                joined.as_str()
             }
-            Some("vn") => normals.push(floats::<3>(&mut words).map_err(at)?),
-            Some("f") => {
-                let mut corners = Vec::new();
-                for word in words {
-                    let mut parts = word.split('/');
-                    let index = |part: Option<&str>,
-                                 len: usize,
-                                 what: &str|
-                     -> Result<Option<usize>, String> {
-                        match part {
-                            None | Some("") => Ok(None),
-                            Some(text) => resolve(text, len)
-                                .map(Some)
-                                .map_err(|e| at(format!("{what} index {text}: {e}"))),
-                        }
-                    };
-                    let v = index(parts.next(), positions.len(), "vertex")?
-                        .ok_or_else(|| at(format!("face corner {word:?} has no vertex index")))?;
-                    let vt = index(parts.next(), texcoords.len(), "texture")?;
-                    let vn = index(parts.next(), normals.len(), "normal")?;
-                    corners.push((v, vt, vn));
-                }
-                if corners.len() < 3 {
-                    return Err(at(format!("face with {} corners", corners.len())));
-                }
-                polygons.push(corners);
-            }
-            _ => {}
-        }
+        };
+        statement(line, exact, &mut out).map_err(|e| format!("line {}: {e}", number + 1))?;
+        joined.clear();
     }
+    Ok(out)
+}
 
-    let corners = || polygons.iter().flatten();
-    let with_uv = corners().all(|c| c.1.is_some());
-    let with_normals = corners().all(|c| c.2.is_some());
-    let mut mesh = RawMesh::default();
-    let vertex_of = |c: &(usize, Option<usize>, Option<usize>),
-                     mesh: &mut RawMesh,
-                     map: &mut HashMap<_, u32>| {
-        let key = (c.0, c.1.filter(|_| with_uv), c.2.filter(|_| with_normals));
-        *map.entry(key).or_insert_with(|| {
-            mesh.positions.push(positions[c.0]);
-            if let (Some(uvs), Some(t)) = (mesh.texcoords.as_mut(), key.1) {
-                // OBJ's v runs up, glTF's runs down.
-                uvs.push([texcoords[t][0], 1.0 - texcoords[t][1]]);
-            }
-            if let (Some(ns), Some(n)) = (mesh.normals.as_mut(), key.2) {
-                ns.push(normals[n]);
-            }
-            (mesh.positions.len() - 1) as u32
-        })
+fn statement(line: &str, exact: bool, out: &mut Statements) -> Result<(), String> {
+    // A byte loop: lines are short, and this runs once per line.
+    let line = match line.bytes().position(|b| b == b'#') {
+        Some(i) => &line[..i],
+        None => line,
     };
-    if with_uv || with_normals {
-        // Split positions per distinct corner, as glTF has one index per vertex.
-        mesh.texcoords = with_uv.then(Vec::new);
-        mesh.normals = with_normals.then(Vec::new);
-        let mut map = HashMap::new();
-        for polygon in &polygons {
-            let ids: Vec<u32> = polygon
-                .iter()
-                .map(|c| vertex_of(c, &mut mesh, &mut map))
-                .collect();
-            fan(&ids, &mut mesh.triangles);
+    let mut words = line.split_ascii_whitespace();
+    match words.next() {
+        Some("v") => out.positions.push(floats::<3>(&mut words)?),
+        Some("vt") => out.texcoords.push(floats::<2>(&mut words)?),
+        Some("vn") => out.normals.push(floats::<3>(&mut words)?),
+        Some("f") => {
+            let first = out.corners.len();
+            for word in words {
+                let corner = face_corner(word, exact, out)?;
+                out.corners.push(corner);
+            }
+            let size = out.corners.len() - first;
+            if size < 3 {
+                return Err(format!("face with {size} corners"));
+            }
+            out.sizes.push(size as u32);
         }
-    } else {
-        // Positions alone: keep the file's vertex order and count.
-        mesh.positions = positions;
-        for polygon in &polygons {
-            let ids: Vec<u32> = polygon.iter().map(|c| c.0 as u32).collect();
+        _ => {}
+    }
+    Ok(())
+}
+
+/// One `v`, `v/vt`, `v//vn` or `v/vt/vn` word of a face, resolved (see [`parse_piece`]).
+fn face_corner(word: &str, exact: bool, out: &mut Statements) -> Result<Corner, String> {
+    let lens = [out.positions.len(), out.texcoords.len(), out.normals.len()];
+    let mut corner = [NONE; 3];
+    let (mut slot, mut begin) = (0, 0);
+    for (i, b) in word.bytes().chain([b'/']).enumerate() {
+        if b != b'/' {
+            continue;
+        }
+        let part = &word[begin..i];
+        begin = i + 1;
+        if !part.is_empty() {
+            let what = ["vertex", "texture", "normal"][slot];
+            let at = |e: String| format!("{what} index {part}: {e}");
+            let value = parse_index(part).ok_or_else(|| at("is not an integer".into()))?;
+            let len = lens[slot] as i64;
+            let index = match value {
+                0 => return Err(at("0 is not a valid OBJ index".into())),
+                v if v > 0 => v - 1,
+                v => len + v,
+            };
+            let reach = &mut out.reach[slot];
+            if exact || value > 0 {
+                if exact && !(0..len).contains(&index) {
+                    return Err(at(format!("out of range ({len} defined so far)")));
+                }
+                reach.ahead = reach.ahead.max(index - len);
+                corner[slot] = u32::try_from(index).map_err(|_| at("is too large".into()))?;
+            } else {
+                // Counted from the piece's start: joining adds the pieces before it.
+                reach.behind = reach.behind.min(index);
+                out.relative.push((out.corners.len(), slot, index));
+                corner[slot] = 0;
+            }
+        }
+        slot += 1;
+        if slot == 3 {
+            break;
+        }
+    }
+    if corner[0] == NONE {
+        return Err(format!("face corner {word:?} has no vertex index"));
+    }
+    Ok(corner)
+}
+
+/// A decimal integer with an optional sign, as `i64::from_str` reads it but without its
+/// generality (this is most of a face line).
+fn parse_index(text: &str) -> Option<i64> {
+    let (negative, digits) = match text.as_bytes() {
+        [b'-', rest @ ..] => (true, rest),
+        [b'+', rest @ ..] => (false, rest),
+        all => (false, all),
+    };
+    if digits.is_empty() || digits.len() > 18 {
+        return text.parse().ok(); // empty, or long enough to overflow: the library decides
+    }
+    let mut value = 0i64;
+    for &d in digits {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        value = value * 10 + (d - b'0') as i64;
+    }
+    Some(if negative { -value } else { value })
+}
+
+/// The mesh the pieces' statements describe: positions alone keep the file's vertices; with
+/// texture coordinates or normals on every corner, a vertex per distinct corner (glTF has one
+/// index per vertex).
+fn build_mesh(mut pieces: Vec<Statements>) -> RawMesh {
+    let every = |slot: usize| {
+        pieces
+            .par_iter()
+            .all(|p| p.corners.par_iter().all(|c| c[slot] != NONE))
+    };
+    let (with_uv, with_normals) = (every(1), every(2));
+    let concat = |pick: fn(&mut Statements) -> &mut Vec<[f32; 3]>, pieces: &mut [Statements]| {
+        let mut all = std::mem::take(pick(&mut pieces[0]));
+        for piece in &mut pieces[1..] {
+            all.append(pick(piece));
+        }
+        all
+    };
+    let positions = concat(|p| &mut p.positions, &mut pieces);
+    if !(with_uv || with_normals) {
+        // Positions alone: the file's vertex order and count, triangles fanned piece by piece.
+        return RawMesh {
+            positions,
+            triangles: fan_pieces(&pieces),
+            ..RawMesh::default()
+        };
+    }
+    let normals = concat(|p| &mut p.normals, &mut pieces);
+    let texcoords: Vec<[f32; 2]> = pieces
+        .iter_mut()
+        .flat_map(|p| p.texcoords.drain(..))
+        .collect();
+    let mut mesh = RawMesh {
+        texcoords: with_uv.then(Vec::new),
+        normals: with_normals.then(Vec::new),
+        ..RawMesh::default()
+    };
+    let mut map: HashMap<Corner, u32> = HashMap::new();
+    let mut ids = Vec::new();
+    for piece in &pieces {
+        for polygon in polygons(piece) {
+            ids.clear();
+            for c in polygon {
+                let key = [
+                    c[0],
+                    if with_uv { c[1] } else { NONE },
+                    if with_normals { c[2] } else { NONE },
+                ];
+                let id = *map.entry(key).or_insert_with(|| {
+                    mesh.positions.push(positions[c[0] as usize]);
+                    if let Some(uvs) = mesh.texcoords.as_mut() {
+                        // OBJ's v runs up, glTF's runs down.
+                        let t = texcoords[c[1] as usize];
+                        uvs.push([t[0], 1.0 - t[1]]);
+                    }
+                    if let Some(ns) = mesh.normals.as_mut() {
+                        ns.push(normals[c[2] as usize]);
+                    }
+                    (mesh.positions.len() - 1) as u32
+                });
+                ids.push(id);
+            }
             fan(&ids, &mut mesh.triangles);
         }
     }
-    Ok(mesh)
+    mesh
+}
+
+/// The corners of each polygon of a piece.
+fn polygons(piece: &Statements) -> impl Iterator<Item = &[Corner]> {
+    let mut start = 0;
+    piece.sizes.iter().map(move |&size| {
+        let polygon = &piece.corners[start..start + size as usize];
+        start += size as usize;
+        polygon
+    })
+}
+
+/// The fans of every polygon by their position indices, each piece on its own core, written
+/// into one list where each piece's triangles go.
+fn fan_pieces(pieces: &[Statements]) -> Vec<[u32; 3]> {
+    let counts: Vec<usize> = pieces
+        .iter()
+        .map(|p| p.corners.len() - 2 * p.sizes.len())
+        .collect();
+    let mut triangles = vec![[0u32; 3]; counts.iter().sum()];
+    let mut rest = triangles.as_mut_slice();
+    let mut shares = Vec::with_capacity(pieces.len());
+    for &count in &counts {
+        let (share, after) = rest.split_at_mut(count);
+        shares.push(share);
+        rest = after;
+    }
+    shares
+        .into_par_iter()
+        .zip(pieces)
+        .for_each(|(share, piece)| {
+            let mut out = share.iter_mut();
+            for polygon in polygons(piece) {
+                for k in 1..polygon.len() - 1 {
+                    if let Some(t) = out.next() {
+                        *t = [polygon[0][0], polygon[k][0], polygon[k + 1][0]];
+                    }
+                }
+            }
+        });
+    triangles
 }
 
 /// Triangulates a polygon as a fan around its first corner.
@@ -114,21 +358,7 @@ pub(super) fn fan(ids: &[u32], out: &mut Vec<[u32; 3]>) {
     }
 }
 
-/// OBJ indices are 1-based; negative ones count back from the last element read so far.
-fn resolve(text: &str, len: usize) -> Result<usize, String> {
-    let value: i64 = text.parse().map_err(|_| "is not an integer".to_owned())?;
-    let index = match value {
-        v if v > 0 => v - 1,
-        v if v < 0 => len as i64 + v,
-        _ => return Err("0 is not a valid OBJ index".to_owned()),
-    };
-    if index < 0 || index as usize >= len {
-        return Err(format!("out of range ({len} defined so far)"));
-    }
-    Ok(index as usize)
-}
-
-fn floats<const N: usize>(words: &mut std::str::SplitWhitespace) -> Result<[f32; N], String> {
+fn floats<const N: usize>(words: &mut std::str::SplitAsciiWhitespace) -> Result<[f32; N], String> {
     let mut out = [0.0f32; N];
     for value in out.iter_mut() {
         let word = words
@@ -161,6 +391,76 @@ mod tests {
         let mesh = parse_obj(text).unwrap();
         assert_eq!(mesh.positions.len(), 4);
         assert_eq!(mesh.texcoords.unwrap()[3], [0.5, 0.5]);
+    }
+
+    /// A file of more than [`PARALLEL_FROM_BYTES`]: a strip of quads, every corner with a
+    /// texture and a normal index, written with positive and negative indices, comments and
+    /// statements continued over lines.
+    fn large_obj(negative_every: usize) -> String {
+        use std::fmt::Write;
+        let mut text = String::new();
+        let columns = 40_000;
+        for i in 0..columns {
+            let x = i as f32 * 0.001;
+            writeln!(text, "v {x} 0 0\nv {x} 1 0 # a comment\nvt {x} 0\nvt {x} 1").unwrap();
+            if i % 7 == 0 {
+                writeln!(text, "vn 0 \\\n 0 1").unwrap();
+            } else {
+                writeln!(text, "vn 0 0 1").unwrap();
+            }
+            if i > 0 {
+                let (a, b, c, d) = (2 * i - 1, 2 * i + 1, 2 * i + 2, 2 * i);
+                let n = i + 1;
+                if i % negative_every == 0 {
+                    // The same corners, counted back from the last ones read.
+                    writeln!(text, "f -4/-4/-2 -2/-2/-1 -1/-1/-1 -3/-3/-2").unwrap();
+                } else {
+                    writeln!(
+                        text,
+                        "f {a}/{a}/{} {b}/{b}/{n} {c}/{c}/{n} {d}/{d}/{}",
+                        n - 1,
+                        n - 1
+                    )
+                    .unwrap();
+                }
+            }
+        }
+        text
+    }
+
+    #[test]
+    fn a_file_parsed_in_pieces_is_the_file_parsed_whole() {
+        for negative_every in [1, 3, 1000] {
+            let text = large_obj(negative_every);
+            assert!(text.len() > PARALLEL_FROM_BYTES);
+            let pieces = split_at_line_ends(&text, 8);
+            assert!(pieces.len() > 1 && pieces.concat() == text);
+            let whole = build_mesh(vec![parse_piece(&text, true).unwrap()]);
+            let parsed = parse_obj(&text).unwrap();
+            assert_eq!(
+                parsed, whole,
+                "negative indices every {negative_every} faces"
+            );
+            assert_eq!(parsed.triangles.len(), 2 * (40_000 - 1));
+        }
+    }
+
+    #[test]
+    fn an_index_past_the_vertices_read_so_far_is_an_error_in_pieces_too() {
+        // A face that names a vertex defined only later in the file (in a later piece), and one
+        // counting back past the file's start: the messages of the whole-file parse.
+        let text = large_obj(1000);
+        let lines = text.lines().count();
+        for (face, line) in [("f 1 2 79999", lines / 3), ("f -1 -2 -90000", lines / 2)] {
+            let mut damaged: Vec<&str> = text.lines().collect();
+            damaged.insert(line, face);
+            let damaged = damaged.join("\n");
+            let err = parse_obj(&damaged).unwrap_err();
+            assert!(
+                err.starts_with(&format!("line {}:", line + 1)) && err.contains("out of range"),
+                "{err}"
+            );
+        }
     }
 
     #[test]
