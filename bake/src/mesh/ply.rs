@@ -2,6 +2,7 @@
 //! index lists (fan-triangulated). Other elements and properties are read past and ignored.
 
 use super::RawMesh;
+use rayon::prelude::*;
 use sketch_formats::Limits;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -183,6 +184,12 @@ pub fn parse_ply(bytes: &[u8], limits: &Limits) -> Result<RawMesh, String> {
         )
         .map_err(|e| e.0)?;
     }
+    if encoding != Encoding::Ascii {
+        if let Some(mesh) = binary_fast(&bytes[body..], encoding == Encoding::BigEndian, &elements)
+        {
+            return Ok(mesh);
+        }
+    }
     let mut values = Values {
         encoding,
         bytes: &bytes[body..],
@@ -272,6 +279,119 @@ pub fn parse_ply(bytes: &[u8], limits: &Limits) -> Result<RawMesh, String> {
     Ok(mesh)
 }
 
+/// The common binary layout read whole slices at a time, on every core: a `vertex` element of
+/// scalar properties only (fixed-size rows) with float or double `x y z` (and `nx ny nz`), then
+/// a `face` element whose one property is its index list, every row valid. `None` for anything
+/// else (other elements, other layouts, a short file, a bad value), which the general reader then
+/// reads or reports.
+fn binary_fast(body: &[u8], big_endian: bool, elements: &[Element]) -> Option<RawMesh> {
+    let [vertex, face] = elements else {
+        return None;
+    };
+    if vertex.name != "vertex" || face.name != "face" {
+        return None;
+    }
+    // Each vertex property's offset in its row, and the row's size.
+    let mut offsets = Vec::with_capacity(vertex.properties.len());
+    let mut stride = 0;
+    for property in &vertex.properties {
+        let Property::Scalar(name, kind) = property else {
+            return None;
+        };
+        offsets.push((name.as_str(), *kind, stride));
+        stride += kind.size();
+    }
+    let field = |wanted: &str| {
+        offsets
+            .iter()
+            .find(|(name, kind, _)| *name == wanted && matches!(kind, Scalar::F32 | Scalar::F64))
+            .map(|&(_, kind, offset)| (kind, offset))
+    };
+    let xyz = [field("x")?, field("y")?, field("z")?];
+    let nxyz = [field("nx"), field("ny"), field("nz")];
+    let named = |wanted: &str| offsets.iter().any(|(name, _, _)| *name == wanted);
+    if ["nx", "ny", "nz"].iter().all(|n| named(n)) && nxyz.iter().any(Option::is_none) {
+        return None; // integer normals: the general reader's business
+    }
+    let vertices = body.get(..vertex.count.checked_mul(stride)?)?;
+    let read = move |row: &[u8], (kind, offset): (Scalar, usize)| -> f32 {
+        let mut b = [0u8; 8];
+        let size = kind.size();
+        b[..size].copy_from_slice(&row[offset..offset + size]);
+        if big_endian {
+            b[..size].reverse();
+        }
+        match kind {
+            Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            _ => f64::from_le_bytes(b) as f32,
+        }
+    };
+    let positions: Vec<[f32; 3]> = vertices
+        .par_chunks_exact(stride)
+        .map(|row| xyz.map(|f| read(row, f)))
+        .collect();
+    if !positions
+        .par_iter()
+        .all(|p| p.iter().all(|c| c.is_finite()))
+    {
+        return None;
+    }
+    let normals = match nxyz {
+        [Some(x), Some(y), Some(z)] => Some(
+            vertices
+                .par_chunks_exact(stride)
+                .map(|row| [x, y, z].map(|f| read(row, f)))
+                .collect(),
+        ),
+        _ => None,
+    };
+    let triangles = triangle_rows(&body[vertices.len()..], big_endian, face, positions.len())?;
+    Some(RawMesh {
+        positions,
+        normals,
+        texcoords: None,
+        triangles,
+    })
+}
+
+/// A face element of `uchar` counts of 3 and (u)int indices below `vertex_count`, as triangles.
+fn triangle_rows(
+    bytes: &[u8],
+    big_endian: bool,
+    face: &Element,
+    vertex_count: usize,
+) -> Option<Vec<[u32; 3]>> {
+    let [Property::List(name, Scalar::U8, index @ (Scalar::I32 | Scalar::U32))] =
+        face.properties.as_slice()
+    else {
+        return None;
+    };
+    if name != "vertex_indices" && name != "vertex_index" {
+        return None;
+    }
+    let row = 1 + 3 * index.size();
+    let rows = bytes.get(..face.count.checked_mul(row)?)?;
+    let word = |b: &[u8]| {
+        let b = [b[0], b[1], b[2], b[3]];
+        match big_endian {
+            true => u32::from_be_bytes(b),
+            false => u32::from_le_bytes(b),
+        }
+    };
+    let triangles: Vec<[u32; 3]> = rows
+        .par_chunks_exact(row)
+        .map(|r| match r[0] {
+            3 => [word(&r[1..5]), word(&r[5..9]), word(&r[9..13])],
+            _ => [u32::MAX; 3], // not a triangle: the general reader fans it
+        })
+        .collect();
+    // A negative int reads as a large index, so one check covers both index types.
+    let valid = triangles
+        .par_iter()
+        .all(|t| t.iter().all(|&i| (i as usize) < vertex_count));
+    valid.then_some(triangles)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,6 +446,79 @@ mod tests {
             assert_eq!(bin.positions, ascii.positions, "big endian: {big}");
             assert_eq!(bin.triangles, ascii.triangles);
         }
+    }
+
+    /// The general reader's mesh for `bytes` (what the binary fast path must give).
+    fn general(bytes: &[u8]) -> Result<RawMesh, String> {
+        let (_, _, body) = parse_header(bytes)?;
+        // An extra (empty) element makes the fast path decline.
+        let text = String::from_utf8_lossy(&bytes[..body]).replace(
+            "end_header",
+            "element nothing 0\nproperty uchar unused\nend_header",
+        );
+        let mut extended = text.into_bytes();
+        extended.extend_from_slice(&bytes[body..]);
+        parse_ply(&extended, &Limits::default())
+    }
+
+    #[test]
+    fn the_binary_fast_path_reads_what_the_general_reader_reads() {
+        for big in [false, true] {
+            let bytes = binary(big);
+            let (_, elements, body) = parse_header(&bytes).unwrap();
+            let fast = binary_fast(&bytes[body..], big, &elements);
+            // The test file's face is a quad: the fast path declines it.
+            assert!(fast.is_none());
+        }
+        let mut torus = Vec::new();
+        let (n, m) = (30usize, 12usize);
+        let header = format!("ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty double x\nproperty float y\nproperty uchar q\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n", n * m, 2 * n * m);
+        torus.extend_from_slice(header.as_bytes());
+        for i in 0..n {
+            for j in 0..m {
+                let (u, v) = (i as f64 * 0.2, j as f64 * 0.5);
+                torus.extend_from_slice(&((2.0 + v.cos()) * u.cos()).to_le_bytes());
+                torus.extend_from_slice(&(((2.0 + v.cos()) * u.sin()) as f32).to_le_bytes());
+                torus.push(7);
+                torus.extend_from_slice(&(v.sin() as f32).to_le_bytes());
+                for c in [v.cos() * u.cos(), v.cos() * u.sin(), v.sin()] {
+                    torus.extend_from_slice(&(c as f32).to_le_bytes());
+                }
+            }
+        }
+        for i in 0..n {
+            for j in 0..m {
+                let at = |i: usize, j: usize| ((i % n) * m + j % m) as i32;
+                for t in [
+                    [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                    [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+                ] {
+                    torus.push(3);
+                    for k in t {
+                        torus.extend_from_slice(&k.to_le_bytes());
+                    }
+                }
+            }
+        }
+        let (_, elements, body) = parse_header(&torus).unwrap();
+        let fast = binary_fast(&torus[body..], false, &elements).expect("the fast layout");
+        assert_eq!(fast, general(&torus).unwrap());
+        assert_eq!(fast.triangles.len(), 2 * n * m);
+        assert!(fast.normals.is_some());
+        // An index past the vertices, or a file cut short: declined, and the general reader
+        // reports it.
+        let mut bad = torus.clone();
+        let last = bad.len() - 4;
+        bad[last..].copy_from_slice(&(n as i32 * m as i32).to_le_bytes());
+        assert!(binary_fast(&bad[body..], false, &elements).is_none());
+        assert!(parse_ply(&bad, &Limits::default())
+            .unwrap_err()
+            .contains("out of range"));
+        let short = &torus[..torus.len() - 1];
+        assert!(binary_fast(&short[body..], false, &elements).is_none());
+        assert!(parse_ply(short, &Limits::default())
+            .unwrap_err()
+            .contains("truncated"));
     }
 
     #[test]

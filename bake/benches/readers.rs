@@ -1,0 +1,63 @@
+//! Benchmark of the OBJ and PLY readers (issue #21): a torus written as OBJ (`v` and `f` lines,
+//! as a scan exporter writes them) and as binary PLY (float positions, uchar + uint triangle
+//! lists), read from disk and parsed; the file read alone beside it.
+//! `cargo bench -p sketch-bake --bench readers` (add `-- 4000000` for other sizes).
+
+use std::time::Instant;
+
+fn median(mut times: Vec<f64>) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn main() {
+    let sizes: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let sizes = if sizes.is_empty() {
+        vec![1_000_000]
+    } else {
+        sizes
+    };
+    let dir = std::env::temp_dir().join(format!("sketch-obj-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    println!(
+        "{:>6} {:>10} {:>9} {:>10} {:>10} {:>11} {:>11}",
+        "format", "vertices", "MB", "read s", "parse s", "read MB/s", "parse MB/s"
+    );
+    for &n in &sizes {
+        let nv = ((n as f64 / 4.0).sqrt().round() as usize).max(3);
+        let torus = sketch_testkit::torus(4 * nv, nv);
+        for format in ["obj", "ply"] {
+            let path = dir.join(format!("torus-{n}.{format}"));
+            match format {
+                "obj" => torus.write_obj(&path),
+                _ => torus.write_ply(&path),
+            }
+            let mb = std::fs::metadata(&path).unwrap().len() as f64 / 1e6;
+            let (mut reads, mut parses) = (Vec::new(), Vec::new());
+            for _ in 0..5 {
+                let t = Instant::now();
+                let bytes = std::fs::read(&path).unwrap();
+                reads.push(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                let mesh = match format {
+                    "obj" => sketch_bake::mesh::parse_obj(std::str::from_utf8(&bytes).unwrap()),
+                    _ => sketch_bake::mesh::parse_ply(&bytes, &Default::default()),
+                }
+                .unwrap();
+                parses.push(t.elapsed().as_secs_f64());
+                assert_eq!(mesh.positions.len(), 4 * nv * nv);
+            }
+            let (read, parse) = (median(reads), median(parses));
+            println!(
+                "{format:>6} {:>10} {mb:>9.1} {read:>10.3} {parse:>10.3} {:>11.0} {:>11.0}",
+                4 * nv * nv,
+                mb / read,
+                mb / parse
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
