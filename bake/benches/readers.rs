@@ -1,6 +1,6 @@
 //! Benchmark of the OBJ and PLY readers (issue #21): a torus written as OBJ (`v` and `f` lines,
 //! as a scan exporter writes them) and as binary PLY (float positions, uchar + uint triangle
-//! lists), read from disk and parsed; the file read alone beside it.
+//! lists), read from disk and parsed, the file read alone beside it; and the weld of the mesh.
 //! `cargo bench -p sketch-bake --bench readers` (add `-- 4000000` for other sizes).
 
 use std::time::Instant;
@@ -23,8 +23,8 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("sketch-obj-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     println!(
-        "{:>6} {:>10} {:>9} {:>10} {:>10} {:>11} {:>11}",
-        "format", "vertices", "MB", "read s", "parse s", "read MB/s", "parse MB/s"
+        "{:>6} {:>10} {:>9} {:>10} {:>10} {:>11} {:>11} {:>9}",
+        "format", "vertices", "MB", "read s", "parse s", "read MB/s", "parse MB/s", "weld s"
     );
     for &n in &sizes {
         let nv = ((n as f64 / 4.0).sqrt().round() as usize).max(3);
@@ -36,7 +36,7 @@ fn main() {
                 _ => torus.write_ply(&path),
             }
             let mb = std::fs::metadata(&path).unwrap().len() as f64 / 1e6;
-            let (mut reads, mut parses) = (Vec::new(), Vec::new());
+            let (mut reads, mut parses, mut welds) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..5 {
                 let t = Instant::now();
                 let bytes = std::fs::read(&path).unwrap();
@@ -49,10 +49,15 @@ fn main() {
                 .unwrap();
                 parses.push(t.elapsed().as_secs_f64());
                 assert_eq!(mesh.positions.len(), 4 * nv * nv);
+                let positions: Vec<glam::Vec3> = mesh.positions.iter().map(|&p| p.into()).collect();
+                let t = Instant::now();
+                let welded = sketch_bake::mesh::weld(&positions, 1e-6);
+                welds.push(t.elapsed().as_secs_f64());
+                assert_eq!(welded.positions.len(), positions.len());
             }
-            let (read, parse) = (median(reads), median(parses));
+            let (read, parse, weld) = (median(reads), median(parses), median(welds));
             println!(
-                "{format:>6} {:>10} {mb:>9.1} {read:>10.3} {parse:>10.3} {:>11.0} {:>11.0}",
+                "{format:>6} {:>10} {mb:>9.1} {read:>10.3} {parse:>10.3} {:>11.0} {:>11.0} {weld:>9.3}",
                 4 * nv * nv,
                 mb / read,
                 mb / parse

@@ -168,6 +168,52 @@ mod tests {
         assert_eq!(w.remap, vec![0, 1, 0, 2, 1]);
     }
 
+    /// The rule itself, by brute force: each vertex joins the earliest representative within
+    /// reach, or becomes one (a faster weld must give the same).
+    fn reference(positions: &[Vec3], tolerance: f32) -> Vec<u32> {
+        let mut representatives: Vec<Vec3> = Vec::new();
+        positions
+            .iter()
+            .map(|p| {
+                let near = representatives
+                    .iter()
+                    .position(|r| r.distance_squared(*p) <= tolerance * tolerance);
+                near.unwrap_or_else(|| {
+                    representatives.push(*p);
+                    representatives.len() - 1
+                }) as u32
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_weld_follows_its_rule_on_clusters_and_chains() {
+        // Clusters of points a little under and over the tolerance apart, so that the order
+        // decides who joins whom, among isolated points.
+        let mut state = 12345u64;
+        let mut random = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut points = vec![Vec3::ZERO, Vec3::ONE];
+        for _ in 0..600 {
+            let centre = Vec3::new(random(), random(), random());
+            for _ in 0..(random() * 4.0) as usize {
+                let jitter = Vec3::new(random(), random(), random()) - 0.5;
+                points.push(centre + jitter * 3e-6);
+            }
+        }
+        let welded = weld(&points, 1e-6);
+        assert_eq!(welded.remap, reference(&points, welded.tolerance));
+        assert_eq!(
+            welded.positions.len(),
+            *welded.remap.iter().max().unwrap() as usize + 1
+        );
+        assert!(welded.positions.len() < points.len() && welded.positions.len() > 600);
+    }
+
     #[test]
     fn zero_tolerance_merges_exact_copies_only() {
         let p = [
