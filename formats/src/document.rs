@@ -17,7 +17,7 @@ const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
 
 /// glTF extensions that may be *required* by a source without changing its geometry.
-const GEOMETRY_NEUTRAL_EXTENSIONS: &[&str] = &[
+pub(crate) const GEOMETRY_NEUTRAL_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
     "KHR_texture_transform",
     "KHR_texture_basisu",

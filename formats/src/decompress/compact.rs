@@ -3,26 +3,12 @@
 use crate::GltfDocument;
 use serde_json::{json, Value};
 
-/// Extensions known to refer to bufferViews only as `bufferView` (or not at all), so that
-/// [`compact`] finds every reference.
-const COMPACTABLE_EXTENSIONS: &[&str] = &[
-    "KHR_lights_punctual",
-    "KHR_texture_transform",
-    "KHR_texture_basisu",
-    "EXT_texture_webp",
-    "KHR_materials_unlit",
-    "KHR_materials_emissive_strength",
-    "KHR_materials_ior",
-    "KHR_materials_specular",
-    "KHR_materials_transmission",
-    "KHR_materials_volume",
-    "KHR_materials_clearcoat",
-    "KHR_materials_sheen",
-    "KHR_materials_variants",
-    "KHR_materials_pbrSpecularGlossiness",
-    "EXT_mesh_gpu_instancing",
-    crate::EXTENSION_NAME,
-];
+/// Whether extension `name` refers to bufferViews only as `bufferView` (or not at all), so that
+/// [`compact`] finds every reference: the geometry-neutral ones a source may require, and these.
+fn is_compactable(name: &str) -> bool {
+    crate::document::GEOMETRY_NEUTRAL_EXTENSIONS.contains(&name)
+        || ["EXT_mesh_gpu_instancing", crate::EXTENSION_NAME].contains(&name)
+}
 
 /// Drops the bufferViews nothing refers to any more (the compressed streams) and rebuilds the
 /// buffer from the views that are left, so that a decoded file does not carry its streams too.
@@ -30,10 +16,11 @@ const COMPACTABLE_EXTENSIONS: &[&str] = &[
 /// does not know.
 pub fn compact(doc: &mut GltfDocument) {
     let used = doc.json.get("extensionsUsed").and_then(Value::as_array);
-    if used.into_iter().flatten().any(|n| {
-        !n.as_str()
-            .is_some_and(|n| COMPACTABLE_EXTENSIONS.contains(&n))
-    }) {
+    if used
+        .into_iter()
+        .flatten()
+        .any(|n| !n.as_str().is_some_and(is_compactable))
+    {
         return;
     }
     let views = doc
