@@ -124,6 +124,8 @@ pub fn decode(
 fn codec_error(e: meshoptimizer_rs::Error) -> DataError {
     DataError::new(format!("the stream does not decode: {e}"))
 }
+
+/// See [`super::decode_meshopt_views`].
 pub fn decode_views(
     json: &mut Value,
     bin: &mut Vec<u8>,
@@ -138,10 +140,14 @@ pub fn decode_views(
         .get("bufferViews")
         .and_then(Value::as_array)
         .map_or(0, Vec::len);
+    let mut in_fallback = vec![false; count];
+    for &i in fallback_views {
+        in_fallback[i] = true;
+    }
     for i in 0..count {
         let view = &json["bufferViews"][i];
         let Some((name, extension)) = view_extension(view) else {
-            if fallback_views.contains(&i) {
+            if in_fallback[i] {
                 return Err(DataError::new(format!(
                     "bufferView {i} lies in a meshopt fallback buffer, which has no bytes, but is not compressed"
                 )));
@@ -149,7 +155,7 @@ pub fn decode_views(
             continue;
         };
         used = Some(name);
-        if fallback_views.contains(&i) {
+        if in_fallback[i] {
             let at = |e: DataError| DataError::new(format!("bufferView {i}: {name}: {e}"));
             let length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
             decoded_bytes = decoded_bytes.saturating_add(length);
