@@ -2,7 +2,7 @@
 //! stream in a bufferView, decoded by draco-core (pure Rust, decode ceilings of its own) into
 //! plain accessors.
 
-use super::rewrite::{rewrite_accessor, Values};
+use super::rewrite::{components_of, rewrite_accessor, Values};
 use crate::{DataError, GltfDocument, Limits};
 use draco_core::{DataType, DecodeLimits, DecoderBuffer, Mesh, MeshDecoder};
 use serde_json::Value;
@@ -139,23 +139,6 @@ fn decode_stream(bytes: &[u8], limits: &Limits) -> Result<Mesh, DataError> {
         .decode(&mut buffer, &mut mesh)
         .map_err(|e| DataError::new(format!("the stream does not decode: {e}")))?;
     Ok(mesh)
-}
-
-fn components_of(doc: &GltfDocument, accessor: usize) -> Result<usize, DataError> {
-    let kind = doc
-        .json
-        .pointer(&format!("/accessors/{accessor}/type"))
-        .and_then(Value::as_str)
-        .unwrap_or("");
-    match kind {
-        "SCALAR" => Ok(1),
-        "VEC2" => Ok(2),
-        "VEC3" => Ok(3),
-        "VEC4" => Ok(4),
-        other => Err(DataError::new(format!(
-            "accessor {accessor} has type {other:?}, a vertex attribute must be SCALAR or VEC2..4"
-        ))),
-    }
 }
 
 /// What turns a normalized integer of `kind`, read as its value, into [-1, 1] or [0, 1].

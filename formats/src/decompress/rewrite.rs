@@ -31,28 +31,30 @@ pub fn rewrite_accessor(
     }
     let declared = accessor.get("count").and_then(Value::as_u64).unwrap_or(0);
     let had_bounds = accessor.get("min").is_some() || accessor.get("max").is_some();
-    let (bytes, component_type, count, bounds, target) = match &values {
+    let (bytes, component_type, count, target) = match &values {
         Values::F32(v, n) => (
             v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>(),
             5126,
             v.len() / n,
-            bounds(v, *n),
             ARRAY_BUFFER,
         ),
         Values::U16(v, n) => (
             v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             5123,
             v.len() / n,
-            None,
             ARRAY_BUFFER,
         ),
         Values::Indices(v) => (
             v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             5125,
             v.len(),
-            None,
             ELEMENT_ARRAY_BUFFER,
         ),
+    };
+    // Float attributes keep bounds where they had them (POSITION must); others have none here.
+    let bounds = match &values {
+        Values::F32(v, n) if had_bounds && count > 0 => Some(bounds(v, *n)),
+        _ => None,
     };
     if count as u64 != declared {
         return Err(DataError::new(format!(
@@ -67,7 +69,7 @@ pub fn rewrite_accessor(
     accessor.remove("byteOffset");
     accessor.remove("normalized");
     accessor.insert("componentType".into(), json!(component_type));
-    if let Some((min, max)) = bounds.filter(|_| had_bounds && count > 0) {
+    if let Some((min, max)) = bounds {
         accessor.insert("min".into(), json!(min));
         accessor.insert("max".into(), json!(max));
     } else {
@@ -77,7 +79,7 @@ pub fn rewrite_accessor(
     Ok(())
 }
 
-fn bounds(values: &[f32], components: usize) -> Option<(Vec<f32>, Vec<f32>)> {
+fn bounds(values: &[f32], components: usize) -> (Vec<f32>, Vec<f32>) {
     let mut min = vec![f32::INFINITY; components];
     let mut max = vec![f32::NEG_INFINITY; components];
     for element in values.chunks_exact(components.max(1)) {
@@ -86,7 +88,25 @@ fn bounds(values: &[f32], components: usize) -> Option<(Vec<f32>, Vec<f32>)> {
             max[k] = max[k].max(v);
         }
     }
-    Some((min, max))
+    (min, max)
+}
+
+/// The components per element of accessor `accessor`, a vertex attribute's type.
+pub fn components_of(doc: &GltfDocument, accessor: usize) -> Result<usize, DataError> {
+    let kind = doc
+        .json
+        .pointer(&format!("/accessors/{accessor}/type"))
+        .and_then(Value::as_str)
+        .unwrap_or("");
+    match kind {
+        "SCALAR" => Ok(1),
+        "VEC2" => Ok(2),
+        "VEC3" => Ok(3),
+        "VEC4" => Ok(4),
+        other => Err(DataError::new(format!(
+            "accessor {accessor} has type {other:?}, a vertex attribute must be SCALAR or VEC2..4"
+        ))),
+    }
 }
 
 /// The values of a (possibly integer, possibly normalized) accessor as floats, flat, with its
@@ -94,17 +114,7 @@ fn bounds(values: &[f32], components: usize) -> Option<(Vec<f32>, Vec<f32>)> {
 pub fn read_components(doc: &GltfDocument, index: usize) -> Result<(Vec<f32>, usize), DataError> {
     let accessor = &doc.json["accessors"][index];
     let number = |key: &str| accessor.get(key).and_then(Value::as_u64);
-    let components = match accessor.get("type").and_then(Value::as_str) {
-        Some("SCALAR") => 1,
-        Some("VEC2") => 2,
-        Some("VEC3") => 3,
-        Some("VEC4") => 4,
-        other => {
-            return Err(DataError::new(format!(
-                "type {other:?} is not a vertex attribute"
-            )))
-        }
-    };
+    let components = components_of(doc, index)?;
     if accessor.get("sparse").is_some() {
         return Err(DataError::new("sparse accessors are not supported"));
     }
