@@ -7,7 +7,7 @@ mod support;
 
 use glam::Mat4;
 use sketch_runtime::internal::LambertReference;
-use sketch_runtime::{Camera, Headless, Scene};
+use sketch_runtime::{Camera, Headless, ModelData, RenderParams, Scene, StrokeSpace};
 use std::time::Instant;
 use support::{baked_torus, median};
 
@@ -30,10 +30,39 @@ fn main() {
     let drawn: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
 
     let gpu = Headless::new().unwrap();
-    let renderer = gpu.renderer(size).unwrap();
+    println!(
+        "adapter: {} ({:?}, {:?})",
+        gpu.adapter.name, gpu.adapter.backend, gpu.adapter.device_type
+    );
+    println!(
+        "mesh: torus, {drawn} triangles, {} vertices; frame {}x{}; median of {FRAMES} frames",
+        model
+            .primitives
+            .iter()
+            .map(|p| p.positions.len())
+            .sum::<usize>(),
+        size.0,
+        size.1
+    );
+    // The default mapping first, then the thesis's for comparison (issue #16).
+    for stroke_space in [StrokeSpace::Surface, StrokeSpace::Screen] {
+        println!("stroke_space = {stroke_space:?}");
+        measure(&gpu, &model, size, stroke_space);
+    }
+}
+
+/// Times a Lambert frame, the sketch frame and each of its passes, frame by frame.
+fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), stroke_space: StrokeSpace) {
+    let mut renderer = gpu.renderer(size).unwrap();
+    renderer
+        .set_params(RenderParams {
+            stroke_space,
+            ..RenderParams::default()
+        })
+        .unwrap();
     let mut scene = Scene::new();
     scene
-        .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+        .add(&gpu.device, &gpu.queue, &renderer, model, Mat4::IDENTITY)
         .unwrap();
     let camera = Camera::framing(scene.bounds().unwrap(), 0.5, 0.6, 0.7, 1.0);
     let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
@@ -60,7 +89,7 @@ fn main() {
         &gpu.device,
         &gpu.queue,
         &renderer,
-        &model,
+        model,
         (camera.view(), Mat4::IDENTITY),
     );
 
@@ -119,20 +148,6 @@ fn main() {
     let core_ratio =
         ratio(&|i| pass_ms("gbuffer", i) + pass_ms("interior", i) + pass_ms("composite", i));
     let (l, s) = (median(lambert_ms.clone()), median(sketch_ms.clone()));
-    println!(
-        "adapter: {} ({:?}, {:?})",
-        gpu.adapter.name, gpu.adapter.backend, gpu.adapter.device_type
-    );
-    println!(
-        "mesh: torus, {drawn} triangles, {} vertices; frame {}x{}; median of {FRAMES} frames",
-        model
-            .primitives
-            .iter()
-            .map(|p| p.positions.len())
-            .sum::<usize>(),
-        size.0,
-        size.1
-    );
     println!("{:<22} {:>9.1} ms", "lambert (reference)", l);
     for (name, ms) in &passes {
         println!(

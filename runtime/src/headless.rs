@@ -146,35 +146,10 @@ impl Headless {
                 })
                 .collect();
         let interior = halves(self.read_texture(&t.interior.texture, wgpu::TextureAspect::All)?);
-        let strokes = words(self.read_texture(&t.strokes.texture, wgpu::TextureAspect::All)?);
-        let covered: Vec<bool> = interior.chunks_exact(4).map(|c| c[2] > 0.0).collect();
-        // The G-buffer leaves its stroke targets as they were where it draws nothing.
-        let stroke_angle = strokes
+        // The interior pass writes the angle of the heaviest corner's direction in alpha.
+        let stroke_angle = interior
             .chunks_exact(4)
-            .zip(&covered)
-            .map(|(w, &covered)| {
-                if !covered {
-                    return 0.0;
-                }
-                let (b0, b1) = (
-                    (w[1] & 0xffff) as f32 / 65535.0,
-                    (w[1] >> 16) as f32 / 65535.0,
-                );
-                let k = if b0 >= b1 && b0 >= 1.0 - b0 - b1 {
-                    0
-                } else if b1 >= 1.0 - b0 - b1 {
-                    1
-                } else {
-                    2
-                };
-                // The direction's code (stroke_frame.wgsl, direction_code; stored / 4 in 16
-                // bits) back to the line's angle in radians: the line turned to x >= 0 has the
-                // diamond angle t.
-                let bits = if k == 2 { w[2] } else { w[0] >> (16 * k) };
-                let code = (bits & 0xffff) as f32 / 65535.0 * 4.0;
-                let t = if code > 2.0 { code - 3.0 } else { code - 1.0 };
-                (t.atan2(1.0 - t.abs())).rem_euclid(std::f32::consts::PI)
-            })
+            .map(|c| if c[2] > 0.0 { c[3] } else { 0.0 })
             .collect();
         let contours = self
             .read_texture(&t.contours.texture, wgpu::TextureAspect::All)?

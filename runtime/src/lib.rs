@@ -40,7 +40,7 @@ pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveD
 pub use camera::Camera;
 pub use error::RuntimeError;
 pub use headless::{Aovs, Frame, Headless, FRAME_FORMAT};
-pub use params::{OcclusionKernel, RenderParams, Show};
+pub use params::{OcclusionKernel, RenderParams, Show, StrokeSpace};
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::SketchRenderer;
 pub use scene::{side_by_side, ModelId, Scene};

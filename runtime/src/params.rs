@@ -11,9 +11,15 @@ pub struct RenderParams {
     pub light_direction: [f32; 3],
     /// Diffuse light that reaches surfaces facing away from the light, 0..1.
     pub ambient: f32,
-    /// Size on screen, in pixels, of one tile of the tonal art map: larger draws wider, longer
-    /// strokes.
+    /// Size on screen, in pixels, of one tile of the tonal art map: larger draws longer strokes
+    /// (their width and spacing on screen are the TAM's own). With `stroke_space = "surface"` it
+    /// is at most half the TAM's size (`sketch-bake`'s `tam.size`), so that no stroke is drawn
+    /// magnified.
     pub stroke_scale: f32,
+    /// Where the TAM is mapped: "surface" glues the strokes to the model, at a constant size on
+    /// screen whatever the distance; "screen" is the thesis's mapping, turned about each cell's
+    /// projected centre, where strokes slide over the model as the camera moves.
+    pub stroke_space: StrokeSpace,
     /// Strokes are continuous over patches of the model this big (a fraction of each mesh's
     /// bounding-box diagonal, and never shorter than its longest edge): larger gives longer
     /// unbroken strokes, smaller lets them turn more tightly with the curvature directions
@@ -76,6 +82,26 @@ impl Show {
     }
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StrokeSpace {
+    /// Coordinates in each cell's tangent plane on the model, in two blended octaves.
+    #[default]
+    Surface,
+    /// Screen coordinates about each cell's projected centre (thesis 2.2.3).
+    Screen,
+}
+
+impl StrokeSpace {
+    /// The code interior.wgsl switches on.
+    pub(crate) fn code(self) -> u32 {
+        match self {
+            StrokeSpace::Surface => 0,
+            StrokeSpace::Screen => 1,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OcclusionKernel {
@@ -90,7 +116,8 @@ impl Default for RenderParams {
         RenderParams {
             light_direction: [-0.5, 0.8, 0.6],
             ambient: 0.0,
-            stroke_scale: 384.0,
+            stroke_scale: 256.0,
+            stroke_space: StrokeSpace::Surface,
             stroke_coherence: 0.1,
             contrast_exponent: 0.5,
             paper_strength: 0.6,

@@ -5,7 +5,7 @@
 use crate::camera::Camera;
 use crate::cover::{covered_rect, PixelRect};
 use crate::gpu_checks::{check_device, check_texture_size, validated};
-use crate::params::OcclusionKernel;
+use crate::params::{OcclusionKernel, StrokeSpace};
 use crate::passes::{
     composite::CompositePass,
     contours::ContourPass,
@@ -190,6 +190,8 @@ impl SketchRenderer {
             *t = *v;
         }
         let p = &self.params;
+        let tam_size = scene.style().map(|s| s.tam_size as f32);
+        let stroke_scale = stroke_scale_on_screen(p, tam_size);
         let frame = FrameUniform {
             view: view.to_cols_array_2d(),
             projection: projection.to_cols_array_2d(),
@@ -197,14 +199,12 @@ impl SketchRenderer {
             pixel_size: [1.0 / width as f32, 1.0 / height as f32],
             light_direction: light.to_array(),
             ambient: p.ambient,
-            stroke_scale: p.stroke_scale,
+            stroke_scale,
             paper_strength: p.paper_strength,
             contrast_exponent: p.contrast_exponent,
             paper_scale: p.paper_scale,
             tam_layers: style_tones.len().min(MAX_TONES) as u32,
-            tam_mip_level: scene.style().map_or(0.0, |s| {
-                (s.tam_size as f32 / p.stroke_scale).log2().max(0.0)
-            }),
+            tam_mip_level: tam_size.map_or(0.0, |size| (size / stroke_scale).log2()),
             contour_width: p.contour_width,
             contour_depth_threshold: p.contour_depth_threshold,
             contour_normal_threshold: p.contour_normal_threshold,
@@ -217,7 +217,8 @@ impl SketchRenderer {
             occlusion_strength: p.occlusion_strength,
             show: p.show.code(),
             sphere_kernel: u32::from(p.occlusion_kernel == OcclusionKernel::Sphere),
-            _padding: [0; 3],
+            stroke_space: p.stroke_space.code(),
+            _padding: [0; 2],
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
@@ -316,6 +317,7 @@ impl SketchRenderer {
             objects,
             covered,
             show: self.params.show,
+            stroke_space: self.params.stroke_space,
             output,
         }))
     }
@@ -387,5 +389,16 @@ impl Pass {
             Pass::Interior => "interior",
             Pass::Composite => "composite",
         }
+    }
+}
+
+/// The TAM tile's size on screen, in pixels. On the surface it is at most half the TAM's size:
+/// the coarser of the two octaves then shows its tile at most at the TAM's own size, so no
+/// stroke is ever magnified, and strokes keep the width and spacing the TAM drew them with at
+/// every distance (interior.wgsl, surface_strokes).
+fn stroke_scale_on_screen(p: &RenderParams, tam_size: Option<f32>) -> f32 {
+    match (p.stroke_space, tam_size) {
+        (StrokeSpace::Surface, Some(size)) => p.stroke_scale.min(0.5 * size),
+        _ => p.stroke_scale,
     }
 }

@@ -16,7 +16,7 @@ struct Frame {
     // pixels per paper tile
     paper_scale: f32,
     tam_layers: u32,
-    // the TAM's mip level for the stroke scale
+    // the TAM's mip level for the stroke scale (below 0 for tiles larger than the TAM)
     tam_mip_level: f32,
     // pixels
     contour_width: f32,
@@ -34,6 +34,8 @@ struct Frame {
     show: u32,
     // 1 for Crytek's sphere kernel
     sphere_kernel: u32,
+    // 0: TAM coordinates on the surface, 1: on the screen (interior.wgsl)
+    stroke_space: u32,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }

@@ -42,28 +42,16 @@ struct Varyings {
     @location(1) corners_b1: vec4<f32>,
 }
 
-// A corner's direction code (0..4) and cell residue (0..124) as one number that survives
-// interpolation and division by b_k: the residue in steps of CODE_SPAN, the code 0.5 inside.
+// A corner's direction code (0..4) and slot as one number that survives interpolation and
+// division by b_k: the slot in steps of CODE_SPAN, the code 0.5 inside. The slot is the cell
+// residue (0..124), or for stroke_space "surface" the residue (0..26) and the tangent frame's
+// axis, residue * AXES + axis (0..80): the smaller the number, the more exactly b_k · value /
+// b_k gives the code back.
 const CODE_SPAN: f32 = 5.0;
+const AXES: u32 = 3u;
 
-fn corner_value(code: f32, residue: u32) -> f32 {
-    return f32(residue) * CODE_SPAN + 0.5 + code;
-}
-
-// Unit direction, in pixels (y down), in which the projection of p moves along d.
-fn screen_direction(p_view: vec4<f32>, d_view: vec4<f32>) -> vec2<f32> {
-    let c = frame.projection * p_view;
-    let dc = frame.projection * d_view;
-    // d/dt of c.xy / c.w, up to the positive factor 1 / c.w².
-    let ndc = dc.xy * c.w - c.xy * dc.w;
-    let pixels = vec2<f32>(ndc.x * frame.viewport_size.x, -ndc.y * frame.viewport_size.y);
-    let len = length(pixels);
-    let size = (length(dc.xy) * abs(c.w) + length(c.xy) * abs(dc.w)) * (frame.viewport_size.x + frame.viewport_size.y);
-    if (len <= 1e-6 * size || len == 0.0) {
-        // Seen end-on: any direction will do.
-        return vec2<f32>(1.0, 0.0);
-    }
-    return pixels / len;
+fn corner_value(code: f32, slot: u32) -> f32 {
+    return f32(slot) * CODE_SPAN + 0.5 + code;
 }
 
 @vertex
@@ -72,10 +60,16 @@ fn vs_main(v: Vertex) -> Varyings {
     let p_view = object.model_view * vec4<f32>(v.position.xyz, 1.0);
     let d_view = object.model_view * vec4<f32>(v.direction.xyz, 0.0);
     let clip = frame.projection * p_view;
-    let value = corner_value(
-        direction_code(screen_direction(p_view, d_view)),
-        cell_residue(cell_of(v.position.xyz, object.cell_size)),
-    );
+    let residue = cell_residue(cell_of(v.position.xyz, object.cell_size), residue_modulus());
+    var value: f32;
+    if (frame.stroke_space == 1u) {
+        value = corner_value(direction_code(screen_direction(p_view, d_view)), residue);
+    } else {
+        let n = normalize(v.normal.xyz);
+        let axis = nearest_perpendicular_axis(n);
+        let code = tangent_code(v.direction.xyz, tangent_frame(n, axis));
+        value = corner_value(code, residue * AXES + axis);
+    }
     var bary = vec3<f32>(0.0);
     bary[corner] = 1.0;
     var out: Varyings;
@@ -93,8 +87,10 @@ struct Targets {
     // y: the depth-buffer value's bits, for the passes after (GLSL cannot read depth textures).
     @location(1) id: vec2<u32>,
     // The corners' stroke frames, for interior.wgsl: x: direction codes of corners 0 and
-    // 1, y: barycentrics b0 and b1, z: direction code of corner 2 (unorm16 each, codes / 4);
-    // w: the three cell residues, 8 bits each.
+    // 1, y: barycentrics b0 and b1, z: direction code of corner 2 (unorm16 each, codes / 4)
+    // and above it the three tangent-frame axes, 2 bits each, then 1 where the triangle faces
+    // the camera (the normal target is turned to face it); w: the three cell residues, 8 bits
+    // each.
     @location(2) strokes: vec4<u32>,
 }
 
@@ -122,13 +118,19 @@ fn pack_octahedral(n: vec3<f32>) -> u32 {
 struct Corner {
     code: f32,
     residue: u32,
+    // the tangent frame's axis (0 for stroke_space "screen")
+    axis: u32,
 }
 
 fn corner_at(scaled: f32, b: f32) -> Corner {
     let value = select(0.5, scaled / b, b >= 1e-5);
-    let residue = floor(value / CODE_SPAN);
-    let code = (value - residue * CODE_SPAN - 0.5) * 0.25;
-    return Corner(clamp(code, 0.0, 1.0), u32(clamp(residue, 0.0, 124.0)));
+    let slot = floor(value / CODE_SPAN);
+    let code = clamp((value - slot * CODE_SPAN - 0.5) * 0.25, 0.0, 1.0);
+    if (frame.stroke_space == 1u) {
+        return Corner(code, u32(clamp(slot, 0.0, 124.0)), 0u);
+    }
+    let s = u32(clamp(slot, 0.0, 80.0));
+    return Corner(code, s / AXES, s % AXES);
 }
 
 @fragment
@@ -152,7 +154,7 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
     out.strokes = vec4<u32>(
         pack2x16unorm(vec2<f32>(c0.code, c1.code)),
         pack2x16unorm(b),
-        pack2x16unorm(vec2<f32>(c2.code, 0.0)),
+        pack2x16unorm(vec2<f32>(c2.code, 0.0)) | ((c0.axis | (c1.axis << 2u) | (c2.axis << 4u) | (u32(front) << 6u)) << 16u),
         c0.residue | (c1.residue << 8u) | (c2.residue << 16u),
     );
     return out;

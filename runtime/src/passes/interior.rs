@@ -4,6 +4,7 @@
 //! overdraw.
 
 use super::{FrameContext, Layouts};
+use crate::params::StrokeSpace;
 use crate::targets::{self, Targets};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec4};
@@ -14,6 +15,7 @@ use glam::{Mat4, Vec4};
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ObjectCells {
     mesh_from_view: [[f32; 4]; 4],
+    view_from_mesh: [[f32; 4]; 4],
     centre: [f32; 4],
     step_x: [f32; 4],
     step_y: [f32; 4],
@@ -29,6 +31,7 @@ impl ObjectCells {
         let step = |axis: Vec4| (to_clip * axis * cell_size).to_array();
         ObjectCells {
             mesh_from_view: model_view.inverse().to_cols_array_2d(),
+            view_from_mesh: model_view.to_cols_array_2d(),
             centre: (to_clip * Vec4::new(0.5 * cell_size, 0.5 * cell_size, 0.5 * cell_size, 1.0))
                 .to_array(),
             step_x: step(Vec4::X),
@@ -50,7 +53,8 @@ const BACKGROUND: wgpu::Color = wgpu::Color {
 
 #[derive(Clone)]
 pub struct InteriorPass {
-    pipeline: wgpu::RenderPipeline,
+    surface: wgpu::RenderPipeline,
+    screen: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
     inputs: wgpu::BindGroup,
 }
@@ -83,18 +87,23 @@ impl InteriorPass {
                 &layouts.objects,
             ],
         );
-        let pipeline = super::fullscreen_pipeline(
-            device,
-            ("sketch interior", "fs_main"),
-            &module,
-            &layout,
-            targets::INTERIOR_FORMAT,
-            super::Cover::Surface,
-            &[],
-        );
+        // One pipeline a stroke space: llvmpipe ran both branches' code when the choice was a
+        // uniform, and the screen mapping took twice its time beside the surface mapping.
+        let pipeline = |space: StrokeSpace| {
+            super::fullscreen_pipeline(
+                device,
+                ("sketch interior", "fs_main"),
+                &module,
+                &layout,
+                targets::INTERIOR_FORMAT,
+                super::Cover::Surface,
+                &[("STROKE_SPACE", space.code() as f64)],
+            )
+        };
         let inputs = inputs(device, &inputs_layout, targets);
         InteriorPass {
-            pipeline,
+            surface: pipeline(StrokeSpace::Surface),
+            screen: pipeline(StrokeSpace::Screen),
             inputs_layout,
             inputs,
         }
@@ -111,7 +120,13 @@ impl InteriorPass {
             "sketch interior",
             (&frame.targets.interior.view, Some(BACKGROUND)),
             Some(&frame.targets.depth.view),
-            &[(&self.pipeline, None)],
+            &[(
+                match frame.stroke_space {
+                    StrokeSpace::Surface => &self.surface,
+                    StrokeSpace::Screen => &self.screen,
+                },
+                None,
+            )],
             &[
                 frame.frame,
                 &self.inputs,

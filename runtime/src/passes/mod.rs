@@ -18,7 +18,7 @@ mod uniforms;
 pub use uniforms::{FrameUniform, ObjectUniform, MAX_TONES};
 
 use crate::cover::PixelRect;
-use crate::params::Show;
+use crate::params::{Show, StrokeSpace};
 use crate::scene::{Objects, Scene, Style};
 use crate::targets::Targets;
 
@@ -35,6 +35,8 @@ pub(crate) struct FrameContext<'a> {
     /// See `cover`: the screen passes are limited to these pixels.
     pub covered: PixelRect,
     pub show: Show,
+    /// Which interior pipeline draws the strokes.
+    pub stroke_space: StrokeSpace,
     /// The host's view, which the composite fills.
     pub output: &'a wgpu::TextureView,
 }

@@ -28,7 +28,8 @@ pub struct FrameUniform {
     /// Pixels per paper tile.
     pub paper_scale: f32,
     pub tam_layers: u32,
-    /// The TAM's mip level for the stroke scale (TAM texels per screen pixel, as a level).
+    /// The TAM's mip level for the stroke scale (TAM texels per screen pixel, as a level; below
+    /// 0 where a tile is drawn larger than the TAM).
     pub tam_mip_level: f32,
     /// Contour line width, pixels.
     pub contour_width: f32,
@@ -48,7 +49,9 @@ pub struct FrameUniform {
     pub show: u32,
     /// 1 for Crytek's sphere kernel, 0 for the normal-oriented hemisphere.
     pub sphere_kernel: u32,
-    pub _padding: [u32; 3],
+    /// `StrokeSpace::code`: 0 strokes on the surface, 1 on the screen.
+    pub stroke_space: u32,
+    pub _padding: [u32; 2],
     /// Mean brightness of each TAM layer, lightest first (WGSL: four per vec4).
     pub tones: [f32; MAX_TONES],
 }
@@ -129,7 +132,7 @@ mod tests {
             light_direction, ambient, stroke_scale, paper_strength, contrast_exponent, paper_scale,
             tam_layers, tam_mip_level, contour_width, contour_depth_threshold,
             contour_normal_threshold, contour_darkness, near, far, contour_wobble,
-            occlusion_radius, occlusion_strength, show, sphere_kernel, _padding, tones);
+            occlusion_radius, occlusion_strength, show, sphere_kernel, stroke_space, _padding, tones);
         check(
             &frame,
             size_of::<FrameUniform>(),

@@ -1,0 +1,406 @@
+//! Strokes glued to the surface (issue #16): two frames a small camera or model move apart,
+//! every interior pixel of the second reprojected into the first through its depth, and the
+//! stroke images compared there.
+//!
+//! R = mean |S₂(p) − S₁(p')|, p' the place in frame 1 of the surface point that frame 2 shows
+//! at p: 0 for marks glued to the surface. The thesis's screen-space mapping would show at p
+//! what frame 1 had at p, so R_sd = mean |S₁(p) − S₁(p')| over the same pixels is what sliding
+//! marks score. R / R_sd is the fraction of the shower-door effect left.
+
+mod render_support;
+
+use glam::{Mat4, Vec2, Vec3, Vec4Swizzles};
+use render_support::*;
+use sketch_runtime::{Aovs, Camera, ModelData, RenderParams, Scene, StrokeSpace};
+use std::path::Path;
+
+const SIZE: (u32, u32) = (800, 600);
+const FOV: f32 = 0.7;
+
+/// A frame's stroke image and what reprojection needs of it.
+struct View {
+    aovs: Aovs,
+    camera: Camera,
+    transform: Mat4,
+}
+
+fn draw(model: &ModelData, camera: Camera, transform: Mat4, params: &RenderParams) -> View {
+    let gpu = gpu();
+    let mut renderer = gpu.renderer(SIZE).unwrap();
+    renderer.set_params(params.clone()).unwrap();
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, model, transform)
+        .unwrap();
+    gpu.render(&renderer, &camera, &scene).unwrap();
+    View {
+        aovs: gpu.aovs(&renderer).unwrap(),
+        camera,
+        transform,
+    }
+}
+
+fn view_projection(camera: &Camera) -> Mat4 {
+    camera.projection(SIZE.0 as f32 / SIZE.1 as f32) * camera.view()
+}
+
+fn linear_depth(camera: &Camera, d: f32) -> f32 {
+    camera.near * camera.far / (camera.far - d * (camera.far - camera.near))
+}
+
+/// Frame `v`'s stroke value at `q` (pixels, y down), bilinear, where all four pixels around it
+/// are on the model at the depth `expected` (linear) of the point reprojected there: None where
+/// the point is hidden or off the model in that frame.
+fn sample_visible(v: &View, q: Vec2, expected: f32) -> Option<f32> {
+    let (w, h) = (SIZE.0 as i64, SIZE.1 as i64);
+    let f = q - Vec2::splat(0.5);
+    let (x0, y0) = (f.x.floor() as i64, f.y.floor() as i64);
+    if x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h {
+        return None;
+    }
+    let (tx, ty) = (f.x - x0 as f32, f.y - y0 as f32);
+    let mut value = 0.0;
+    for (dx, dy, weight) in [
+        (0, 0, (1.0 - tx) * (1.0 - ty)),
+        (1, 0, tx * (1.0 - ty)),
+        (0, 1, (1.0 - tx) * ty),
+        (1, 1, tx * ty),
+    ] {
+        let i = ((y0 + dy) * w + x0 + dx) as usize;
+        let seen = linear_depth(&v.camera, v.aovs.depth[i]);
+        if v.aovs.coverage[i] < 0.5 || (seen - expected).abs() > 0.01 * expected {
+            return None;
+        }
+        value += weight * v.aovs.strokes[i];
+    }
+    Some(value)
+}
+
+/// (R, R_sd) of frame `second` against frame `first`, over the pixels both frames show.
+fn residuals(first: &View, second: &View) -> (f64, f64) {
+    let unproject = view_projection(&second.camera).inverse();
+    let to_first = first.transform * second.transform.inverse();
+    let first_clip = view_projection(&first.camera);
+    let (mut glued, mut sliding, mut count) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..SIZE.1 {
+        for x in 0..SIZE.0 {
+            let i = (y * SIZE.0 + x) as usize;
+            if second.aovs.coverage[i] < 0.5 || first.aovs.coverage[i] < 0.5 {
+                continue;
+            }
+            let ndc = Vec2::new(
+                (x as f32 + 0.5) / SIZE.0 as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / SIZE.1 as f32 * 2.0,
+            );
+            let world = unproject * ndc.extend(second.aovs.depth[i]).extend(1.0);
+            let point = to_first.transform_point3(world.xyz() / world.w);
+            let clip = first_clip * point.extend(1.0);
+            if clip.w <= 0.0 {
+                continue;
+            }
+            let q = Vec2::new(
+                (clip.x / clip.w + 1.0) * 0.5 * SIZE.0 as f32,
+                (1.0 - clip.y / clip.w) * 0.5 * SIZE.1 as f32,
+            );
+            let Some(before) = sample_visible(first, q, clip.w) else {
+                continue;
+            };
+            glued += (second.aovs.strokes[i] - before).abs() as f64;
+            sliding += (first.aovs.strokes[i] - before).abs() as f64;
+            count += 1;
+        }
+    }
+    assert!(count > 2000, "only {count} pixels seen in both frames");
+    (glued / count as f64, sliding / count as f64)
+}
+
+/// `v` with its stroke image replaced by stripes of `period` pixels (at the distance of the
+/// model's centre in `reference`) glued to the model, evaluated exactly at each pixel's surface
+/// point: what the measure shows for marks of that size that are perfectly glued, its floor.
+fn glued_stripes(v: &View, reference: &View, centre: Vec3, period: f32) -> View {
+    let unproject = view_projection(&v.camera).inverse();
+    let to_model = v.transform.inverse();
+    let eye = reference.camera.eye;
+    let pixel = 2.0 * (centre - eye).length() * (FOV * 0.5).tan() / SIZE.1 as f32;
+    // Across the screen of the reference frame, so that a turn about the vertical crosses them.
+    let right = reference.camera.view().inverse().transform_vector3(Vec3::X);
+    let across = reference
+        .transform
+        .inverse()
+        .transform_vector3(right)
+        .normalize();
+    let mut aovs = v.aovs.clone();
+    for (i, s) in aovs.strokes.iter_mut().enumerate() {
+        let (x, y) = (i as u32 % SIZE.0, i as u32 / SIZE.0);
+        let ndc = Vec2::new(
+            (x as f32 + 0.5) / SIZE.0 as f32 * 2.0 - 1.0,
+            1.0 - (y as f32 + 0.5) / SIZE.1 as f32 * 2.0,
+        );
+        let world = unproject * ndc.extend(v.aovs.depth[i]).extend(1.0);
+        let model = to_model.transform_point3(world.xyz() / world.w);
+        let phase = model.dot(across) / (period * pixel) * std::f32::consts::TAU;
+        *s = 0.5 + 0.5 * phase.sin();
+    }
+    View {
+        aovs,
+        camera: v.camera,
+        transform: v.transform,
+    }
+}
+
+/// The moves of the issue: orbits of 1° and 3°, a 2 % dolly at 0.25×, 1× and 4× the framing
+/// distance, and the model turning 2° under a fixed camera.
+struct Residual {
+    name: &'static str,
+    /// R / R_sd of the stroke image
+    ratio: f64,
+    /// R / R_sd of glued 3-pixel stripes on the same pixels: the measure's floor for fine marks
+    floor: f64,
+}
+
+fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
+    let bounds = model.bounds().unwrap();
+    let framing = |yaw: f32, distance: f32| {
+        Camera::framing(bounds, yaw.to_radians(), 20f32.to_radians(), FOV, distance)
+    };
+    let centre = (bounds.0 + bounds.1) * 0.5;
+    let turn = |degrees: f32| {
+        Mat4::from_translation(centre)
+            * Mat4::from_rotation_y(degrees.to_radians())
+            * Mat4::from_translation(-centre)
+    };
+    let cases = [
+        (
+            "orbit 1°",
+            (framing(30.0, 1.0), Mat4::IDENTITY),
+            (framing(31.0, 1.0), Mat4::IDENTITY),
+        ),
+        (
+            "orbit 3°",
+            (framing(30.0, 1.0), Mat4::IDENTITY),
+            (framing(33.0, 1.0), Mat4::IDENTITY),
+        ),
+        (
+            "dolly 2% at 0.25×",
+            (framing(30.0, 0.25), Mat4::IDENTITY),
+            (framing(30.0, 0.255), Mat4::IDENTITY),
+        ),
+        (
+            "dolly 2% at 1×",
+            (framing(30.0, 1.0), Mat4::IDENTITY),
+            (framing(30.0, 1.02), Mat4::IDENTITY),
+        ),
+        (
+            "dolly 2% at 4×",
+            (framing(30.0, 4.0), Mat4::IDENTITY),
+            (framing(30.0, 4.08), Mat4::IDENTITY),
+        ),
+        (
+            "model turns 2°",
+            (framing(30.0, 1.0), Mat4::IDENTITY),
+            (framing(30.0, 1.0), turn(2.0)),
+        ),
+    ];
+    cases
+        .into_iter()
+        .map(|(name, (c1, t1), (c2, t2))| {
+            let (first, second) = (draw(model, c1, t1, params), draw(model, c2, t2, params));
+            let (r, r_sd) = residuals(&first, &second);
+            let floors: Vec<f64> = [3.0, 4.0, 6.0]
+                .iter()
+                .map(|&period| {
+                    let (g, g_sd) = residuals(
+                        &glued_stripes(&first, &first, centre, period),
+                        &glued_stripes(&second, &first, centre, period),
+                    );
+                    g / g_sd
+                })
+                .collect();
+            println!(
+                "{name}: R = {r:.4}, R_sd = {r_sd:.4}, R / R_sd = {:.3}; glued stripes of 3, 4, 6 px: {:.3}, {:.3}, {:.3}",
+                r / r_sd,
+                floors[0],
+                floors[1],
+                floors[2]
+            );
+            Residual {
+                name,
+                ratio: r / r_sd,
+                floor: floors[0],
+            }
+        })
+        .collect()
+}
+
+fn surface() -> RenderParams {
+    RenderParams {
+        stroke_space: StrokeSpace::Surface,
+        ..RenderParams::default()
+    }
+}
+
+fn screen() -> RenderParams {
+    RenderParams {
+        stroke_space: StrokeSpace::Screen,
+        ..RenderParams::default()
+    }
+}
+
+fn bunny() -> ModelData {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    bake_path(
+        &root.join("tests/data/meshes/bunny_38k.glb"),
+        &sketch_bake::Params::default(),
+    )
+}
+
+/// The issue's target is R / R_sd ≤ 0.2. Where glued 3-pixel stripes (marks as fine as the
+/// TAM's) cannot reach it on the same pixels, the strokes must come within 30 % of what they
+/// score: at 4× the distance a 2 % dolly moves the model by about a pixel, and the measure
+/// cannot tell glued from sliding marks there (the screen mapping scores under the stripes).
+fn assert_glued(residuals: &[Residual]) {
+    for r in residuals {
+        assert!(
+            r.ratio <= 0.2 || r.ratio <= 1.3 * r.floor,
+            "{}: R / R_sd = {:.3}, over 0.2 and over 1.3 × the {:.3} of glued 3-px stripes",
+            r.name,
+            r.ratio,
+            r.floor
+        );
+    }
+}
+
+#[test]
+fn strokes_stay_on_the_bunny_when_the_camera_or_the_model_moves() {
+    let bunny = bunny();
+    println!("surface:");
+    assert_glued(&moves_of(&bunny, &surface()));
+}
+
+#[test]
+fn strokes_stay_on_a_torus_when_the_camera_or_the_model_moves() {
+    // Default parameters, as for the bunny (the tests' `bake` makes a smaller TAM).
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("torus.obj");
+    torus(256, 128).write_obj(&obj);
+    let torus = bake_path(&obj, &sketch_bake::Params::default());
+    println!("surface:");
+    assert_glued(&moves_of(&torus, &surface()));
+}
+
+/// The comparison the README shows: the screen-space mapping slides.
+#[test]
+fn screen_space_strokes_slide() {
+    let bunny = bunny();
+    println!("screen:");
+    for r in moves_of(&bunny, &screen()) {
+        assert!(
+            r.ratio > 0.4,
+            "{}: R / R_sd = {:.3}: the screen mapping no longer slides?",
+            r.name,
+            r.ratio
+        );
+    }
+}
+
+/// Width and spacing in pixels of the marks in the frame's centre, across their direction: from
+/// profiles of the stroke image taken across the window's dominant stroke orientation, the width
+/// at which their autocorrelation falls to one half (a bar of width w: at w / 2), and the
+/// wavelength of their power spectrum's mean frequency. Both are the same for a sum of patterns
+/// of one kind (cells and octaves blending) as for each alone.
+fn mark_size(aovs: &Aovs) -> (f64, f64) {
+    const HALF: i32 = 32;
+    let (cx, cy) = (SIZE.0 as f32 * 0.5, SIZE.1 as f32 * 0.5);
+    let (x0, y0) = (cx as u32 - HALF as u32, cy as u32 - HALF as u32);
+    let (angle, _) = orientation(&aovs.strokes, SIZE.0, x0, y0, 2 * HALF as u32);
+    let along = Vec2::new(angle.cos(), angle.sin());
+    let across = along.perp();
+    let sample = |p: Vec2| {
+        let f = p - Vec2::splat(0.5);
+        let (x, y) = (f.x.floor(), f.y.floor());
+        let (tx, ty) = (f.x - x, f.y - y);
+        let at = |dx: f32, dy: f32| {
+            let i = ((y + dy) as u32 * SIZE.0 + (x + dx) as u32) as usize;
+            assert!(aovs.coverage[i] > 0.5, "the window leaves the model");
+            aovs.strokes[i] as f64
+        };
+        let (tx, ty) = (tx as f64, ty as f64);
+        (at(0.0, 0.0) * (1.0 - tx) + at(1.0, 0.0) * tx) * (1.0 - ty)
+            + (at(0.0, 1.0) * (1.0 - tx) + at(1.0, 1.0) * tx) * ty
+    };
+    let n = 48usize;
+    let profiles: Vec<Vec<f64>> = (-20..=20)
+        .map(|t| {
+            let start = Vec2::new(cx, cy) + along * t as f32 - across * (n as f32 * 0.5);
+            let p: Vec<f64> = (0..n).map(|s| sample(start + across * s as f32)).collect();
+            let mean = p.iter().sum::<f64>() / n as f64;
+            p.into_iter().map(|v| v - mean).collect()
+        })
+        .collect();
+    let correlation = |lag: usize| -> f64 {
+        profiles
+            .iter()
+            .map(|p| (0..n - lag).map(|s| p[s] * p[s + lag]).sum::<f64>() / (n - lag) as f64)
+            .sum()
+    };
+    let zero = correlation(0);
+    let mut width = 0.0;
+    for lag in 1..n / 2 {
+        let (before, here) = (correlation(lag - 1) / zero, correlation(lag) / zero);
+        if here <= 0.5 {
+            width = 2.0 * ((lag - 1) as f64 + (before - 0.5) / (before - here));
+            break;
+        }
+    }
+    let (mut moment, mut power) = (0.0, 0.0);
+    for p in &profiles {
+        for k in 1..=n / 2 {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (s, v) in p.iter().enumerate() {
+                let phase = std::f64::consts::TAU * (k * s) as f64 / n as f64;
+                re += v * phase.cos();
+                im -= v * phase.sin();
+            }
+            let energy = re * re + im * im;
+            moment += energy * k as f64 / n as f64;
+            power += energy;
+        }
+    }
+    (width, power / moment)
+}
+
+/// A flat square facing the camera, 2 × 2 units: its strokes are those of the flat-face hatching.
+fn square() -> ModelData {
+    bake(
+        &sketch_testkit::grid(64, 64, false, false, |u, v| {
+            Vec3::new(2.0 * u - 1.0, 2.0 * v - 1.0, 0.0)
+        }),
+        "square",
+    )
+}
+
+#[test]
+fn marks_keep_their_size_on_screen_from_a_quarter_to_four_times_the_distance() {
+    let square = square();
+    let bounds = square.bounds().unwrap();
+    let sizes: Vec<(f32, (f64, f64))> = [0.25, 0.5, 1.0, 2.0, 4.0]
+        .into_iter()
+        .map(|distance| {
+            let camera = Camera::framing(bounds, 0.0, 0.0, FOV, distance);
+            let v = draw(&square, camera, Mat4::IDENTITY, &surface());
+            (distance, mark_size(&v.aovs))
+        })
+        .collect();
+    let (_, (width, spacing)) = sizes[2];
+    for &(distance, (w, s)) in &sizes {
+        let camera = Camera::framing(bounds, 0.0, 0.0, FOV, distance);
+        let (sw, ss) = mark_size(&draw(&square, camera, Mat4::IDENTITY, &screen()).aovs);
+        println!(
+            "{distance}×: width {w:.2} px, spacing {s:.2} px (screen mapping: {sw:.2}, {ss:.2})"
+        );
+        assert!(
+            (w / width - 1.0).abs() <= 0.25 && (s / spacing - 1.0).abs() <= 0.25,
+            "at {distance}× the distance marks are {w:.2} px wide and {s:.2} px apart, at 1× {width:.2} and {spacing:.2}"
+        );
+    }
+}
