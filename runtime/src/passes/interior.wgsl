@@ -38,6 +38,13 @@ fn tone(i: u32) -> f32 {
     return frame.tones[i / 4u][i % 4u];
 }
 
+// The mean brightness of fractional TAM layer `layer`.
+fn layer_brightness(layer: f32) -> f32 {
+    let lower = u32(floor(layer));
+    let upper = min(lower + 1u, frame.tam_layers - 1u);
+    return mix(tone(lower), tone(upper), layer - floor(layer));
+}
+
 // Fractional TAM layer whose mean brightness is the wanted one: shade 1 is the lightest layer,
 // shade 0 the darkest, linear in brightness between.
 fn tone_layer(shade: f32) -> f32 {
@@ -241,7 +248,12 @@ fn surface_corner(at: SurfacePoint, code: f32, axis: u32, cell: vec3<i32>) -> Su
         let uv = d * s + cell_offset(cell, at.octave + 1);
         brightness += at.weights.y * surface_octave(uv, dx * s, dy * s, at.layer);
     }
-    return SurfaceCorner(brightness, along);
+    // Two independent patterns averaged have less contrast than either: scale the difference
+    // from the tone back up (Bénard et al. 2011's contrast compensation), so that strokes stay
+    // as crisp half-way between octaves as on one.
+    let mean = layer_brightness(at.layer);
+    let restored = mean + (brightness - mean) * inverseSqrt(dot(at.weights, at.weights));
+    return SurfaceCorner(clamp(restored, 0.0, 1.0), along);
 }
 
 // One octave of one corner: the TAM at coordinates uv (footprint ddx, ddy) on the paper's tooth
