@@ -1,6 +1,7 @@
 //! `sketch-view`: baked models in a window, with the renderer embedded exactly as a host embeds
 //! it. Drag to orbit, right-drag or shift-drag to pan, wheel to zoom; keys 1–5 show the final
-//! sketch, contours, strokes, occlusion or tone alone; arrow keys move the light; R resets the
+//! sketch, contours, strokes, occlusion or tone alone; arrow keys move the light; S switches the
+//! strokes between the surface and the screen (`stroke_space`); R resets the
 //! camera. The title shows the frame time. A baked file or parameter file that changes on disk
 //! is reloaded (the camera stays); a bad one is reported and the last good one stays on screen.
 
@@ -8,7 +9,7 @@ use clap::Parser;
 use glam::{Mat4, Vec3};
 use sketch_runtime::{
     load_model_with, side_by_side, Camera, HotReload, ReadPolicy, Reload, RenderParams,
-    RuntimeError, Scene, Show, SketchRenderer,
+    RuntimeError, Scene, Show, SketchRenderer, StrokeSpace,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -320,9 +321,10 @@ impl Viewer {
             let ms = self.frame_times.iter().sum::<f32>() / self.frame_times.len() as f32;
             self.frame_times.clear();
             gpu.window.set_title(&format!(
-                "sketch-view — {ms:.1} ms ({:.0} fps) — {:?} — {}",
+                "sketch-view — {ms:.1} ms ({:.0} fps) — {:?}, strokes on the {:?} — {}",
                 1e3 / ms.max(1e-3),
                 self.params.show,
+                self.params.stroke_space,
                 self.status
             ));
         }
@@ -344,6 +346,12 @@ impl Viewer {
                 params.show = show(c.as_str()).unwrap_or_default()
             }
             Key::Character(c) if c.as_str().eq_ignore_ascii_case("r") => self.orbit = self.home,
+            Key::Character(c) if c.as_str().eq_ignore_ascii_case("s") => {
+                params.stroke_space = match params.stroke_space {
+                    StrokeSpace::Surface => StrokeSpace::Screen,
+                    StrokeSpace::Screen => StrokeSpace::Surface,
+                }
+            }
             Key::Named(NamedKey::ArrowLeft) | Key::Named(NamedKey::ArrowRight) => {
                 let turn = if matches!(key, Key::Named(NamedKey::ArrowLeft)) {
                     -0.15
