@@ -169,42 +169,21 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
             * Mat4::from_rotation_y(degrees.to_radians())
             * Mat4::from_translation(-centre)
     };
-    let cases = [
-        (
-            "orbit 1°",
-            (framing(30.0, 1.0), Mat4::IDENTITY),
-            (framing(31.0, 1.0), Mat4::IDENTITY),
-        ),
-        (
-            "orbit 3°",
-            (framing(30.0, 1.0), Mat4::IDENTITY),
-            (framing(33.0, 1.0), Mat4::IDENTITY),
-        ),
-        (
-            "dolly 2% at 0.25×",
-            (framing(30.0, 0.25), Mat4::IDENTITY),
-            (framing(30.0, 0.255), Mat4::IDENTITY),
-        ),
-        (
-            "dolly 2% at 1×",
-            (framing(30.0, 1.0), Mat4::IDENTITY),
-            (framing(30.0, 1.02), Mat4::IDENTITY),
-        ),
-        (
-            "dolly 2% at 4×",
-            (framing(30.0, 4.0), Mat4::IDENTITY),
-            (framing(30.0, 4.08), Mat4::IDENTITY),
-        ),
-        (
-            "model turns 2°",
-            (framing(30.0, 1.0), Mat4::IDENTITY),
-            (framing(30.0, 1.0), turn(2.0)),
-        ),
+    // Name; the first frame's distance (yaw 30°, the model unturned); the second frame's yaw,
+    // distance and the model's turn.
+    let cases: [(&'static str, f32, f32, f32, f32); 6] = [
+        ("orbit 1°", 1.0, 31.0, 1.0, 0.0),
+        ("orbit 3°", 1.0, 33.0, 1.0, 0.0),
+        ("dolly 2% at 0.25×", 0.25, 30.0, 0.255, 0.0),
+        ("dolly 2% at 1×", 1.0, 30.0, 1.02, 0.0),
+        ("dolly 2% at 4×", 4.0, 30.0, 4.08, 0.0),
+        ("model turns 2°", 1.0, 30.0, 1.0, 2.0),
     ];
     cases
         .into_iter()
-        .map(|(name, (c1, t1), (c2, t2))| {
-            let (first, second) = (draw(model, c1, t1, params), draw(model, c2, t2, params));
+        .map(|(name, distance, yaw, distance2, degrees)| {
+            let first = draw(model, framing(30.0, distance), Mat4::IDENTITY, params);
+            let second = draw(model, framing(yaw, distance2), turn(degrees), params);
             let (r, r_sd) = residuals(&first, &second);
             let floors: Vec<f64> = [3.0, 4.0, 6.0]
                 .iter()

@@ -72,9 +72,10 @@ impl InteriorPass {
             ],
         });
         let source = format!(
-            "{}\n{}",
+            "{}\n{}\n{}",
             super::STROKE_FRAME_WGSL,
-            include_str!("interior.wgsl")
+            include_str!("interior.wgsl"),
+            include_str!("surface_strokes.wgsl")
         );
         let module = super::shader(device, "sketch interior", &source);
         let layout = super::pipeline_layout(
@@ -181,10 +182,12 @@ mod tests {
             let want = projection * model_view * ((c + 0.5) * size).extend(1.0);
             assert!((got - want).abs().max_element() < 1e-3 * want.abs().max_element());
         }
-        // And view space goes back to mesh space.
+        // And view space goes back to mesh space, and mesh space to view space.
         let p = Vec3::new(1.0, -2.0, 0.5);
         let back = Mat4::from_cols_array_2d(&cells.mesh_from_view)
             .transform_point3(model_view.transform_point3(p));
         assert!((back - p).length() < 1e-3);
+        let there = Mat4::from_cols_array_2d(&cells.view_from_mesh).transform_point3(p);
+        assert!((there - model_view.transform_point3(p)).length() < 1e-3);
     }
 }
