@@ -116,6 +116,8 @@ struct Footprint {
     y: vec3<f32>,
 }
 
+const MAX_STRETCH: f32 = 2.0;
+
 fn footprint_at(p: vec3<f32>, n: vec3<f32>) -> Footprint {
     // The steps at p's depth across the view ray, then slid along the ray onto the plane.
     let depth = -p.z;
@@ -124,5 +126,15 @@ fn footprint_at(p: vec3<f32>, n: vec3<f32>) -> Footprint {
     // n faces the camera, so n·p < 0; nearly edge-on it is held off 0 (a footprint of about a
     // thousand pixels, the TAM's coarsest level).
     let np = min(dot(n, p), -1e-3 * length(p));
-    return Footprint(rx - p * (dot(n, rx) / np), ry - p * (dot(n, ry) / np));
+    let fx = rx - p * (dot(n, rx) / np);
+    let fy = ry - p * (dot(n, ry) / np);
+    // A slanted surface stretches the footprint along one axis, and the sampler's level follows
+    // the longer one: the hatching of a face seen at a grazing angle (a CAD part's top) blurred
+    // into a mottled grey. The longer axis is held to MAX_STRETCH times the shorter, so the level
+    // stays within one of the sharp one; the strokes alias a little there instead.
+    let lx = length(fx);
+    let ly = length(fy);
+    let fx_held = fx * min(1.0, MAX_STRETCH * ly / max(lx, 1e-30));
+    let fy_held = fy * min(1.0, MAX_STRETCH * lx / max(ly, 1e-30));
+    return Footprint(fx_held, fy_held);
 }
