@@ -1,8 +1,6 @@
-// The interior pass's surface mapping (stroke_space "surface", issue #16): the strokes glued to
-// the model at a constant size on screen. interior.wgsl calls surface_strokes.
-
-// stroke_space "surface": the TAM in each corner's tangent plane about its cell's model-space
-// centre, glued to the model.
+// The interior pass's surface mapping (stroke_space "surface", issue #16; interior.wgsl calls
+// surface_strokes): the TAM in each corner's tangent plane about its cell's model-space centre,
+// glued to the model, at a constant size on screen.
 //
 // A corner's direction is its angle in the tangent frame of the pixel's own normal (mesh space),
 // the frame the G-buffer measured it in at the corner's normal: the same direction there,
@@ -17,9 +15,10 @@
 // much and let the strokes change faster under a dolly.)
 //
 // The paper's tooth is glued to the marks too: each lookup reads the paper's height map at the
-// same surface point, in the TAM's frame, where strokes run along +u. (Blending the corners'
-// coordinates for one paper lookup an octave instead aliased where a triangle spans two cells.) A tooth fixed on the screen would flicker through marks that stay on the model;
-// the bare paper around them stays on the screen, as a sheet does.
+// same surface point, in the TAM's frame, where strokes run along +u. A tooth fixed on the
+// screen would flicker through marks that stay on the model; the bare paper around them stays on
+// the screen, as a sheet does. (Blending the corners' coordinates for one paper lookup an octave
+// aliased where a triangle spans two cells.)
 fn surface_strokes(packed: vec4<u32>, bary: vec3<f32>, codes: vec3<f32>, o: ObjectCells, near: vec3<i32>, p_view: vec3<f32>, n: vec3<f32>, layer: f32) -> Strokes {
     let to_mesh = mat3x3<f32>(o.mesh_from_view[0].xyz, o.mesh_from_view[1].xyz, o.mesh_from_view[2].xyz);
     let to_view = mat3x3<f32>(o.view_from_mesh[0].xyz, o.view_from_mesh[1].xyz, o.view_from_mesh[2].xyz);
