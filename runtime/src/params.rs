@@ -218,4 +218,14 @@ mod tests {
         };
         assert!(dark.validate().unwrap_err().contains("light_direction"));
     }
+
+    #[test]
+    fn a_parameter_file_names_the_stroke_space() {
+        let screen: RenderParams = toml::from_str("stroke_space = \"screen\"\n").unwrap();
+        assert_eq!(screen.stroke_space, StrokeSpace::Screen);
+        let default: RenderParams = toml::from_str("").unwrap();
+        assert_eq!(default.stroke_space, StrokeSpace::Surface);
+        let wrong = toml::from_str::<RenderParams>("stroke_space = \"object\"\n").unwrap_err();
+        assert!(wrong.to_string().contains("surface"), "{wrong}");
+    }
 }

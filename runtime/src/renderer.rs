@@ -402,3 +402,25 @@ fn stroke_scale_on_screen(p: &RenderParams, tam_size: Option<f32>) -> f32 {
         _ => p.stroke_scale,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strokes_on_the_surface_never_show_a_tile_larger_than_half_the_tam() {
+        let params = |stroke_space, stroke_scale| RenderParams {
+            stroke_space,
+            stroke_scale,
+            ..RenderParams::default()
+        };
+        let surface = |scale| params(StrokeSpace::Surface, scale);
+        assert_eq!(stroke_scale_on_screen(&surface(384.0), Some(512.0)), 256.0);
+        assert_eq!(stroke_scale_on_screen(&surface(200.0), Some(512.0)), 200.0);
+        assert_eq!(stroke_scale_on_screen(&surface(384.0), Some(1024.0)), 384.0);
+        // The screen mapping keeps the scale asked for, and so does a scene without a style.
+        let screen = params(StrokeSpace::Screen, 384.0);
+        assert_eq!(stroke_scale_on_screen(&screen, Some(512.0)), 384.0);
+        assert_eq!(stroke_scale_on_screen(&surface(384.0), None), 384.0);
+    }
+}
