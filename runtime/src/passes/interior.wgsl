@@ -80,7 +80,7 @@ fn tam_value(uv: vec2<f32>, layer: f32, lod: f32) -> f32 {
 }
 
 // The same with the texture-coordinate footprint of a pixel (their change per pixel in x and y),
-// from which the sampler takes the mip level, and the anisotropy where the surface is slanted.
+// from which the sampler takes the mip level (surface_strokes.wgsl, footprint_at).
 fn tam_value_grad(uv: vec2<f32>, layer: f32, ddx: vec2<f32>, ddy: vec2<f32>) -> f32 {
     let lower = floor(layer);
     let pair = textureSampleGrad(tam, repeat_sampler, uv, i32(lower), ddx, ddy).rg;
