@@ -132,7 +132,7 @@ fn screen_strokes(packed: vec4<u32>, bary: vec3<f32>, codes: vec3<f32>, o: Objec
     let paper_normal = relief.xy * 2.0 - 1.0;
     var brightness = 0.0;
     for (var k = 0u; k < 3u; k++) {
-        let cell = cell_near((packed.w >> (8u * k)) & 0xffu, near, 5u);
+        let cell = cell_near((packed.w >> (8u * k)) & 0xffu, near, SCREEN_RESIDUES);
         brightness += bary[k] * screen_value(direction_of(codes[k]), cell, o, pixel, layer, paper_normal);
     }
     return Strokes(brightness, direction_of(codes[heaviest_corner(bary)]));

@@ -4,11 +4,10 @@
 // for "surface" its angle in the tangent frame of the corner's normal (tangent_frame), which
 // does not change with the camera.
 //
-// Each corner's texture is the TAM turned onto its stroke direction about a pivot. Pivots are
-// the projected centres of model-space cells, shared by the vertices in a cell: within a cell a
-// triangle's three patterns nearly coincide, so strokes run on across triangles, yet they never
-// drift far from their pivot, where slightly different rotations would beat (moiré). Being
-// fixed on the model, pivots move with it: no sliding, no popping.
+// Each corner's texture is the TAM turned onto its stroke direction about a pivot: the centre of
+// a model-space cell shared by the vertices in it (on the screen, its projection). Within a cell
+// a triangle's three patterns nearly coincide, so strokes run on across triangles, yet they
+// never drift far from their pivot, where slightly different rotations would beat (moiré).
 //
 // A corner's cell travels through interpolation as a residue, its coordinates modulo m; the
 // interior pass takes the cell of that residue nearest the pixel's own cell along each axis.
@@ -28,8 +27,11 @@ fn cell_of(mesh_position: vec3<f32>, cell_size: f32) -> vec3<i32> {
 const RESIDUE_BIAS: i32 = 1342177275;
 
 // The residue modulus of each stroke space.
+const SURFACE_RESIDUES: u32 = 3u;
+const SCREEN_RESIDUES: u32 = 5u;
+
 fn residue_modulus() -> u32 {
-    return select(3u, 5u, frame.stroke_space == 1u);
+    return select(SURFACE_RESIDUES, SCREEN_RESIDUES, frame.stroke_space == 1u);
 }
 
 // 0..m³ - 1

@@ -43,9 +43,9 @@ fn surface_strokes(packed: vec4<u32>, bary: vec3<f32>, codes: vec3<f32>, o: Obje
     at.layer = layer;
     at.cell = o.cell.x;
     // Unrolled: llvmpipe keeps arrays indexed in a loop in memory.
-    let c0 = surface_corner(at, codes.x, (packed.z >> 16u) & 3u, cell_near(packed.w & 0xffu, near, 3u));
-    let c1 = surface_corner(at, codes.y, (packed.z >> 18u) & 3u, cell_near((packed.w >> 8u) & 0xffu, near, 3u));
-    let c2 = surface_corner(at, codes.z, (packed.z >> 20u) & 3u, cell_near((packed.w >> 16u) & 0xffu, near, 3u));
+    let c0 = surface_corner(at, codes.x, (packed.z >> 16u) & 3u, cell_near(packed.w & 0xffu, near, SURFACE_RESIDUES));
+    let c1 = surface_corner(at, codes.y, (packed.z >> 18u) & 3u, cell_near((packed.w >> 8u) & 0xffu, near, SURFACE_RESIDUES));
+    let c2 = surface_corner(at, codes.z, (packed.z >> 20u) & 3u, cell_near((packed.w >> 16u) & 0xffu, near, SURFACE_RESIDUES));
     let brightness = dot(bary, vec3<f32>(c0.brightness, c1.brightness, c2.brightness));
     let heaviest = heaviest_corner(bary);
     let along = select(select(c2.along, c1.along, heaviest == 1u), c0.along, heaviest == 0u);
