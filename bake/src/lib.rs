@@ -2,7 +2,7 @@
 //!
 //! The bake ([`bake`], in `pipeline.rs`) is a pipeline of stages, each a function of its inputs and
 //! parameters: load ([`mesh::load_model`]) → weld ([`mesh::weld_surface`]) → curvature
-//! ([`curvature::estimate`]) → stroke field ([`field::line_field`]) → TAM and paper
+//! ([`curvature::estimate`]) → stroke field ([`field::line_field`]) → feature lines ([`lines::feature_lines`]) → TAM and paper
 //! ([`tam::textures`]) → write (`sketch_formats::write_baked`). The curvature, field, TAM and
 //! paper go through the [`cache`], so a rebake recomputes only what its inputs changed; [`jobs`]
 //! says what a run bakes and [`watch`] rebakes on change.
@@ -13,6 +13,7 @@ mod error;
 pub mod field;
 pub mod inspect;
 pub mod jobs;
+pub mod lines;
 pub mod mesh;
 pub mod params;
 mod pipeline;

@@ -459,6 +459,16 @@ fn print_report(report: &sketch_bake::BakeReport) {
             m.confident * 100.0,
             m.singular_faces
         );
+        if m.line_chains > 0 {
+            outln!(
+                "mesh {}: feature lines: {} crease, {} border and {} part edges in {} polylines",
+                m.mesh,
+                m.crease_edges,
+                m.boundary_edges,
+                m.part_edges,
+                m.line_chains
+            );
+        }
     }
     for sidecar in &report.sidecars {
         outln!("wrote {}", sidecar.display());

@@ -5,6 +5,7 @@
 
 use crate::curvature::CurvatureParams;
 use crate::field::FieldParams;
+use crate::lines::LinesParams;
 use crate::tam::{PaperParams, TamParams};
 use crate::BakeError;
 use serde::{Deserialize, Serialize};
@@ -16,6 +17,7 @@ pub struct Params {
     pub weld: WeldParams,
     pub curvature: CurvatureParams,
     pub field: FieldParams,
+    pub lines: LinesParams,
     pub tam: TamParams,
     pub paper: PaperParams,
     pub output: OutputParams,
@@ -149,6 +151,15 @@ flat_min_area = 0.005
 # its longest edge where the field there has no direction. "longest-edge": along the region's
 # longest border edge.
 flat_direction = "field"
+
+# Feature lines for technical drawing (formats/SPEC.md section 5): on the welded surface, the edges
+# whose faces meet at crease_angle or more (creases), the edges of one face (open borders) and the
+# edges between two primitives of a mesh (parts), each chained into polylines that end at corners
+# turning more than 60 degrees and where three or more lines meet. The runtime draws them by role.
+[lines]
+enabled = true
+# Degrees.
+crease_angle = 30.0
 
 # The tonal art map (TAM): tone levels of pencil hatching from white paper to the darkest, each with
 # a full mip chain, every stroke of a lighter level also in every darker one and every finer mip.

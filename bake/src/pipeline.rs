@@ -4,12 +4,12 @@ use crate::cache::{self, Cache, Key, Reuse, Stage};
 use crate::curvature::Curvature;
 use crate::mesh::SurfaceMesh;
 use crate::params::{OutputParams, Placement};
-use crate::{curvature, field, tam, BakeError, Params, Progress, GENERATOR};
+use crate::{curvature, field, lines, tam, BakeError, Params, Progress, GENERATOR};
 use sketch_formats::asset::PrimitiveKey;
 use sketch_formats::extension::SourceInfo;
 use sketch_formats::{
-    write_baked, Bake, Container, Ktx2Texture, PaperStorage, PrimitiveBake, PrincipalDirection,
-    TamStorage,
+    write_baked, Bake, Container, Ktx2Texture, LineRole, LineSet, PaperStorage, PrimitiveBake,
+    PrincipalDirection, TamStorage,
 };
 use std::path::{Path, PathBuf};
 
@@ -69,6 +69,11 @@ pub struct MeshSummary {
     pub singular_faces: usize,
     /// Share of welded vertices with confidence above 0.5.
     pub confident: f32,
+    /// Feature edges by role (welded edges), and the polylines they make (SPEC 5).
+    pub crease_edges: usize,
+    pub boundary_edges: usize,
+    pub part_edges: usize,
+    pub line_chains: usize,
     /// Whether the curvature and the stroke field came from the cache.
     pub curvature: Reuse,
     pub field: Reuse,
@@ -171,12 +176,15 @@ fn flat_vertices(
     out
 }
 
-/// One mesh's baked primitives, the normals to add where the source had none, and a summary.
-type MeshBake = (
-    Vec<PrimitiveBake>,
-    Vec<(PrimitiveKey, Vec<[f32; 3]>)>,
-    MeshSummary,
-);
+/// What the mesh stages made of one mesh.
+struct MeshBake {
+    primitives: Vec<PrimitiveBake>,
+    /// Normals to add where the source had none.
+    added_normals: Vec<(PrimitiveKey, Vec<[f32; 3]>)>,
+    /// `None` with `[lines] enabled = false`.
+    lines: Option<sketch_formats::MeshLines>,
+    summary: MeshSummary,
+}
 
 /// Per-primitive data of one mesh: curvature and field on the welded surface, mapped back to
 /// every original vertex (seam copies get their welded vertex's values). The curvature and the
@@ -242,6 +250,16 @@ fn bake_mesh(
     )?;
     let (directions, singular_faces) = (field.directions, field.singular_faces);
     let flat = flat_vertices(mesh, &welded, &directions, &params.field);
+    let lines = params.lines.enabled.then(|| {
+        lines::feature_lines(
+            mesh.mesh,
+            graph(),
+            &welded.positions,
+            &welded.triangles,
+            &part_of_face(mesh),
+            &params.lines,
+        )
+    });
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
     for range in &mesh.primitives {
@@ -281,7 +299,19 @@ fn bake_mesh(
             ));
         }
     }
+    let edges_of = |role| {
+        let set = lines.iter().flat_map(|l| &l.sets).find(|s| s.role == role);
+        set.map_or(0, |s| s.segments.len())
+    };
     let summary = MeshSummary {
+        crease_edges: edges_of(LineRole::Crease),
+        boundary_edges: edges_of(LineRole::Boundary),
+        part_edges: edges_of(LineRole::Part),
+        line_chains: lines
+            .iter()
+            .flat_map(|l| &l.sets)
+            .map(LineSet::chain_count)
+            .sum(),
         mesh: mesh.mesh,
         vertices: mesh.positions.len(),
         welded_vertices: welded.positions.len(),
@@ -291,7 +321,26 @@ fn bake_mesh(
         curvature: curvature_reuse,
         field: field_reuse,
     };
-    Ok((primitives, normals, summary))
+    Ok(MeshBake {
+        primitives,
+        added_normals: normals,
+        lines,
+        summary,
+    })
+}
+
+/// The part (primitive, in the mesh's order) of each of `mesh`'s triangles, which the welded
+/// surface keeps in the same order.
+fn part_of_face(mesh: &SurfaceMesh) -> Vec<u32> {
+    let starts: Vec<usize> = mesh.primitives.iter().map(|r| r.first_vertex).collect();
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            starts
+                .partition_point(|&s| s <= t[0] as usize)
+                .saturating_sub(1) as u32
+        })
+        .collect()
 }
 
 /// The corner colouring the runtime draws with (SPEC 3.3), over each primitive's triangles as
@@ -573,12 +622,14 @@ fn write_output(
         textures: tam::baked_textures(tam_result, paper),
         supercompression: params.output.supercompression,
         paper: paper_storage,
+        feature_lines: Vec::new(),
     };
     let mut meshes = Vec::new();
-    for (primitives, normals, summary) in baked {
-        bake.primitives.extend(primitives);
-        bake.added_normals.extend(normals);
-        meshes.push(summary);
+    for mesh in baked {
+        bake.primitives.extend(mesh.primitives);
+        bake.added_normals.extend(mesh.added_normals);
+        bake.feature_lines.extend(mesh.lines);
+        meshes.push(mesh.summary);
     }
     colour_corners(&model.document, &mut bake.primitives)
         .map_err(|e| BakeError::input(input, e.to_string()))?;

@@ -3,6 +3,7 @@
 use crate::corners::CornerColours;
 use crate::extension::*;
 use crate::ktx2::{Ktx2Texture, Supercompression, TexelFormat};
+use crate::lines::MeshLines;
 use crate::{Container, DataError, FormatError, GltfDocument, Limits, Located, ReadPolicy};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -52,6 +53,8 @@ pub struct Bake {
     pub supercompression: Supercompression,
     /// Where the paper's two textures go.
     pub paper: PaperStorage,
+    /// Feature lines (SPEC 5), per mesh; none for a bake without them.
+    pub feature_lines: Vec<MeshLines>,
 }
 
 /// Where the paper's albedo and relief go.
@@ -83,6 +86,8 @@ pub struct BakedAsset {
     pub extension: RootExtension,
     pub primitives: Vec<PrimitiveBake>,
     pub textures: BakedTextures,
+    /// Feature lines of the meshes that have them (SPEC 5).
+    pub feature_lines: Vec<MeshLines>,
 }
 
 fn is_triangles(primitive: &Value) -> bool {
@@ -377,6 +382,9 @@ pub fn bake_document(
         },
     };
     set_extension(&mut doc.json, json!(root));
+    for lines in &bake.feature_lines {
+        crate::lines::write_mesh_lines(&mut doc, lines)?;
+    }
     doc.declare_extension_used(EXTENSION_NAME);
     Ok(doc)
 }
@@ -523,12 +531,14 @@ fn baked_from(
         paper_relief: load("paper relief", &extension.paper.relief)?,
     };
     check_textures(&textures).at(path)?;
+    let feature_lines = crate::lines::read_feature_lines(&document, &gltf).at(path)?;
     Ok(BakedAsset {
         document,
         gltf,
         extension,
         primitives,
         textures,
+        feature_lines,
     })
 }
 

@@ -192,12 +192,26 @@ impl GltfDocument {
     /// Appends a tightly packed float vertex attribute accessor and returns its index.
     pub fn push_f32_accessor<const N: usize>(&mut self, values: &[[f32; N]]) -> usize {
         const ARRAY_BUFFER: u32 = 34962;
+        self.push_f32_values(values, Some(ARRAY_BUFFER))
+    }
+
+    /// Appends a tightly packed float accessor that is not a vertex attribute (its bufferView
+    /// has no target) and returns its index.
+    pub fn push_f32_data_accessor<const N: usize>(&mut self, values: &[[f32; N]]) -> usize {
+        self.push_f32_values(values, None)
+    }
+
+    fn push_f32_values<const N: usize>(
+        &mut self,
+        values: &[[f32; N]],
+        target: Option<u32>,
+    ) -> usize {
         let bytes: Vec<u8> = values
             .iter()
             .flatten()
             .flat_map(|v| v.to_le_bytes())
             .collect();
-        let view = self.push_buffer_view(&bytes, Some(ARRAY_BUFFER));
+        let view = self.push_buffer_view(&bytes, target);
         let kind = match N {
             1 => "SCALAR",
             2 => "VEC2",
@@ -226,6 +240,18 @@ impl GltfDocument {
             &mut self.json,
             "accessors",
             json!({ "bufferView": view, "componentType": 5121, "count": values.len(), "type": "SCALAR" }),
+        )
+    }
+
+    /// Appends an UNSIGNED_INT SCALAR accessor that is not a vertex attribute nor a primitive's
+    /// indices (its bufferView has no target) and returns its index.
+    pub fn push_u32_accessor(&mut self, values: &[u32]) -> usize {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.push_buffer_view(&bytes, None);
+        push(
+            &mut self.json,
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5125, "count": values.len(), "type": "SCALAR" }),
         )
     }
 

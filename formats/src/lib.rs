@@ -6,6 +6,7 @@
 //! - [`document`]: a glTF document as JSON + one binary buffer, read from and written to GLB / glTF.
 //! - [`accessor`]: bounds-checked accessor reads.
 //! - [`corners`]: the corner colouring the runtime draws with.
+//! - [`lines`]: feature lines (creases, borders, part edges) baked per mesh.
 //! - [`asset`]: a whole baked asset, written and read back with every check of the contract.
 //! - [`ReadPolicy`] and [`Limits`]: which files a file may make us read, and how much it may declare.
 
@@ -19,6 +20,7 @@ mod error;
 pub mod extension;
 pub mod ktx2;
 mod large;
+pub mod lines;
 #[doc(hidden)]
 pub mod parallel;
 mod policy;
@@ -32,4 +34,5 @@ pub use document::{Container, GltfDocument};
 pub use error::{DataError, FormatError, Located};
 pub use extension::{PrincipalDirection, EXTENSION_NAME, FORMAT_VERSION};
 pub use ktx2::{Ktx2Texture, Supercompression, TexelFormat};
+pub use lines::{LineRole, LineSet, MeshLines};
 pub use policy::{read_regular_file, read_regular_prefix, Limits, ReadPolicy};
