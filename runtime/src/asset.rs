@@ -5,7 +5,7 @@ use crate::RuntimeError;
 use glam::Mat4;
 use sketch_formats::corners::CornerColours;
 use sketch_formats::{
-    accessor, read_baked_with, BakedAsset, BakedTextures, DataError, Located, ReadPolicy,
+    accessor, read_baked_with, BakedAsset, BakedTextures, DataError, Located, MeshLines, ReadPolicy,
 };
 use std::path::Path;
 
@@ -40,6 +40,9 @@ pub struct ModelData {
     pub primitives: Vec<PrimitiveData>,
     pub instances: Vec<MeshInstance>,
     pub textures: BakedTextures,
+    /// The baked feature lines of each mesh that has them (formats/SPEC.md 3.4), drawn by
+    /// role as `RenderParams::lines` says; empty for an asset baked without them.
+    pub lines: Vec<MeshLines>,
 }
 
 /// Loads a baked asset (and its sidecar TAM) and flattens it for drawing, with the default
@@ -61,6 +64,7 @@ pub fn load_model_with(path: &Path, policy: &ReadPolicy) -> Result<ModelData, Ru
         instances: instances(&asset.gltf).at(path)?,
         primitives,
         textures: asset.textures,
+        lines: asset.feature_lines,
     })
 }
 

@@ -40,11 +40,11 @@ pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveD
 pub use camera::Camera;
 pub use error::RuntimeError;
 pub use headless::{Aovs, Frame, Headless, FRAME_FORMAT};
-pub use params::{OcclusionKernel, RenderParams, Show, StrokeSpace};
+pub use params::{LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace};
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::SketchRenderer;
 pub use scene::{side_by_side, ModelId, Scene};
-pub use sketch_formats::{Limits, ReadPolicy};
+pub use sketch_formats::{Limits, LineRole, LineSet, MeshLines, ReadPolicy};
 
 /// What the crate's own viewer and frame benchmark use beyond the API; not part of it.
 #[doc(hidden)]

@@ -56,6 +56,115 @@ pub struct RenderParams {
     /// What the composite shows: the "final" sketch, or one intermediate image alone
     /// ("contours", "strokes", "occlusion", "tone") for tuning.
     pub show: Show,
+    /// The feature lines baked with the asset (creases, open borders, borders between parts),
+    /// drawn with the contours' graphite: each role on or off, with its width and darkness.
+    pub lines: LineParams,
+}
+
+/// How the baked feature lines are drawn (formats/SPEC.md 3.4). Off by default in the sketch
+/// look, whose image-space contours already draw silhouettes and creases; a technical drawing
+/// turns them on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LineParams {
+    pub crease: LineStyle,
+    pub boundary: LineStyle,
+    pub part: LineStyle,
+    /// Also draw the lines of the shown roles where a surface hides them, dashed.
+    pub hidden: bool,
+    /// Hidden lines: their width as a fraction of their role's (technical drawing's "half
+    /// weight").
+    pub hidden_weight: f32,
+    /// Hidden lines: one dash and one gap, in pixels. The dashes are fixed to the edge: they
+    /// keep their place on it as the view turns, at a length measured at the part's distance.
+    pub dash_period: f32,
+}
+
+/// One role's line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LineStyle {
+    pub visible: bool,
+    /// Pixels, the same at every distance.
+    pub width: f32,
+    /// 0 (none) to 1, before `contour_darkness`, which darkens every line.
+    pub darkness: f32,
+}
+
+impl Default for LineStyle {
+    fn default() -> Self {
+        LineStyle {
+            visible: false,
+            width: 2.0,
+            darkness: 1.0,
+        }
+    }
+}
+
+impl Default for LineParams {
+    fn default() -> Self {
+        LineParams {
+            crease: LineStyle::default(),
+            boundary: LineStyle::default(),
+            part: LineStyle::default(),
+            hidden: false,
+            hidden_weight: 0.5,
+            dash_period: 12.0,
+        }
+    }
+}
+
+impl LineParams {
+    /// Every role shown, hidden lines dashed: the technical-drawing set.
+    pub fn technical() -> LineParams {
+        let shown = LineStyle {
+            visible: true,
+            ..LineStyle::default()
+        };
+        LineParams {
+            crease: shown,
+            boundary: shown,
+            part: shown,
+            hidden: true,
+            ..LineParams::default()
+        }
+    }
+
+    /// The style of `role`.
+    pub fn style(&self, role: sketch_formats::LineRole) -> &LineStyle {
+        match role {
+            sketch_formats::LineRole::Crease => &self.crease,
+            sketch_formats::LineRole::Boundary => &self.boundary,
+            sketch_formats::LineRole::Part => &self.part,
+        }
+    }
+
+    /// Whether any line is drawn at all.
+    pub fn any_visible(&self) -> bool {
+        sketch_formats::LineRole::ALL
+            .iter()
+            .any(|&r| self.style(r).visible && self.style(r).darkness > 0.0)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        for role in sketch_formats::LineRole::ALL {
+            let style = self.style(role);
+            let name = role.name();
+            if !(style.width >= 0.5 && style.width <= 16.0) {
+                return Err(format!("lines.{name}.width must lie in 0.5..=16 pixels"));
+            }
+            if !(0.0..=1.0).contains(&style.darkness) {
+                return Err(format!("lines.{name}.darkness must lie in 0..=1"));
+            }
+        }
+        if !(self.hidden_weight > 0.0 && self.hidden_weight <= 1.0) {
+            return Err("lines.hidden_weight must lie in (0, 1]".to_owned());
+        }
+        if !(self.dash_period >= 2.0 && self.dash_period <= 1000.0) {
+            return Err("lines.dash_period must lie in 2..=1000 pixels".to_owned());
+        }
+        Ok(())
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -131,6 +240,7 @@ impl Default for RenderParams {
             occlusion_radius: 0.08,
             occlusion_kernel: OcclusionKernel::Hemisphere,
             show: Show::Final,
+            lines: LineParams::default(),
         }
     }
 }
@@ -196,7 +306,7 @@ impl RenderParams {
         if !(0.0..=4.0).contains(&self.paper_strength) {
             return Err("paper_strength must lie in 0..=4".to_owned());
         }
-        Ok(())
+        self.lines.validate()
     }
 }
 
@@ -217,6 +327,20 @@ mod tests {
             ..Default::default()
         };
         assert!(dark.validate().unwrap_err().contains("light_direction"));
+    }
+
+    #[test]
+    fn a_parameter_file_sets_the_lines_by_role() {
+        let text = "[lines]\nhidden = true\n[lines.crease]\nvisible = true\nwidth = 3.0\n";
+        let params: RenderParams = toml::from_str(text).unwrap();
+        assert!(params.lines.crease.visible && params.lines.hidden);
+        assert_eq!(params.lines.crease.width, 3.0);
+        assert!(!params.lines.part.visible);
+        assert!(params.lines.any_visible());
+        assert!(!RenderParams::default().lines.any_visible());
+        let mut thick = RenderParams::default();
+        thick.lines.part.width = 40.0;
+        assert!(thick.validate().unwrap_err().contains("lines.part.width"));
     }
 
     #[test]

@@ -11,6 +11,7 @@ use crate::passes::{
     contours::ContourPass,
     gbuffer::GBufferPass,
     interior::{InteriorPass, ObjectCells},
+    lines::{LineObject, LinesPass},
     ssao::SsaoPass,
     FrameContext, FrameUniform, Layouts, ObjectUniform, MAX_TONES,
 };
@@ -37,6 +38,7 @@ pub struct SketchRenderer {
 struct Passes {
     gbuffer: GBufferPass,
     contours: ContourPass,
+    lines: LinesPass,
     ssao: SsaoPass,
     interior: InteriorPass,
     composite: CompositePass,
@@ -52,6 +54,7 @@ impl Passes {
         Passes {
             gbuffer: GBufferPass::new(device, layouts),
             contours: ContourPass::new(device, layouts, targets),
+            lines: LinesPass::new(device, layouts, targets),
             ssao: SsaoPass::new(device, layouts, targets),
             interior: InteriorPass::new(device, layouts, targets),
             composite: CompositePass::new(device, layouts, targets, format),
@@ -61,6 +64,7 @@ impl Passes {
     /// The bind groups that read the targets, made again for new ones.
     fn resize(&mut self, device: &wgpu::Device, targets: &Targets) {
         self.contours.resize(device, targets);
+        self.lines.resize(device, targets);
         self.ssao.resize(device, targets);
         self.interior.resize(device, targets);
         self.composite.resize(device, targets);
@@ -70,6 +74,7 @@ impl Passes {
         match pass {
             Pass::GBuffer => self.gbuffer.record(encoder, frame),
             Pass::Contours => self.contours.record(encoder, frame),
+            Pass::Lines => self.lines.record(encoder, frame),
             Pass::Occlusion => self.ssao.record(encoder, frame),
             Pass::Interior => self.interior.record(encoder, frame),
             Pass::Composite => self.composite.record(encoder, frame),
@@ -248,6 +253,15 @@ impl SketchRenderer {
         if let Some(objects) = scene.objects() {
             queue.write_buffer(&objects.buffer, 0, bytemuck::cast_slice(&cells));
         }
+        if p.lines.any_visible() {
+            self.passes.lines.write_roles(queue, &p.lines);
+            // View units per pixel at unit distance.
+            let pixel_angle = 2.0 / (projection.y_axis.y * height as f32);
+            for (draw, transform) in scene.line_draws_with_transforms() {
+                let object = LineObject::new(view, transform, draw.centre, pixel_angle, &p.lines);
+                queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
+            }
+        }
     }
 
     /// Records the passes: the sketch of `scene` fills `target`, a view of the format given to
@@ -318,6 +332,7 @@ impl SketchRenderer {
             covered,
             show: self.params.show,
             stroke_space: self.params.stroke_space,
+            lines_shown: self.params.lines.any_visible(),
             output,
         }))
     }
@@ -367,14 +382,16 @@ impl SketchRenderer {
 enum Pass {
     GBuffer,
     Contours,
+    Lines,
     Occlusion,
     Interior,
     Composite,
 }
 
-const PASSES: [Pass; 5] = [
+const PASSES: [Pass; 6] = [
     Pass::GBuffer,
     Pass::Contours,
+    Pass::Lines,
     Pass::Occlusion,
     Pass::Interior,
     Pass::Composite,
@@ -385,6 +402,7 @@ impl Pass {
         match self {
             Pass::GBuffer => "gbuffer",
             Pass::Contours => "contours",
+            Pass::Lines => "lines",
             Pass::Occlusion => "ssao",
             Pass::Interior => "interior",
             Pass::Composite => "composite",

@@ -12,6 +12,7 @@
 use crate::asset::ModelData;
 use crate::gpu_checks::{check_texture_size, validated};
 use crate::passes::interior::ObjectCells;
+use crate::passes::lines::{GpuSegment, LineObject};
 use crate::passes::{Layouts, ObjectUniform, MAX_TONES};
 use crate::{RuntimeError, SketchRenderer};
 use glam::{Mat4, Vec3};
@@ -38,9 +39,24 @@ pub struct Draw {
     pub(crate) longest_edge: f32,
 }
 
+/// One node instance's feature lines: the segments of its mesh, every role in one buffer.
+pub struct LineDraw {
+    /// Node world transform (mesh space → model space).
+    pub(crate) node_world: Mat4,
+    /// `LineObject` (passes/lines.rs), written by `prepare`.
+    pub(crate) object: wgpu::Buffer,
+    pub(crate) bind_group: wgpu::BindGroup,
+    /// `GpuSegment`s, one instance each.
+    pub(crate) segments: wgpu::Buffer,
+    pub(crate) segment_count: u32,
+    /// The middle of the lines' bounds (mesh space): where the dash length is measured.
+    pub(crate) centre: Vec3,
+}
+
 struct SceneModel {
     transform: Mat4,
     draws: Vec<Draw>,
+    lines: Vec<LineDraw>,
     /// Bounds in model space (after the node transforms).
     bounds: (Vec3, Vec3),
 }
@@ -315,6 +331,13 @@ impl Scene {
             .flat_map(|m| m.draws.iter().map(move |d| (d, m.transform * d.node_world)))
     }
 
+    pub(crate) fn line_draws_with_transforms(&self) -> impl Iterator<Item = (&LineDraw, Mat4)> {
+        self.models
+            .iter()
+            .flatten()
+            .flat_map(|m| m.lines.iter().map(move |d| (d, m.transform * d.node_world)))
+    }
+
     pub(crate) fn draws(&self) -> impl Iterator<Item = &Draw> {
         self.models.iter().flatten().flat_map(|m| m.draws.iter())
     }
@@ -345,6 +368,16 @@ impl Scene {
                 return Err(RuntimeError::Unsupported(format!(
                     "buffers of {bytes} bytes (mesh {} primitive {}'s vertices; the device's buffers hold at most {max})",
                     primitive.mesh, primitive.primitive
+                )));
+            }
+        }
+        for lines in &model.lines {
+            let segments: usize = lines.sets.iter().map(|s| s.segments.len()).sum();
+            let bytes = segments as u64 * std::mem::size_of::<GpuSegment>() as u64;
+            if bytes > max {
+                return Err(RuntimeError::Unsupported(format!(
+                    "buffers of {bytes} bytes (mesh {}'s feature lines; the device's buffers hold at most {max})",
+                    lines.mesh
                 )));
             }
         }
@@ -407,9 +440,11 @@ impl Scene {
                 });
             }
         }
+        let lines = line_draws(device, layouts, model)?;
         Ok(SceneModel {
             transform,
             draws,
+            lines,
             bounds: bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO)),
         })
     }
@@ -417,6 +452,57 @@ impl Scene {
 
 /// A hash of everything in `textures` the style is made of: one pass over the bytes, once a
 /// reload, where an upload would also convert them and copy them to the GPU.
+/// The feature lines of every instance of every mesh that has them, checked first (a host may
+/// build or edit `ModelData`).
+fn line_draws(
+    device: &wgpu::Device,
+    layouts: &Layouts,
+    model: &ModelData,
+) -> Result<Vec<LineDraw>, RuntimeError> {
+    let mut out = Vec::new();
+    for lines in &model.lines {
+        let invalid = |e: sketch_formats::DataError| {
+            RuntimeError::Scene(format!("mesh {} feature lines: {e}", lines.mesh))
+        };
+        let mut segments = Vec::new();
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        for set in &lines.sets {
+            set.check().map_err(invalid)?;
+            segments.extend(GpuSegment::of_set(set));
+            for p in &set.positions {
+                (lo, hi) = (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p)));
+            }
+        }
+        if segments.is_empty() {
+            continue;
+        }
+        let buffer = crate::passes::buffer_init(
+            device,
+            "sketch line segments",
+            wgpu::BufferUsages::VERTEX,
+            bytemuck::cast_slice(&segments),
+        );
+        for instance in model.instances.iter().filter(|i| i.mesh == lines.mesh) {
+            let (object, bind_group) = crate::passes::buffer_group(
+                device,
+                "sketch line object",
+                &layouts.object,
+                wgpu::BufferUsages::UNIFORM,
+                std::mem::size_of::<LineObject>(),
+            );
+            out.push(LineDraw {
+                node_world: instance.world,
+                object,
+                bind_group,
+                segments: buffer.clone(),
+                segment_count: segments.len() as u32,
+                centre: (lo + hi) * 0.5,
+            });
+        }
+    }
+    Ok(out)
+}
+
 fn fingerprint(textures: &BakedTextures) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut hasher = std::collections::hash_map::DefaultHasher::new();

@@ -361,3 +361,60 @@ fn the_renderers_needs_are_checked_on_an_adapter() {
     .unwrap();
     SketchRenderer::new(&device, FRAME_FORMAT, (64, 64)).unwrap();
 }
+
+#[test]
+fn feature_lines_a_host_hands_over_are_checked_and_drawn_without_errors() {
+    use sketch_runtime::{LineParams, LineRole, LineSet, MeshLines, RenderParams};
+    let (gpu, uncaptured) = watched_gpu();
+    let mut renderer = gpu.renderer((64, 48)).unwrap();
+    renderer
+        .set_params(RenderParams {
+            lines: LineParams::technical(),
+            ..RenderParams::default()
+        })
+        .unwrap();
+    let border = |segments: Vec<[u32; 2]>, last: f32| MeshLines {
+        mesh: 0,
+        crease_angle: 30.0,
+        sets: vec![LineSet {
+            role: LineRole::Boundary,
+            positions: vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, last]],
+            arc_lengths: vec![0.0, 2.0, 4.0],
+            segments,
+        }],
+    };
+    let mut model = square();
+    model.lines = vec![border(vec![[0, 1], [1, 2]], 0.0)];
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+        .unwrap();
+    // Seen from every side, and from inside the line's near end (clipped at the near plane).
+    for (eye, target) in [
+        ([0.0, 0.0, 3.0], [0.0; 3]),
+        ([-1.0, -1.0, 0.05], [1.0, 1.0, 0.0]),
+    ] {
+        let camera = Camera {
+            eye: eye.into(),
+            target: target.into(),
+            up: glam::Vec3::Y,
+            fov_y: 0.8,
+            near: 0.01,
+            far: 10.0,
+        };
+        gpu.render(&renderer, &camera, &scene).unwrap();
+    }
+    for bad in [
+        border(vec![[0, 1], [1, 3]], 0.0),
+        border(vec![[0, 1]], f32::NAN),
+    ] {
+        model.lines = vec![bad];
+        let err = Scene::new()
+            .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("mesh 0 feature lines"), "{err}");
+    }
+    assert_eq!(uncaptured.load(Ordering::SeqCst), 0);
+}

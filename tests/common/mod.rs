@@ -77,6 +77,7 @@ pub fn test_bake(doc: &GltfDocument) -> Bake {
     Bake {
         supercompression: sketch_formats::Supercompression::None,
         paper: sketch_formats::PaperStorage::Embedded,
+        feature_lines: Vec::new(),
         generator: "sketch end-to-end tests".to_owned(),
         source: SourceInfo {
             name: "test".to_owned(),

@@ -1,8 +1,8 @@
 //! `sketch-view`: baked models in a window, with the renderer embedded exactly as a host embeds
 //! it. Drag to orbit, right-drag or shift-drag to pan, wheel to zoom; keys 1–5 show the final
 //! sketch, contours, strokes, occlusion or tone alone; arrow keys move the light; S switches the
-//! strokes between the surface and the screen (`stroke_space`); R resets the
-//! camera. The title shows the frame time. A baked file or parameter file that changes on disk
+//! strokes between the surface and the screen (`stroke_space`); L steps the baked feature lines
+//! through off, shown, and shown with hidden ones dashed (`lines`); R resets the camera. The title shows the frame time. A baked file or parameter file that changes on disk
 //! is reloaded (the camera stays); a bad one is reported and the last good one stays on screen.
 
 use clap::Parser;
@@ -321,10 +321,15 @@ impl Viewer {
             let ms = self.frame_times.iter().sum::<f32>() / self.frame_times.len() as f32;
             self.frame_times.clear();
             gpu.window.set_title(&format!(
-                "sketch-view — {ms:.1} ms ({:.0} fps) — {:?}, strokes on the {:?} — {}",
+                "sketch-view — {ms:.1} ms ({:.0} fps) — {:?}, strokes on the {:?}, lines {} — {}",
                 1e3 / ms.max(1e-3),
                 self.params.show,
                 self.params.stroke_space,
+                match (self.params.lines.any_visible(), self.params.lines.hidden) {
+                    (false, _) => "off",
+                    (true, false) => "shown",
+                    (true, true) => "and hidden lines",
+                },
                 self.status
             ));
         }
@@ -351,6 +356,9 @@ impl Viewer {
                     StrokeSpace::Surface => StrokeSpace::Screen,
                     StrokeSpace::Screen => StrokeSpace::Surface,
                 }
+            }
+            Key::Character(c) if c.as_str().eq_ignore_ascii_case("l") => {
+                params.lines = next_lines(&params.lines)
             }
             Key::Named(NamedKey::ArrowLeft) | Key::Named(NamedKey::ArrowRight) => {
                 let turn = if matches!(key, Key::Named(NamedKey::ArrowLeft)) {
@@ -490,4 +498,20 @@ impl ApplicationHandler for Viewer {
             gpu.window.request_redraw();
         }
     }
+}
+
+/// The L key's next step for the feature lines: off → every role shown → and hidden ones dashed →
+/// off, keeping the widths and darkness the parameter file gave.
+fn next_lines(lines: &sketch_runtime::LineParams) -> sketch_runtime::LineParams {
+    let mut next = lines.clone();
+    let (show, hidden) = match (lines.any_visible(), lines.hidden) {
+        (false, _) => (true, false),
+        (true, false) => (true, true),
+        (true, true) => (false, false),
+    };
+    for style in [&mut next.crease, &mut next.boundary, &mut next.part] {
+        style.visible = show;
+    }
+    next.hidden = hidden;
+    next
 }

@@ -1,17 +1,19 @@
-//! The passes, in frame order: [`gbuffer`] → [`contours`], [`ssao`] → [`interior`] →
-//! [`composite`]. Each owns its pipelines, its shader and the bind groups that depend on the
+//! The passes, in frame order: [`gbuffer`] → [`contours`] → [`lines`], [`ssao`] → [`interior`]
+//! → [`composite`]. Each owns its pipelines, its shader and the bind groups that depend on the
 //! frame size (made again by `resize`), and records itself from a [`FrameContext`]; the
 //! textures they share live in [`crate::targets`]. [`lambert`] is the plain reference frame of
 //! the benchmark.
 //!
 //! Bind groups: 0 = the frame uniform (every pass), 1 = the pass's own inputs, 2 = the style
-//! (TAM, paper) where a pass samples it, 3 = the scene's objects (interior pass).
+//! (TAM, paper) where a pass samples it, 3 = the scene's objects (interior pass); the lines pass
+//! takes an instance's `LineObject` at 2.
 
 pub mod composite;
 pub mod contours;
 pub mod gbuffer;
 pub mod interior;
 pub mod lambert;
+pub mod lines;
 pub mod ssao;
 mod uniforms;
 
@@ -37,6 +39,8 @@ pub(crate) struct FrameContext<'a> {
     pub show: Show,
     /// Which interior pipeline draws the strokes.
     pub stroke_space: StrokeSpace,
+    /// Whether `RenderParams::lines` shows any role (the lines pass records nothing otherwise).
+    pub lines_shown: bool,
     /// The host's view, which the composite fills.
     pub output: &'a wgpu::TextureView,
 }

@@ -84,6 +84,36 @@ impl ObjectUniform {
     }
 }
 
+/// `LineObject` of lines.wgsl: one node instance's feature lines.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct LineObject {
+    pub model_view: [[f32; 4]; 4],
+    /// Mesh units of one dash and one gap.
+    pub dash_period: f32,
+    pub _padding: [u32; 3],
+}
+
+/// `RoleStyle` of lines.wgsl: how one role's lines are drawn.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct RoleStyle {
+    /// Pixels; 0 for a role that is not drawn.
+    pub half_width: f32,
+    pub darkness: f32,
+    /// Pixels; 0 where hidden lines are not drawn.
+    pub hidden_half_width: f32,
+    /// The dash's share of one dash period.
+    pub dash_duty: f32,
+}
+
+/// `LineRoles` of lines.wgsl, in `LineRole::ALL`'s order.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct LineRoles {
+    pub roles: [RoleStyle; 3],
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,5 +182,20 @@ mod tests {
             println!("{file}");
             check(&object, size_of::<ObjectUniform>(), &source, "Object");
         }
+        let lines = format!(
+            "{}\n{}",
+            super::super::FRAME_WGSL,
+            include_str!("lines.wgsl")
+        );
+        let object = members!(LineObject: model_view, dash_period, _padding);
+        check(&object, size_of::<LineObject>(), &lines, "LineObject");
+        let style = members!(RoleStyle: half_width, darkness, hidden_half_width, dash_duty);
+        check(&style, size_of::<RoleStyle>(), &lines, "RoleStyle");
+        check(
+            &members!(LineRoles: roles),
+            size_of::<LineRoles>(),
+            &lines,
+            "LineRoles",
+        );
     }
 }

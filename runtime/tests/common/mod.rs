@@ -40,6 +40,7 @@ pub fn square(direction: [f32; 3]) -> (GltfDocument, Bake) {
     let bake = Bake {
         supercompression: sketch_formats::Supercompression::None,
         paper: sketch_formats::PaperStorage::Embedded,
+        feature_lines: Vec::new(),
         generator: "sketch-runtime tests".to_owned(),
         source: SourceInfo {
             name: "square".to_owned(),

@@ -1,0 +1,222 @@
+//! Baked feature lines drawn by the runtime (issue #17): creases where a cube's edges project,
+//! nothing where they do not, hidden edges dashed at the dash period the parameters ask for,
+//! and dashes that stay on the edge when the camera turns.
+
+mod render_support;
+
+use glam::{Vec2, Vec3};
+use render_support::*;
+use sketch_runtime::{Camera, LineParams, ModelData, RenderParams};
+
+const SIZE: (u32, u32) = (480, 360);
+
+/// The unit cube, and in front of its left half (towards +Z, where the camera is) a plate.
+fn cube_behind_a_plate() -> ModelData {
+    let mut mesh = sketch_testkit::cube();
+    let base = mesh.positions.len() as u32;
+    mesh.positions.extend([
+        Vec3::new(-0.6, -0.4, 1.8),
+        Vec3::new(0.9, -0.4, 1.8),
+        Vec3::new(0.9, 1.4, 1.8),
+        Vec3::new(-0.6, 1.4, 1.8),
+    ]);
+    mesh.triangles
+        .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
+    bake(&mesh, "cube-and-plate")
+}
+
+fn camera() -> Camera {
+    Camera::orbit(Vec3::new(0.5, 0.5, 0.5), 4.5, 0.25, 0.3, 40f32.to_radians())
+}
+
+/// Only the feature lines in the contour image: the image-space contours' thresholds out of
+/// reach.
+fn params(lines: LineParams) -> RenderParams {
+    RenderParams {
+        lines,
+        contour_depth_threshold: 1e9,
+        contour_normal_threshold: 1e9,
+        ..RenderParams::default()
+    }
+}
+
+/// The strongest line value in the 3 × 3 pixels around `p`.
+fn line_near(r: &Rendered, p: Vec2) -> f32 {
+    let (x, y) = (p.x as i32, p.y as i32);
+    let mut best = 0.0f32;
+    for dy in -1..=1 {
+        for dx in -1..=1 {
+            let (x, y) = (x + dx, y + dy);
+            if x >= 0 && y >= 0 && x < r.size.0 as i32 && y < r.size.1 as i32 {
+                best = best.max(r.aovs.contours[(y as u32 * r.size.0 + x as u32) as usize]);
+            }
+        }
+    }
+    best
+}
+
+/// Samples of the cube's edge from `a` to `b`, every half pixel on screen: (screen position,
+/// whether the plate hides it).
+fn edge_samples(r: &Rendered, a: Vec3, b: Vec3) -> Vec<(Vec2, bool)> {
+    let (sa, _) = project(&r.camera, r.size, a).unwrap();
+    let (sb, _) = project(&r.camera, r.size, b).unwrap();
+    let steps = ((sb - sa).length() * 2.0).ceil() as usize;
+    // Hidden where the segment to the eye crosses the plate's rectangle (z = 1.8).
+    let hidden = |p: Vec3| {
+        let eye = r.camera.eye;
+        let t = (1.8 - p.z) / (eye.z - p.z);
+        let q = p + (eye - p) * t;
+        (0.0..1.0).contains(&t) && (-0.6..0.9).contains(&q.x) && (-0.4..1.4).contains(&q.y)
+    };
+    let hidden_at: Vec<bool> = (0..=steps)
+        .map(|i| hidden(a.lerp(b, i as f32 / steps as f32)))
+        .collect();
+    // Off the ends by a few pixels, where the corner's other edges meet, and off the plate's
+    // border by as much, where a pixel sees both.
+    const MARGIN: usize = 6;
+    (MARGIN..steps.saturating_sub(MARGIN))
+        .filter(|&i| {
+            hidden_at[i - MARGIN..=i + MARGIN]
+                .iter()
+                .all(|&h| h == hidden_at[i])
+        })
+        .map(|i| {
+            let p = a.lerp(b, i as f32 / steps as f32);
+            (project(&r.camera, r.size, p).unwrap().0, hidden_at[i])
+        })
+        .collect()
+}
+
+/// The top front edge of the cube: partly behind the plate.
+const EDGE: (Vec3, Vec3) = (Vec3::new(0.0, 1.0, 1.0), Vec3::new(1.0, 1.0, 1.0));
+
+#[test]
+fn crease_lines_follow_the_cube_edges_and_only_them() {
+    let model = cube_behind_a_plate();
+    let shown = LineParams {
+        crease: sketch_runtime::LineStyle {
+            visible: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let on = render(&model, SIZE, camera(), params(shown));
+    let off = render(&model, SIZE, camera(), params(LineParams::default()));
+    let samples = edge_samples(&on, EDGE.0, EDGE.1);
+    let visible: Vec<Vec2> = samples.iter().filter(|s| !s.1).map(|s| s.0).collect();
+    assert!(visible.len() > 40, "{} visible samples", visible.len());
+    let drawn = visible.iter().filter(|&&p| line_near(&on, p) > 0.5).count();
+    println!("visible edge: {drawn} of {} samples drawn", visible.len());
+    assert!(drawn * 100 >= visible.len() * 98);
+    // Without the lines nothing is there: they come from the lines pass, not the contours.
+    assert!(visible.iter().all(|&p| line_near(&off, p) < 0.05));
+    // Hidden parts are not drawn by default.
+    let hidden: Vec<Vec2> = samples.iter().filter(|s| s.1).map(|s| s.0).collect();
+    assert!(hidden.len() > 40, "{} hidden samples", hidden.len());
+    let seen: Vec<(Vec2, f32)> = hidden
+        .iter()
+        .map(|&p| (p, line_near(&on, p)))
+        .filter(|s| s.1 >= 0.05)
+        .collect();
+    assert!(seen.is_empty(), "hidden lines drawn: {seen:?}");
+    // Nothing is drawn on the faces away from the edges: the centre of the cube's top face
+    // and of the plate (a flat quad, its diagonal no crease).
+    for centre in [Vec3::new(0.75, 1.0, 0.5), Vec3::new(-0.1, 0.5, 1.8)] {
+        let (p, _) = project(&on.camera, SIZE, centre).unwrap();
+        assert!(line_near(&on, p) < 0.05, "a line at {centre}");
+    }
+}
+
+#[test]
+fn hidden_edges_are_dashed_at_the_dash_period() {
+    let model = cube_behind_a_plate();
+    let technical = LineParams::technical();
+    let r = render(&model, SIZE, camera(), params(technical.clone()));
+    let samples = edge_samples(&r, EDGE.0, EDGE.1);
+    let hidden: Vec<Vec2> = samples.iter().filter(|s| s.1).map(|s| s.0).collect();
+    // Dashes start where the line rises through half strength; the period is the mean distance
+    // on screen between one start and the next.
+    let strength: Vec<bool> = hidden.iter().map(|&p| line_near(&r, p) > 0.5).collect();
+    let starts: Vec<f32> = (1..hidden.len())
+        .filter(|&i| strength[i] && !strength[i - 1])
+        .map(|i| hidden[i].distance(hidden[0]))
+        .collect();
+    println!("dash starts along the hidden edge (px): {starts:?}");
+    assert!(starts.len() >= 3, "{} dashes", starts.len());
+    let period = (starts[starts.len() - 1] - starts[0]) / (starts.len() - 1) as f32;
+    let asked = technical.dash_period;
+    println!("dash period {period:.2} px, asked {asked} px");
+    assert!((period - asked).abs() <= 0.2 * asked);
+    // Dashed: about half of it drawn.
+    let drawn = strength.iter().filter(|&&s| s).count() as f32 / strength.len() as f32;
+    assert!((0.3..0.75).contains(&drawn), "{drawn}");
+    // The visible part of the same edge stays solid.
+    let visible: Vec<Vec2> = samples.iter().filter(|s| !s.1).map(|s| s.0).collect();
+    let solid = visible.iter().filter(|&&p| line_near(&r, p) > 0.5).count();
+    assert!(
+        solid * 100 >= visible.len() * 98,
+        "{solid} of {}",
+        visible.len()
+    );
+}
+
+#[test]
+fn dashes_stay_on_the_edge_as_the_camera_turns() {
+    // The dash pattern as a function of the place on the edge (0..1), in two views 3° apart:
+    // fixed to the edge, the same pattern; fixed to the screen it would shift by the edge's
+    // motion on screen (about 6 px here, half a dash period).
+    let model = cube_behind_a_plate();
+    let pattern = |camera: Camera| {
+        let r = render(&model, SIZE, camera, params(LineParams::technical()));
+        let (a, b) = EDGE;
+        (0..200)
+            .map(|i| {
+                let t = 0.1 + 0.35 * i as f32 / 200.0;
+                let p = a.lerp(b, t);
+                line_near(&r, project(&r.camera, SIZE, p).unwrap().0) > 0.5
+            })
+            .collect::<Vec<bool>>()
+    };
+    let first = pattern(camera());
+    let turned = Camera::orbit(
+        Vec3::new(0.5, 0.5, 0.5),
+        4.5,
+        0.25 + 3f32.to_radians(),
+        0.3,
+        40f32.to_radians(),
+    );
+    let second = pattern(turned);
+    assert!(first.iter().any(|&d| d) && first.iter().any(|&d| !d));
+    // Agreement with the second pattern shifted by `k` places (half a pixel each): a dash's ends
+    // are a pixel uncertain in either frame (the 3 × 3 look-up), a tenth of the places here.
+    let agree = |k: i32| {
+        let pairs = (10..190).map(|i| (first[i], second[(i as i32 + k) as usize]));
+        pairs.filter(|(a, b)| a == b).count() as f32 / 180.0
+    };
+    let best = (-10..=10)
+        .max_by(|&a, &b| agree(a).total_cmp(&agree(b)))
+        .unwrap();
+    println!(
+        "agreement {:.2} in place; best {:.2} at a shift of {best}",
+        agree(0),
+        agree(best)
+    );
+    // The plateau of best agreement is as wide as the dashes' fuzz: its middle is the shift.
+    let top = agree(best);
+    let plateau: Vec<i32> = (-10..=10).filter(|&k| agree(k) >= top - 1e-6).collect();
+    let shift = (plateau[0] + plateau[plateau.len() - 1]) as f32 / 2.0;
+    // Where screen-fixed dashes would be: the edge's own motion on screen, in places.
+    let place = |camera: &Camera, t: f32| project(camera, SIZE, EDGE.0.lerp(EDGE.1, t)).unwrap().0;
+    let per_place = place(&camera(), 0.45).distance(place(&camera(), 0.1)) / 200.0;
+    let motion = place(&turned, 0.3).distance(place(&camera(), 0.3)) / per_place;
+    println!("shift {shift} places; the edge moved {motion:.0} places on screen");
+    assert!(agree(0) >= 0.8, "{:.2}", agree(0));
+    assert!(
+        shift.abs() <= 1.5,
+        "the dashes moved along the edge by {shift} places"
+    );
+    assert!(
+        motion > 10.0,
+        "the test's move is too small to tell: {motion} places"
+    );
+}
