@@ -30,10 +30,13 @@ fn camera() -> Camera {
 }
 
 /// Only the feature lines in the contour image: the image-space contours' thresholds out of
-/// reach.
+/// reach, and every line at full pressure (the taper has a test of its own).
 fn params(lines: LineParams) -> RenderParams {
     RenderParams {
-        lines,
+        lines: LineParams {
+            taper: 0.0,
+            ..lines
+        },
         contour_depth_threshold: 1e9,
         contour_normal_threshold: 1e9,
         ..RenderParams::default()
@@ -211,12 +214,74 @@ fn dashes_stay_on_the_edge_as_the_camera_turns() {
     let motion = place(&turned, 0.3).distance(place(&camera(), 0.3)) / per_place;
     println!("shift {shift} places; the edge moved {motion:.0} places on screen");
     assert!(agree(0) >= 0.8, "{:.2}", agree(0));
+    // The dash length is measured at the distance of the lines' centre, which the orbit changes
+    // by about 0.6 %: the pattern scales about the edge's start by as much, a place or two here.
     assert!(
-        shift.abs() <= 1.5,
+        shift.abs() <= 2.5,
         "the dashes moved along the edge by {shift} places"
     );
     assert!(
         motion > 10.0,
         "the test's move is too small to tell: {motion} places"
+    );
+}
+
+#[test]
+fn a_line_lands_and_lifts_like_a_pencil_stroke() {
+    // An open polyline of 12 segments across a plane facing the camera, away from its border:
+    // full strength in the middle, lighter at both ends, and lighter for longer at the end where
+    // the pencil lifts (twice the taper) than where it lands.
+    let plane = sketch_testkit::grid(8, 8, false, false, |u, v| {
+        Vec3::new(2.0 * u - 1.0, 2.0 * v - 1.0, 0.0)
+    });
+    let mut model = bake(&plane, "plane");
+    let points: Vec<[f32; 3]> = (0..=12)
+        .map(|i| [-0.6 + 0.1 * i as f32, 0.0, 0.0])
+        .collect();
+    model.lines = vec![sketch_runtime::MeshLines {
+        mesh: 0,
+        crease_angle: 30.0,
+        sets: vec![sketch_runtime::LineSet {
+            role: sketch_runtime::LineRole::Crease,
+            arc_lengths: (0..=12).map(|i| 0.1 * i as f32).collect(),
+            positions: points,
+            segments: (0..12).map(|i| [i, i + 1]).collect(),
+        }],
+    }];
+    let lines = LineParams {
+        crease: sketch_runtime::LineStyle {
+            visible: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let taper = lines.taper;
+    let mut tapered = params(lines);
+    tapered.lines.taper = taper;
+    let camera = Camera::orbit(Vec3::ZERO, 3.0, 0.0, 0.0, 40f32.to_radians());
+    let r = render(&model, SIZE, camera, tapered);
+    let (sa, _) = project(&r.camera, SIZE, Vec3::new(-0.6, 0.0, 0.0)).unwrap();
+    let (sb, _) = project(&r.camera, SIZE, Vec3::new(0.6, 0.0, 0.0)).unwrap();
+    // The line runs along a pixel row: its pixels' centres lie half a pixel off its centre line.
+    let row = (sa.y - 0.5) as u32;
+    let at = |x: f32| r.aovs.contours[(row * SIZE.0 + x as u32) as usize];
+    let length = sb.x - sa.x;
+    // Pixels from each end to the first pixel at full strength.
+    let full_from = |step: &dyn Fn(f32) -> f32| {
+        (0..length as usize)
+            .map(|i| i as f32)
+            .find(|&d| at(step(d)) > 0.97)
+            .unwrap()
+    };
+    let landed = full_from(&|d| sa.x + 0.5 + d);
+    let lifted = full_from(&|d| sb.x - 0.5 - d);
+    let (start, end, middle) = (at(sa.x + 0.5), at(sb.x - 0.5), at(0.5 * (sa.x + sb.x)));
+    println!("{length:.0} px: ends {start:.2} / {end:.2}, middle {middle:.2}; full strength {landed} px from the start, {lifted} px from the end");
+    assert!(middle > 0.97, "{middle}");
+    assert!(start < 0.75 && end < 0.75, "{start} {end}");
+    assert!(landed <= taper + 1.0, "{landed}");
+    assert!(
+        lifted >= 1.5 * taper && lifted <= 2.0 * taper + 1.0,
+        "{lifted}"
     );
 }

@@ -78,6 +78,10 @@ pub struct LineParams {
     /// Hidden lines: one dash and one gap, in pixels. The dashes are fixed to the edge: they
     /// keep their place on it as the view turns, at a length measured at the part's distance.
     pub dash_period: f32,
+    /// Pixels over which a line darkens from its start, as the pencil lands, and fades before
+    /// its end, as it lifts (twice as long); closed loops run on. 0 draws every line at full
+    /// pressure.
+    pub taper: f32,
 }
 
 /// One role's line.
@@ -110,6 +114,7 @@ impl Default for LineParams {
             hidden: false,
             hidden_weight: 0.5,
             dash_period: 12.0,
+            taper: 6.0,
         }
     }
 }
@@ -162,6 +167,9 @@ impl LineParams {
         }
         if !(self.dash_period >= 2.0 && self.dash_period <= 1000.0) {
             return Err("lines.dash_period must lie in 2..=1000 pixels".to_owned());
+        }
+        if !(0.0..=1000.0).contains(&self.taper) {
+            return Err("lines.taper must lie in 0..=1000 pixels".to_owned());
         }
         Ok(())
     }

@@ -258,7 +258,7 @@ impl SketchRenderer {
             // View units per pixel at unit distance.
             let pixel_angle = 2.0 / (projection.y_axis.y * height as f32);
             for (draw, transform) in scene.line_draws_with_transforms() {
-                let object = LineObject::new(view, transform, draw.centre, pixel_angle, &p.lines);
+                let object = LineObject::new(view, transform, draw.centre, pixel_angle);
                 queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
             }
         }

@@ -17,22 +17,43 @@ pub struct GpuSegment {
     /// Mesh-space end and its arc length.
     a: [f32; 4],
     b: [f32; 4],
-    /// `role_code`.
+    /// The arc length at its chain's far end: where the pencil lifts.
+    chain_end: f32,
+    /// `role_code`, and `CLOSED` for a segment of a closed chain (no lift, no landing).
     role: u32,
 }
 
+/// Set in `GpuSegment::role` for a closed chain.
+const CLOSED: u32 = 1 << 8;
+
 impl GpuSegment {
-    /// The segments of a checked set.
-    pub fn of_set(set: &LineSet) -> impl Iterator<Item = GpuSegment> + '_ {
+    /// The segments of a checked set, chain by chain (SPEC 3.4: a chain ends where a segment
+    /// does not start at the previous one's end).
+    pub fn of_set(set: &LineSet) -> Vec<GpuSegment> {
         let end = |i: u32| {
             let [x, y, z] = set.positions[i as usize];
             [x, y, z, set.arc_lengths[i as usize]]
         };
-        set.segments.iter().map(move |&[a, b]| GpuSegment {
-            a: end(a),
-            b: end(b),
-            role: role_code(set.role),
-        })
+        let mut out = Vec::with_capacity(set.segments.len());
+        let mut start = 0;
+        while start < set.segments.len() {
+            let mut stop = start + 1;
+            while stop < set.segments.len() && set.segments[stop][0] == set.segments[stop - 1][1] {
+                stop += 1;
+            }
+            let chain = &set.segments[start..stop];
+            let (first, last) = (chain[0][0], chain[chain.len() - 1][1]);
+            let closed = set.positions[first as usize] == set.positions[last as usize];
+            let flags = role_code(set.role) | if closed { CLOSED } else { 0 };
+            out.extend(chain.iter().map(|&[a, b]| GpuSegment {
+                a: end(a),
+                b: end(b),
+                chain_end: set.arc_lengths[last as usize],
+                role: flags,
+            }));
+            start = stop;
+        }
+        out
     }
 }
 
@@ -48,23 +69,18 @@ fn role_code(role: LineRole) -> u32 {
 pub use super::uniforms::LineObject;
 
 impl LineObject {
-    /// One instance's transform into view space, and its dash period in mesh units: `params`'
-    /// pixels at the distance of the lines' `centre`, so that the dashes stay where they are on
-    /// the edge as the view turns.
-    pub fn new(
-        view: Mat4,
-        transform: Mat4,
-        centre: Vec3,
-        pixel_angle: f32,
-        params: &LineParams,
-    ) -> LineObject {
+    /// One instance's transform into view space, and its mesh units per pixel at the distance of
+    /// the lines' `centre` (`pixel_angle` is the view units a pixel spans at unit distance): the
+    /// dashes and the pencil's landing are measured in it, so they keep their place on the edge
+    /// as the view turns.
+    pub fn new(view: Mat4, transform: Mat4, centre: Vec3, pixel_angle: f32) -> LineObject {
         let model_view = view * transform;
         let distance = (-model_view.transform_point3(centre).z).max(1e-6);
         // Mesh units per view unit: the transform's mean scale.
         let scale = model_view.determinant().abs().cbrt().max(1e-12);
         LineObject {
             model_view: model_view.to_cols_array_2d(),
-            dash_period: (params.dash_period * pixel_angle * distance / scale).max(1e-12),
+            mesh_units_per_pixel: (pixel_angle * distance / scale).max(1e-12),
             _padding: [0; 3],
         }
     }
@@ -88,6 +104,8 @@ impl LineRoles {
         };
         LineRoles {
             roles: LineRole::ALL.map(style),
+            dash_period: params.dash_period,
+            taper: params.taper,
         }
     }
 }
@@ -131,7 +149,7 @@ impl LinesPass {
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<GpuSegment>() as u64,
                     step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Uint32],
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32, 3 => Uint32],
                 })],
             },
             primitive: wgpu::PrimitiveState::default(),

@@ -16,13 +16,17 @@ struct RoleStyle {
 // `LineRoles` in passes/uniforms.rs, in LineRole's order: crease, boundary, part.
 struct LineRoles {
     roles: array<RoleStyle, 3>,
+    // pixels of one dash and one gap
+    dash_period: f32,
+    // pixels over which the pencil lands (and lifts, over twice as many)
+    taper: f32,
 }
 
 // `LineObject` in passes/uniforms.rs: one node instance's lines.
 struct LineObject {
     model_view: mat4x4<f32>,
-    // mesh units of one dash and one gap
-    dash_period: f32,
+    // at the instance's distance
+    mesh_units_per_pixel: f32,
 }
 
 @group(1) @binding(0) var ids_map: texture_2d<u32>;
@@ -39,8 +43,14 @@ struct Segment {
     // mesh space, and the arc length at each end (mesh units)
     @location(0) a: vec4<f32>,
     @location(1) b: vec4<f32>,
-    @location(2) role: u32,
+    // the arc length at the chain's far end
+    @location(2) chain_end: f32,
+    // the role, and CLOSED
+    @location(3) role: u32,
 }
+
+// In Segment.role: the segment's chain is a closed loop, drawn at full pressure.
+const CLOSED: u32 = 256u;
 
 struct LineVertex {
     @builtin(position) position: vec4<f32>,
@@ -50,7 +60,9 @@ struct LineVertex {
     @location(1) arc: f32,
     // view depth
     @location(2) depth: f32,
-    @location(3) @interpolate(flat) role: u32,
+    // mesh units from here to the chain's end
+    @location(3) to_end: f32,
+    @location(4) @interpolate(flat) role: u32,
 }
 
 // The six corners of the quad (two triangles) as bits: which end (0 at a, 1 at b) and which side.
@@ -60,7 +72,7 @@ const SIDE_BITS: u32 = 52u; // 0b110100: corners 2, 4, 5
 @vertex
 fn vs_line(@builtin(vertex_index) corner: u32, segment: Segment) -> LineVertex {
     var out: LineVertex;
-    let style = line_roles.roles[min(segment.role, 2u)];
+    let style = line_roles.roles[min(segment.role & 255u, 2u)];
     out.role = segment.role;
     let drawn = max(style.half_width, style.hidden_half_width);
     var a = line_object.model_view * vec4<f32>(segment.a.xyz, 1.0);
@@ -97,22 +109,41 @@ fn vs_line(@builtin(vertex_index) corner: u32, segment: Segment) -> LineVertex {
     let offset = (normal * side + along * (2.0 * end - 1.0)) * reach;
     out.position = vec4<f32>(clip.xy + offset / half_viewport * clip.w, clip.z, clip.w);
     out.across = side * reach;
-    out.arc = mix(arc_a, arc_b, end);
+    // The caps reach past the ends: their arc length runs on at the segment's rate.
+    let arc_per_px = (arc_b - arc_a) / max(length_px, 1e-6);
+    out.arc = mix(arc_a, arc_b, end) + (2.0 * end - 1.0) * reach * arc_per_px;
+    out.to_end = segment.chain_end - out.arc;
     out.depth = clip.w;
     return out;
 }
 
 @fragment
 fn fs_line(line: LineVertex) -> @location(0) vec4<f32> {
-    let style = line_roles.roles[min(line.role, 2u)];
+    let style = line_roles.roles[min(line.role & 255u, 2u)];
     let surface = linear_depth(bitcast<f32>(textureLoad(ids_map, vec2<i32>(line.position.xy), 0).g));
     let pixel_angle = 2.0 / (frame.projection[1][1] * frame.viewport_size.y);
     let slack = surface * (DEPTH_SLACK + SLOPE_SLACK * (style.half_width + 1.0) * pixel_angle);
     var half = style.half_width;
+    let from_start = line.arc / line_object.mesh_units_per_pixel;
     if (line.depth > surface + slack) {
-        let in_dash = fract(line.arc / line_object.dash_period) < style.dash_duty;
+        let in_dash = fract(from_start / line_roles.dash_period) < style.dash_duty;
         half = select(0.0, style.hidden_half_width, in_dash);
     }
     let coverage = select(0.0, clamp(half + 0.5 - abs(line.across), 0.0, 1.0), half > 0.0);
-    return vec4<f32>(coverage * style.darkness, 0.0, 0.0, 0.0);
+    return vec4<f32>(coverage * style.darkness * pressure(line, from_start), 0.0, 0.0, 0.0);
+}
+
+// The pencil's pressure along an open chain: it lands over `taper` pixels and lifts over twice
+// as many, as the TAM's strokes do (never below MIN_PRESSURE, so short lines still show).
+const MIN_PRESSURE: f32 = 0.5;
+
+fn pressure(line: LineVertex, from_start: f32) -> f32 {
+    let taper = line_roles.taper;
+    if ((line.role & CLOSED) != 0u || taper <= 0.0) {
+        return 1.0;
+    }
+    let to_end = line.to_end / line_object.mesh_units_per_pixel;
+    let landed = smoothstep(-1.0, taper, from_start);
+    let lifted = smoothstep(-1.0, 2.0 * taper, to_end);
+    return mix(MIN_PRESSURE, 1.0, landed * lifted);
 }

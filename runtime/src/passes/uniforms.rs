@@ -89,8 +89,8 @@ impl ObjectUniform {
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct LineObject {
     pub model_view: [[f32; 4]; 4],
-    /// Mesh units of one dash and one gap.
-    pub dash_period: f32,
+    /// At the instance's distance.
+    pub mesh_units_per_pixel: f32,
     pub _padding: [u32; 3],
 }
 
@@ -112,6 +112,10 @@ pub struct RoleStyle {
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct LineRoles {
     pub roles: [RoleStyle; 3],
+    /// Pixels of one dash and one gap.
+    pub dash_period: f32,
+    /// Pixels over which the pencil lands at a line's start and lifts at its end.
+    pub taper: f32,
 }
 
 #[cfg(test)]
@@ -187,12 +191,12 @@ mod tests {
             super::super::FRAME_WGSL,
             include_str!("lines.wgsl")
         );
-        let object = members!(LineObject: model_view, dash_period, _padding);
+        let object = members!(LineObject: model_view, mesh_units_per_pixel, _padding);
         check(&object, size_of::<LineObject>(), &lines, "LineObject");
         let style = members!(RoleStyle: half_width, darkness, hidden_half_width, dash_duty);
         check(&style, size_of::<RoleStyle>(), &lines, "RoleStyle");
         check(
-            &members!(LineRoles: roles),
+            &members!(LineRoles: roles, dash_period, taper),
             size_of::<LineRoles>(),
             &lines,
             "LineRoles",
