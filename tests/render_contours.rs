@@ -5,7 +5,7 @@ mod render_support;
 
 use glam::Vec3;
 use render_support::*;
-use sketch_runtime::{Camera, ModelData, RenderParams};
+use sketch_runtime::{Camera, ModelData, RenderParams, View};
 use std::collections::HashMap;
 
 const SIZE: (u32, u32) = (384, 384);
@@ -19,7 +19,10 @@ fn feature_pixels(
     aovs: &sketch_runtime::Aovs,
     crease_degrees: f32,
 ) -> Vec<(u32, u32)> {
-    let linear = |d: f32| camera.near * camera.far / (camera.far - d * (camera.far - camera.near));
+    let linear = |d: f32| match camera.is_orthographic() {
+        true => camera.near + d * (camera.far - camera.near),
+        false => camera.near * camera.far / (camera.far - d * (camera.far - camera.near)),
+    };
     let mut out = Vec::new();
     for p in &model.primitives {
         // Weld by position so seams do not look like boundaries.
@@ -50,7 +53,12 @@ fn feature_pixels(
                 .cross(corner(f, 2) - corner(f, 0))
                 .normalize_or_zero()
         };
-        let facing = |f: usize| normal(f).dot(camera.eye - corner(f, 0)) > 0.0;
+        // Towards the eye, or along the view's direction in an orthographic view.
+        let towards_eye = |f: usize| match camera.is_orthographic() {
+            true => camera.eye - camera.target,
+            false => camera.eye - corner(f, 0),
+        };
+        let facing = |f: usize| normal(f).dot(towards_eye(f)) > 0.0;
         let position_of: HashMap<u32, Vec3> = p
             .positions
             .iter()
@@ -206,4 +214,26 @@ fn the_creases_of_a_cad_part_are_drawn_and_its_flat_faces_are_clean() {
         precision >= 0.90,
         "flat faces carry contour noise: precision {precision}"
     );
+}
+
+#[test]
+fn contours_find_the_silhouette_and_creases_in_orthographic_views() {
+    // The depth test of an orthographic view measures jumps against the view distance, having no
+    // perspective depth: the same recall and precision as in perspective.
+    let torus = bake(&torus(160, 64), "torus");
+    for view in [View::Isometric, View::Front, View::Top] {
+        let camera = Camera::standard_view(torus.bounds().unwrap(), view, 1.1);
+        let r = render(&torus, SIZE, camera, RenderParams::default());
+        let silhouette = feature_pixels(&torus, &camera, &r.aovs, 180.0);
+        let drawn = contour_pixels(&r.aovs);
+        let recall = near_fraction(&silhouette, &drawn, 2);
+        let precision = near_fraction(&drawn, &silhouette, 2);
+        println!(
+            "torus, {} view: recall {recall:.3}, precision {precision:.3}",
+            view.name()
+        );
+        assert!(silhouette.len() > 200, "the silhouette is on screen");
+        assert!(recall >= 0.95, "{}: recall {recall}", view.name());
+        assert!(precision >= 0.80, "{}: precision {precision}", view.name());
+    }
 }

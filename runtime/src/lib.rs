@@ -37,7 +37,7 @@ mod scene;
 mod targets;
 
 pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveData};
-pub use camera::Camera;
+pub use camera::{Camera, Projection, View};
 pub use error::RuntimeError;
 pub use headless::{Aovs, Frame, Headless, FRAME_FORMAT};
 pub use params::{LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace};

@@ -223,7 +223,8 @@ impl SketchRenderer {
             show: p.show.code(),
             sphere_kernel: u32::from(p.occlusion_kernel == OcclusionKernel::Sphere),
             stroke_space: p.stroke_space.code(),
-            _padding: [0; 2],
+            orthographic: u32::from(camera.is_orthographic()),
+            view_distance: camera.eye.distance(camera.target).max(1e-12),
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
@@ -255,10 +256,11 @@ impl SketchRenderer {
         }
         if p.lines.any_visible() {
             self.passes.lines.write_roles(queue, &p.lines);
-            // View units per pixel at unit distance.
-            let pixel_angle = 2.0 / (projection.y_axis.y * height as f32);
+            // View units a pixel spans: at unit distance in perspective, anywhere orthographic.
+            let span = 2.0 / (projection.y_axis.y * height as f32);
+            let ortho = camera.is_orthographic();
             for (draw, transform) in scene.line_draws_with_transforms() {
-                let object = LineObject::new(view, transform, draw.centre, pixel_angle);
+                let object = LineObject::new(view, transform, draw.centre, (span, ortho));
                 queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
             }
         }

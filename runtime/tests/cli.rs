@@ -189,3 +189,50 @@ fn the_viewer_under_xvfb_shows_the_model() {
     assert!(corner > 200, "paper in the corner");
     assert!(centre + 20 < corner, "the model in the middle");
 }
+
+#[test]
+fn standard_views_render_orthographic_and_an_unknown_view_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = baked_square(dir.path());
+    // The square lies in z = 0, facing +Z: the front view shows it whole, the top view edge-on.
+    let covered = |view: &str| {
+        let png = dir.path().join(format!("{view}.png"));
+        let out = render(&[
+            glb.as_os_str(),
+            "-o".as_ref(),
+            png.as_os_str(),
+            "--width".as_ref(),
+            "64".as_ref(),
+            "--height".as_ref(),
+            "64".as_ref(),
+            "--view".as_ref(),
+            view.as_ref(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let frame = image::open(&png).unwrap().to_rgba8();
+        let paper = *frame.get_pixel(0, 0);
+        frame
+            .pixels()
+            .filter(|p| **p != paper && p[0] < 200)
+            .count()
+    };
+    let (front, top) = (covered("front"), covered("top"));
+    println!("front {front} px, top {top} px");
+    assert!(front > 300, "{front}");
+    assert!(top < front / 10, "{top}");
+    let out = render(&[
+        glb.as_os_str(),
+        "-o".as_ref(),
+        dir.path().join("x.png").as_os_str(),
+        "--view".as_ref(),
+        "sideways".as_ref(),
+    ]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("expected one of front, back"), "{stderr}");
+    assert!(!dir.path().join("x.png").exists());
+}

@@ -398,7 +398,7 @@ fn feature_lines_a_host_hands_over_are_checked_and_drawn_without_errors() {
             eye: eye.into(),
             target: target.into(),
             up: glam::Vec3::Y,
-            fov_y: 0.8,
+            projection: sketch_runtime::Projection::Perspective { fov_y: 0.8 },
             near: 0.01,
             far: 10.0,
         };

@@ -4,7 +4,7 @@
 use clap::Parser;
 use glam::Vec3;
 use sketch_runtime::{
-    load_model_with, side_by_side, Camera, ReadPolicy, RenderParams, RuntimeError, Scene,
+    load_model_with, side_by_side, Camera, ReadPolicy, RenderParams, RuntimeError, Scene, View,
 };
 use sketch_runtime::{Aovs, Headless};
 use std::path::{Path, PathBuf};
@@ -38,6 +38,15 @@ struct Args {
     /// Vertical field of view, degrees.
     #[arg(long, default_value_t = 40.0)]
     fov: f32,
+    /// A technical drawing's view, orthographic, the scene's bounding sphere filling the height
+    /// (times --distance): front, back, left, right, top, bottom or iso. Overrides --yaw,
+    /// --pitch and --fov.
+    #[arg(long, value_parser = parse_view)]
+    view: Option<View>,
+    /// An orthographic projection from --yaw and --pitch, showing at the scene's centre what the
+    /// perspective of --fov and --distance would.
+    #[arg(long, conflicts_with = "view")]
+    ortho: bool,
     /// Direction towards the light, world space, as x,y,z (overrides the parameter file).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     light: Option<Vec3>,
@@ -54,6 +63,13 @@ struct Args {
     /// Print the render parameters with their defaults, as TOML, and exit.
     #[arg(long)]
     print_default_params: bool,
+}
+
+fn parse_view(text: &str) -> Result<View, String> {
+    View::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = View::ALL.iter().map(|v| v.name()).collect();
+        format!("expected one of {}", names.join(", "))
+    })
 }
 
 fn parse_vec3(text: &str) -> Result<Vec3, String> {
@@ -120,13 +136,20 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
     let bounds = scene
         .bounds()
         .ok_or_else(|| RuntimeError::Scene("nothing to draw".to_owned()))?;
-    let camera = Camera::framing(
-        bounds,
-        args.yaw.to_radians(),
-        args.pitch.to_radians(),
-        args.fov.to_radians(),
-        args.distance,
-    );
+    let framed = || {
+        Camera::framing(
+            bounds,
+            args.yaw.to_radians(),
+            args.pitch.to_radians(),
+            args.fov.to_radians(),
+            args.distance,
+        )
+    };
+    let camera = match (args.view, args.ortho) {
+        (Some(view), _) => Camera::standard_view(bounds, view, args.distance),
+        (None, true) => framed().orthographic(),
+        (None, false) => framed(),
+    };
     let frame = gpu.render(&renderer, &camera, &scene)?;
     let mut png = Vec::new();
     image::RgbaImage::from_raw(frame.width, frame.height, frame.rgba)

@@ -2,14 +2,16 @@
 //! it. Drag to orbit, right-drag or shift-drag to pan, wheel to zoom; keys 1–5 show the final
 //! sketch, contours, strokes, occlusion or tone alone; arrow keys move the light; S switches the
 //! strokes between the surface and the screen (`stroke_space`); L steps the baked feature lines
-//! through off, shown, and shown with hidden ones dashed (`lines`); R resets the camera. The title shows the frame time. A baked file or parameter file that changes on disk
+//! through off, shown, and shown with hidden ones dashed (`lines`); O switches between perspective
+//! and orthographic; V steps through the standard views (front, back, left, right, top, bottom,
+//! isometric), orthographic; R resets the camera. The title shows the frame time. A baked file or parameter file that changes on disk
 //! is reloaded (the camera stays); a bad one is reported and the last good one stays on screen.
 
 use clap::Parser;
 use glam::{Mat4, Vec3};
 use sketch_runtime::{
     load_model_with, side_by_side, Camera, HotReload, ReadPolicy, Reload, RenderParams,
-    RuntimeError, Scene, Show, SketchRenderer, StrokeSpace,
+    RuntimeError, Scene, Show, SketchRenderer, StrokeSpace, View,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -64,6 +66,9 @@ struct Orbit {
     distance: f32,
     yaw: f32,
     pitch: f32,
+    orthographic: bool,
+    /// The standard view the V key showed last.
+    view: Option<View>,
 }
 
 impl Orbit {
@@ -74,11 +79,28 @@ impl Orbit {
             distance: (c.eye - c.target).length(),
             yaw: 0.5,
             pitch: 0.35,
+            orthographic: false,
+            view: None,
         }
     }
 
     fn camera(&self) -> Camera {
-        Camera::orbit(self.target, self.distance, self.yaw, self.pitch, 0.7)
+        let camera = Camera::orbit(self.target, self.distance, self.yaw, self.pitch, 0.7);
+        match self.orthographic {
+            true => camera.orthographic(),
+            false => camera,
+        }
+    }
+
+    /// The next of the technical drawing's standard views, orthographic.
+    fn next_view(&mut self) {
+        let next = match self.view {
+            Some(v) => View::ALL[(View::ALL.iter().position(|&w| w == v).unwrap_or(0) + 1) % 7],
+            None => View::Front,
+        };
+        (self.yaw, self.pitch) = next.angles();
+        self.orthographic = true;
+        self.view = Some(next);
     }
 }
 
@@ -351,6 +373,16 @@ impl Viewer {
                 params.show = show(c.as_str()).unwrap_or_default()
             }
             Key::Character(c) if c.as_str().eq_ignore_ascii_case("r") => self.orbit = self.home,
+            Key::Character(c) if c.as_str().eq_ignore_ascii_case("o") => {
+                if let Some(orbit) = self.orbit.as_mut() {
+                    orbit.orthographic = !orbit.orthographic;
+                }
+            }
+            Key::Character(c) if c.as_str().eq_ignore_ascii_case("v") => {
+                if let Some(orbit) = self.orbit.as_mut() {
+                    orbit.next_view();
+                }
+            }
             Key::Character(c) if c.as_str().eq_ignore_ascii_case("s") => {
                 params.stroke_space = match params.stroke_space {
                     StrokeSpace::Surface => StrokeSpace::Screen,
@@ -472,6 +504,7 @@ impl ApplicationHandler for Viewer {
                     } else {
                         orbit.yaw -= dx * 0.01;
                         orbit.pitch = (orbit.pitch + dy * 0.01).clamp(-1.5, 1.5);
+                        orbit.view = None;
                     }
                 }
             }

@@ -10,10 +10,14 @@
 // x: object id and facet normal, y: depth bits (gbuffer.wgsl).
 @group(1) @binding(0) var id_map: texture_2d<u32>;
 
-// 1 / linear depth from a depth-buffer value (perspective, wgpu's 0..1 range).
+// What is affine in screen space on any plane: 1 / linear depth in perspective, the linear
+// depth itself in an orthographic view.
 fn inverse_depth(d: f32) -> f32 {
     let near = frame.near;
     let far = frame.far;
+    if (frame.orthographic != 0u) {
+        return linear_depth(d);
+    }
     return (far - d * (far - near)) / (far * near);
 }
 
@@ -74,7 +78,11 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     miss = max(miss, abs(w[1] + w[7] - 2.0 * wc));
     miss = max(miss, abs(w[0] + w[8] - 2.0 * wc));
     miss = max(miss, abs(w[2] + w[6] - 2.0 * wc));
-    let depth_edge = smoothstep(1.0, 2.0, miss / max(wc, 1e-12) / frame.contour_depth_threshold);
+    // Relative to the depth: in perspective, a jump of Δz at depth z misses 1 / z by about
+    // Δz / z², which is Δz / z of the centre's 1 / z; an orthographic view has no depth of
+    // its own, and takes its distance to the target instead.
+    let scale = select(max(wc, 1e-12), frame.view_distance, frame.orthographic != 0u);
+    let depth_edge = smoothstep(1.0, 2.0, miss / scale / frame.contour_depth_threshold);
     // Facet normals: Sobel on each component (creases, and overlaps at equal depth).
     let gx = (n[2] + 2.0 * n[5] + n[8]) - (n[0] + 2.0 * n[3] + n[6]);
     let gy = (n[6] + 2.0 * n[7] + n[8]) - (n[0] + 2.0 * n[1] + n[2]);

@@ -36,6 +36,10 @@ struct Frame {
     sphere_kernel: u32,
     // 0: TAM coordinates on the surface, 1: on the screen (interior.wgsl)
     stroke_space: u32,
+    // 1 for an orthographic projection
+    orthographic: u32,
+    // the eye's distance to its target
+    view_distance: f32,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }
@@ -57,10 +61,13 @@ fn vs_fullscreen_far(@builtin(vertex_index) index: u32) -> @builtin(position) ve
     return vec4<f32>(corner * 2.0 - 1.0, 1.0, 1.0);
 }
 
-// Linear (view-space) depth of a depth-buffer value (perspective, wgpu's 0..1 range).
+// Linear (view-space) depth of a depth-buffer value (wgpu's 0..1 range).
 fn linear_depth(d: f32) -> f32 {
     let near = frame.near;
     let far = frame.far;
+    if (frame.orthographic != 0u) {
+        return near + d * (far - near);
+    }
     return near * far / (far - d * (far - near));
 }
 
@@ -68,7 +75,21 @@ fn linear_depth(d: f32) -> f32 {
 fn view_position_at(window: vec2<f32>, d: f32) -> vec3<f32> {
     let linear = linear_depth(d);
     let ndc = vec2<f32>(window.x * frame.pixel_size.x * 2.0 - 1.0, 1.0 - window.y * frame.pixel_size.y * 2.0);
-    return vec3<f32>(ndc.x * linear / frame.projection[0][0], ndc.y * linear / frame.projection[1][1], -linear);
+    // The rays spread with the depth in perspective, run parallel in an orthographic view.
+    let spread = select(linear, 1.0, frame.orthographic != 0u);
+    return vec3<f32>(ndc.x * spread / frame.projection[0][0], ndc.y * spread / frame.projection[1][1], -linear);
+}
+
+// View units a pixel spans (vertically) at view depth `depth`.
+fn pixel_span(depth: f32) -> f32 {
+    let at_unit_depth = 2.0 / (frame.projection[1][1] * frame.viewport_size.y);
+    return select(depth * at_unit_depth, at_unit_depth, frame.orthographic != 0u);
+}
+
+// The direction from the eye towards view-space point p: p itself in perspective, straight
+// ahead in an orthographic view (scaled like p, for the callers' tolerances).
+fn view_ray(p: vec3<f32>) -> vec3<f32> {
+    return select(p, vec3<f32>(0.0, 0.0, -length(p)), frame.orthographic != 0u);
 }
 
 // An integer hash (PCG's output permutation).

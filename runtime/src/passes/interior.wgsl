@@ -66,7 +66,7 @@ fn tone_layer(shade: f32) -> f32 {
 fn cell_pivot(o: ObjectCells, cell: vec3<i32>) -> vec2<f32> {
     let c = vec3<f32>(cell);
     var clip = o.centre + c.x * o.step_x + c.y * o.step_y + c.z * o.step_z;
-    clip.w = max(clip.w, frame.near);
+    clip.w = select(max(clip.w, frame.near), clip.w, frame.orthographic != 0u);
     let ndc = clip.xy / clip.w;
     return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * frame.viewport_size / frame.stroke_scale;
 }

@@ -70,17 +70,25 @@ pub use super::uniforms::LineObject;
 
 impl LineObject {
     /// One instance's transform into view space, and its mesh units per pixel at the distance of
-    /// the lines' `centre` (`pixel_angle` is the view units a pixel spans at unit distance): the
-    /// dashes and the pencil's landing are measured in it, so they keep their place on the edge
-    /// as the view turns.
-    pub fn new(view: Mat4, transform: Mat4, centre: Vec3, pixel_angle: f32) -> LineObject {
+    /// the lines' `centre`: the dashes and the pencil's landing are measured in it, so they keep
+    /// their place on the edge as the view turns. `span` is the view units a pixel spans at unit
+    /// distance in perspective, everywhere in an orthographic view (`orthographic`).
+    pub fn new(
+        view: Mat4,
+        transform: Mat4,
+        centre: Vec3,
+        (span, orthographic): (f32, bool),
+    ) -> LineObject {
         let model_view = view * transform;
-        let distance = (-model_view.transform_point3(centre).z).max(1e-6);
+        let distance = match orthographic {
+            true => 1.0,
+            false => (-model_view.transform_point3(centre).z).max(1e-6),
+        };
         // Mesh units per view unit: the transform's mean scale.
         let scale = model_view.determinant().abs().cbrt().max(1e-12);
         LineObject {
             model_view: model_view.to_cols_array_2d(),
-            mesh_units_per_pixel: (pixel_angle * distance / scale).max(1e-12),
+            mesh_units_per_pixel: (span * distance / scale).max(1e-12),
             _padding: [0; 3],
         }
     }

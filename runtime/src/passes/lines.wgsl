@@ -113,7 +113,7 @@ fn vs_line(@builtin(vertex_index) corner: u32, segment: Segment) -> LineVertex {
     let arc_per_px = (arc_b - arc_a) / max(length_px, 1e-6);
     out.arc = mix(arc_a, arc_b, end) + (2.0 * end - 1.0) * reach * arc_per_px;
     out.to_end = segment.chain_end - out.arc;
-    out.depth = clip.w;
+    out.depth = -select(a, b, end > 0.5).z;
     return out;
 }
 
@@ -121,8 +121,7 @@ fn vs_line(@builtin(vertex_index) corner: u32, segment: Segment) -> LineVertex {
 fn fs_line(line: LineVertex) -> @location(0) vec4<f32> {
     let style = line_roles.roles[min(line.role & 255u, 2u)];
     let surface = linear_depth(bitcast<f32>(textureLoad(ids_map, vec2<i32>(line.position.xy), 0).g));
-    let pixel_angle = 2.0 / (frame.projection[1][1] * frame.viewport_size.y);
-    let slack = surface * (DEPTH_SLACK + SLOPE_SLACK * (style.half_width + 1.0) * pixel_angle);
+    let slack = surface * DEPTH_SLACK + SLOPE_SLACK * (style.half_width + 1.0) * pixel_span(surface);
     var half = style.half_width;
     let from_start = line.arc / line_object.mesh_units_per_pixel;
     if (line.depth > surface + slack) {

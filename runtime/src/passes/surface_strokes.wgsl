@@ -25,7 +25,7 @@ fn surface_strokes(packed: vec4<u32>, bary: vec3<f32>, codes: vec3<f32>, o: Obje
     let footprint = footprint_at(p_view, n);
     // The pixel's size in mesh units, and the octave whose tiles show at the stroke scale: the
     // finer one (i) shows at 1..1/2 of it, the coarser (i + 1) at 2..1.
-    let pixel_size = 2.0 * -p_view.z / (frame.projection[1][1] * frame.viewport_size.y) * length(o.mesh_from_view[0].xyz);
+    let pixel_size = pixel_span(-p_view.z) * length(o.mesh_from_view[0].xyz);
     let octave = log2(frame.stroke_scale * pixel_size);
     let i = floor(octave);
     let coarse_weight = octave - i;
@@ -120,13 +120,15 @@ const MAX_STRETCH: f32 = 2.0;
 fn footprint_at(p: vec3<f32>, n: vec3<f32>) -> Footprint {
     // The steps at p's depth across the view ray, then slid along the ray onto the plane.
     let depth = -p.z;
-    let rx = vec3<f32>(2.0 * depth / (frame.projection[0][0] * frame.viewport_size.x), 0.0, 0.0);
-    let ry = vec3<f32>(0.0, -2.0 * depth / (frame.projection[1][1] * frame.viewport_size.y), 0.0);
-    // n faces the camera, so n·p < 0; nearly edge-on it is held off 0 (a footprint of about a
+    let span = pixel_span(depth);
+    let rx = vec3<f32>(span * frame.projection[1][1] / frame.projection[0][0] * frame.viewport_size.y / frame.viewport_size.x, 0.0, 0.0);
+    let ry = vec3<f32>(0.0, -span, 0.0);
+    // n faces the camera, so n·ray < 0; nearly edge-on it is held off 0 (a footprint of about a
     // thousand pixels, the TAM's coarsest level).
-    let np = min(dot(n, p), -1e-3 * length(p));
-    let fx = rx - p * (dot(n, rx) / np);
-    let fy = ry - p * (dot(n, ry) / np);
+    let ray = view_ray(p);
+    let np = min(dot(n, ray), -1e-3 * length(ray));
+    let fx = rx - ray * (dot(n, rx) / np);
+    let fy = ry - ray * (dot(n, ry) / np);
     // A slanted surface stretches the footprint along one axis, and the sampler's level follows
     // the longer one: the hatching of a face seen at a grazing angle (a CAD part's top) blurred
     // into a mottled grey. The longer axis is held to MAX_STRETCH times the shorter, so the level

@@ -51,7 +51,11 @@ pub struct FrameUniform {
     pub sphere_kernel: u32,
     /// `StrokeSpace::code`: 0 strokes on the surface, 1 on the screen.
     pub stroke_space: u32,
-    pub _padding: [u32; 2],
+    /// 1 for an orthographic projection.
+    pub orthographic: u32,
+    /// The eye's distance to its target: what an orthographic view's depth jumps are measured
+    /// against (a perspective view's against the depth itself).
+    pub view_distance: f32,
     /// Mean brightness of each TAM layer, lightest first (WGSL: four per vec4).
     pub tones: [f32; MAX_TONES],
 }
@@ -166,7 +170,8 @@ mod tests {
             light_direction, ambient, stroke_scale, paper_strength, contrast_exponent, paper_scale,
             tam_layers, tam_mip_level, contour_width, contour_depth_threshold,
             contour_normal_threshold, contour_darkness, near, far, contour_wobble,
-            occlusion_radius, occlusion_strength, show, sphere_kernel, stroke_space, _padding, tones);
+            occlusion_radius, occlusion_strength, show, sphere_kernel, stroke_space, orthographic,
+            view_distance, tones);
         check(
             &frame,
             size_of::<FrameUniform>(),
