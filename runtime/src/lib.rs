@@ -34,6 +34,7 @@ mod passes;
 mod reload;
 mod renderer;
 mod scene;
+mod svg;
 mod targets;
 
 pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveData};
@@ -45,6 +46,7 @@ pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::SketchRenderer;
 pub use scene::{side_by_side, ModelId, Scene};
 pub use sketch_formats::{Limits, LineRole, LineSet, MeshLines, ReadPolicy};
+pub use svg::{svg_drawing, DepthFrame};
 
 /// What the crate's own viewer and frame benchmark use beyond the API; not part of it.
 #[doc(hidden)]

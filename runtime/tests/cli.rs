@@ -236,3 +236,38 @@ fn standard_views_render_orthographic_and_an_unknown_view_is_refused() {
     assert!(stderr.contains("expected one of front, back"), "{stderr}");
     assert!(!dir.path().join("x.png").exists());
 }
+
+#[test]
+fn the_svg_drawing_of_a_view_is_written_alone_and_atomically() {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = baked_square(dir.path());
+    let svg = dir.path().join("square.svg");
+    let out = render(&[
+        glb.as_os_str(),
+        "--svg".as_ref(),
+        svg.as_os_str(),
+        "--view".as_ref(),
+        "front".as_ref(),
+        "--width".as_ref(),
+        "64".as_ref(),
+        "--height".as_ref(),
+        "48".as_ref(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<?xml") && text.trim_end().ends_with("</svg>"));
+    assert!(text.contains(r#"viewBox="0 0 64 48""#));
+    // A square without baked lines: its outline, as silhouette paths (its open border).
+    assert!(text.contains(r#"class="silhouette visible""#), "{text}");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp") || n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

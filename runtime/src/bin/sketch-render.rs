@@ -4,7 +4,8 @@
 use clap::Parser;
 use glam::Vec3;
 use sketch_runtime::{
-    load_model_with, side_by_side, Camera, ReadPolicy, RenderParams, RuntimeError, Scene, View,
+    load_model_with, side_by_side, svg_drawing, Camera, DepthFrame, ReadPolicy, RenderParams,
+    RuntimeError, Scene, View,
 };
 use sketch_runtime::{Aovs, Headless};
 use std::path::{Path, PathBuf};
@@ -20,8 +21,12 @@ struct Args {
     #[arg(required_unless_present = "print_default_params")]
     models: Vec<PathBuf>,
     /// The PNG to write.
-    #[arg(short, long, required_unless_present = "print_default_params")]
+    #[arg(short, long, required_unless_present_any = ["print_default_params", "svg"])]
     output: Option<PathBuf>,
+    /// Also (or only) write the view as a vector line drawing: silhouettes and the baked
+    /// feature lines, visible ones solid and hidden ones dashed, at the parameters' widths.
+    #[arg(long, value_name = "SVG")]
+    svg: Option<PathBuf>,
     #[arg(long, default_value_t = 1024)]
     width: u32,
     #[arg(long, default_value_t = 768)]
@@ -103,7 +108,6 @@ fn main() -> ExitCode {
 }
 
 fn run(args: &Args) -> Result<(), RuntimeError> {
-    let output = args.output.clone().unwrap_or_default();
     if args.width == 0 || args.height == 0 || args.width > 16384 || args.height > 16384 {
         return Err(RuntimeError::Params(
             "width and height must lie in 1..=16384".to_owned(),
@@ -151,14 +155,30 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
         (None, false) => framed(),
     };
     let frame = gpu.render(&renderer, &camera, &scene)?;
-    let mut png = Vec::new();
-    image::RgbaImage::from_raw(frame.width, frame.height, frame.rgba)
-        .ok_or_else(|| RuntimeError::Gpu("frame of the wrong size".to_owned()))?
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(|e| output_error(&output, e))?;
-    sketch_formats::write_atomic(&output, &png).map_err(|e| output_error(&output, e))?;
-    if let Some(path) = &args.aovs {
-        write_aovs(path, &gpu.aovs(&renderer)?)?;
+    if let Some(output) = &args.output {
+        let mut png = Vec::new();
+        image::RgbaImage::from_raw(frame.width, frame.height, frame.rgba)
+            .ok_or_else(|| RuntimeError::Gpu("frame of the wrong size".to_owned()))?
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| output_error(output, e))?;
+        sketch_formats::write_atomic(output, &png).map_err(|e| output_error(output, e))?;
+    }
+    if args.aovs.is_some() || args.svg.is_some() {
+        let aovs = gpu.aovs(&renderer)?;
+        if let Some(path) = &args.aovs {
+            write_aovs(path, &aovs)?;
+        }
+        if let Some(path) = &args.svg {
+            let placed: Vec<_> = models.iter().zip(side_by_side(&models)).collect();
+            let depth = DepthFrame {
+                camera: &camera,
+                size: (aovs.width, aovs.height),
+                depth: &aovs.depth,
+            };
+            let drawing = svg_drawing(&placed, &depth, renderer.params());
+            sketch_formats::write_atomic(path, drawing.as_bytes())
+                .map_err(|e| output_error(path, e))?;
+        }
     }
     Ok(())
 }

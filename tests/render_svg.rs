@@ -1,0 +1,146 @@
+//! The SVG line drawing of a view (issue #17, item 6), read back through librsvg's
+//! rsvg-convert as a browser or Inkscape would: a cube seen along its diagonal has its nine
+//! visible edges solid and its three hidden ones dashed at the dash period, in the places the
+//! GPU frame draws them.
+
+mod render_support;
+
+use glam::{Mat4, Vec2, Vec3};
+use render_support::*;
+use sketch_runtime::{svg_drawing, Camera, DepthFrame, LineParams, RenderParams, View};
+use std::process::Command;
+
+const SIZE: (u32, u32) = (320, 240);
+
+/// `svg` rasterised by rsvg-convert: grey values, 0 black .. 1 white.
+fn rasterise(svg: &str, dir: &std::path::Path) -> Vec<f32> {
+    let (svg_path, png_path) = (dir.join("drawing.svg"), dir.join("drawing.png"));
+    std::fs::write(&svg_path, svg).unwrap();
+    let out = Command::new("rsvg-convert")
+        .arg(&svg_path)
+        .arg("-o")
+        .arg(&png_path)
+        .output()
+        .expect("rsvg-convert is not installed: run scripts/setup (Debian package librsvg2-bin)");
+    assert!(
+        out.status.success(),
+        "rsvg-convert refused the drawing: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let image = image::open(&png_path).unwrap().to_luma8();
+    assert_eq!(
+        image.dimensions(),
+        SIZE,
+        "the drawing's size is the frame's"
+    );
+    image.pixels().map(|p| p[0] as f32 / 255.0).collect()
+}
+
+#[test]
+fn the_drawing_of_a_cube_has_its_visible_edges_solid_and_its_hidden_ones_dashed() {
+    let cube = bake(&sketch_testkit::cube(), "cube");
+    let camera = Camera::standard_view(cube.bounds().unwrap(), View::Isometric, 1.2);
+    let params = RenderParams {
+        lines: LineParams::technical(),
+        ..RenderParams::default()
+    };
+    let r = render(&cube, SIZE, camera, params.clone());
+    let frame = DepthFrame {
+        camera: &camera,
+        size: SIZE,
+        depth: &r.aovs.depth,
+    };
+    let svg = svg_drawing(&[(&cube, Mat4::IDENTITY)], &frame, &params);
+    for class in ["crease visible", "crease hidden", "silhouette visible"] {
+        assert!(
+            svg.contains(&format!("class=\"{class}\"")),
+            "no {class} path"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let grey = rasterise(&svg, dir.path());
+    let dark = |p: Vec2| {
+        // The darkest of the 3 × 3 pixels around p.
+        let mut darkest = 1.0f32;
+        for (dx, dy) in (-1..=1).flat_map(|dy| (-1..=1).map(move |dx| (dx, dy))) {
+            let (x, y) = (p.x as i32 + dx, p.y as i32 + dy);
+            if x >= 0 && y >= 0 && x < SIZE.0 as i32 && y < SIZE.1 as i32 {
+                darkest = darkest.min(grey[(y as u32 * SIZE.0 + x as u32) as usize]);
+            }
+        }
+        darkest < 0.6
+    };
+    let along = |a: Vec3, b: Vec3| -> Vec<Vec2> {
+        let (sa, _) = project(&camera, SIZE, a).unwrap();
+        let (sb, _) = project(&camera, SIZE, b).unwrap();
+        (0..240)
+            .map(|i| sa.lerp(sb, 0.2 + 0.6 * i as f32 / 239.0))
+            .collect()
+    };
+    let corner = |i: u32| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32);
+    // The corner farthest from the eye (along +1, +1, +1) is the origin: its edges are hidden.
+    for (a, b) in [(0, 1), (0, 2), (0, 4)] {
+        let samples = along(corner(a), corner(b));
+        let drawn: Vec<bool> = samples.iter().map(|&p| dark(p)).collect();
+        let share = drawn.iter().filter(|&&d| d).count() as f32 / drawn.len() as f32;
+        // Dashes start where the line turns dark; the period is the mean distance between starts.
+        let starts: Vec<f32> = (1..drawn.len())
+            .filter(|&i| drawn[i] && !drawn[i - 1])
+            .map(|i| samples[i].distance(samples[0]))
+            .collect();
+        let period = (starts[starts.len() - 1] - starts[0]) / (starts.len() - 1) as f32;
+        println!(
+            "hidden edge {a}-{b}: {:.0} % drawn, dash period {period:.1} px",
+            share * 100.0
+        );
+        assert!((0.3..0.8).contains(&share), "hidden edge {a}-{b}: {share}");
+        let asked = params.lines.dash_period;
+        assert!(
+            (period - asked).abs() <= 0.2 * asked,
+            "period {period}, asked {asked}"
+        );
+    }
+    for (a, b) in [
+        (1, 3),
+        (1, 5),
+        (2, 3),
+        (2, 6),
+        (4, 5),
+        (4, 6),
+        (3, 7),
+        (5, 7),
+        (6, 7),
+    ] {
+        let drawn = along(corner(a), corner(b))
+            .into_iter()
+            .filter(|&p| dark(p))
+            .count();
+        assert!(
+            drawn >= 238,
+            "visible edge {a}-{b}: {drawn} of 240 samples drawn"
+        );
+    }
+    // Where the GPU frame draws a line (contours and feature lines), so does the drawing, and
+    // the drawing's faces are blank.
+    let gpu_lines: Vec<Vec2> = (0..SIZE.0 * SIZE.1)
+        .filter(|&i| r.aovs.contours[i as usize] > 0.5)
+        .map(|i| Vec2::new((i % SIZE.0) as f32 + 0.5, (i / SIZE.0) as f32 + 0.5))
+        .collect();
+    let near =
+        |p: Vec2| (-2..=2).any(|dy| (-2..=2).any(|dx| dark(p + Vec2::new(dx as f32, dy as f32))));
+    let recall = gpu_lines.iter().filter(|&&p| near(p)).count() as f32 / gpu_lines.len() as f32;
+    println!(
+        "{} GPU line pixels, {:.3} of them drawn in the SVG",
+        gpu_lines.len(),
+        recall
+    );
+    assert!(recall >= 0.95, "{recall}");
+    // A point of the top face away from its edges and from its diagonal, under which the
+    // hidden edge to the far corner runs.
+    let face = project(&camera, SIZE, Vec3::new(0.85, 1.0, 0.3)).unwrap().0;
+    assert!(
+        !dark(face),
+        "the top face is drawn on at {face}: {}",
+        grey[(face.y as u32 * SIZE.0 + face.x as u32) as usize]
+    );
+}
