@@ -285,3 +285,99 @@ fn a_line_lands_and_lifts_like_a_pencil_stroke() {
         "{lifted}"
     );
 }
+
+/// The line's strength summed across the edge from `a` to `b` (pixels × darkness), averaged
+/// over the middle of the edge: its width as drawn.
+fn line_mass(r: &Rendered, a: Vec3, b: Vec3) -> f32 {
+    let (sa, _) = project(&r.camera, r.size, a).unwrap();
+    let (sb, _) = project(&r.camera, r.size, b).unwrap();
+    let across = (sb - sa).perp().normalize();
+    let middles = (0..5).map(|i| sa.lerp(sb, 0.35 + 0.075 * i as f32));
+    let sums = middles.map(|m| {
+        (-12..=12)
+            .map(|k| {
+                let p = m + across * (k as f32 * 0.5);
+                r.aovs.contours[(p.y as u32 * r.size.0 + p.x as u32) as usize] * 0.5
+            })
+            .sum::<f32>()
+    });
+    sums.sum::<f32>() / 5.0
+}
+
+#[test]
+fn lines_and_contours_get_finer_with_distance_as_asked() {
+    // Two cubes, one at the view distance and one four times as far, their vertical front-right
+    // edge (a crease between two faces in view, not an outline) measured across: with the
+    // widths falling to 0.4 from 1.5 to 3.5 view distances, the far edge's line is 0.4 of the
+    // near one's, for the feature lines and for the contours; without, the same.
+    let model = bake(&sketch_testkit::cube(), "cube");
+    let gpu = gpu();
+    let camera = Camera::orbit(Vec3::splat(0.5), 4.0, 0.5, 0.35, 40f32.to_radians());
+    // The far cube three view distances behind the near one, and to its right so that the near
+    // one does not hide it.
+    let forward = (camera.target - camera.eye).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let (near, far) = (Vec3::ZERO, forward * 12.0 + right * 2.5);
+    let edge = |at: Vec3| (at + Vec3::new(1.0, 0.0, 1.0), at + Vec3::new(1.0, 1.0, 1.0));
+    let masses = |params: RenderParams| {
+        let mut renderer = gpu.renderer(SIZE).unwrap();
+        renderer.set_params(params.clone()).unwrap();
+        let mut scene = sketch_runtime::Scene::new();
+        for at in [near, far] {
+            let place = glam::Mat4::from_translation(at);
+            scene
+                .add(&gpu.device, &gpu.queue, &renderer, &model, place)
+                .unwrap();
+        }
+        let frame = gpu.render(&renderer, &camera, &scene).unwrap();
+        let aovs = gpu.aovs(&renderer).unwrap();
+        let r = Rendered {
+            frame,
+            aovs,
+            camera,
+            size: SIZE,
+        };
+        let depth = |p: Vec3| -camera.view().transform_point3(p).z / 4.0;
+        let (n, f) = (edge(near), edge(far));
+        println!(
+            "edges at {:.1} and {:.1} view distances",
+            depth(n.0.lerp(n.1, 0.5)),
+            depth(f.0.lerp(f.1, 0.5))
+        );
+        (line_mass(&r, n.0, n.1), line_mass(&r, f.0, f.1))
+    };
+    let falling = sketch_runtime::WidthByDistance {
+        from: 1.5,
+        to: 3.5,
+        scale: 0.4,
+    };
+    let lines_only = params(LineParams {
+        crease: sketch_runtime::LineStyle {
+            visible: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let contours_only = RenderParams::default();
+    for (what, base) in [("lines", lines_only), ("contours", contours_only)] {
+        let (n, f) = masses(base.clone());
+        let (n2, f2) = masses(RenderParams {
+            width_by_distance: falling,
+            ..base
+        });
+        println!("{what}: near {n:.2} far {f:.2} at full width; near {n2:.2} far {f2:.2} falling");
+        assert!(
+            n > 1.0 && (f / n - 1.0).abs() < 0.25,
+            "{what} at full width: {n} {f}"
+        );
+        assert!(
+            (n2 / n - 1.0).abs() < 0.1,
+            "{what}: the near line changed: {n} {n2}"
+        );
+        let ratio = f2 / n2;
+        assert!(
+            (ratio - 0.4).abs() < 0.1,
+            "{what}: far / near {ratio}, asked 0.4"
+        );
+    }
+}

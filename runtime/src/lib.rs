@@ -41,7 +41,9 @@ pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveD
 pub use camera::{Camera, Projection, View};
 pub use error::RuntimeError;
 pub use headless::{Aovs, Frame, Headless, FRAME_FORMAT};
-pub use params::{LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace};
+pub use params::{
+    LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace, WidthByDistance,
+};
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::SketchRenderer;
 pub use scene::{side_by_side, ModelId, Scene};

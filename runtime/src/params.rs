@@ -46,6 +46,9 @@ pub struct RenderParams {
     /// Contours: the outline is drawn three times, each copy displaced by a sine wave of this
     /// amplitude in pixels (thesis 3.2), so it reads as overlapping pencil lines.
     pub contour_wobble: f32,
+    /// Lines and contours drawn finer with distance, so that the far parts of an assembly do not
+    /// drown in their outlines (Pencil+ 4's "reduction").
+    pub width_by_distance: WidthByDistance,
     /// Ambient occlusion: how much it darkens the tone (0 = off, 1 = fully).
     pub occlusion_strength: f32,
     /// Ambient occlusion: radius of the sampling kernel, as a fraction of the scene's
@@ -175,6 +178,37 @@ impl LineParams {
     }
 }
 
+/// How the width of lines and contours falls off with the distance from the eye, as multiples
+/// of the view distance (the eye's distance to the point it looks at): full width up to `from`,
+/// easing (smoothstep) to `scale` times it at `to` and beyond. Feature lines get thinner;
+/// contours, whose width is their detector's reach, get lighter by as much. `scale = 1` (the
+/// default) keeps every line at its width.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WidthByDistance {
+    pub from: f32,
+    pub to: f32,
+    pub scale: f32,
+}
+
+impl Default for WidthByDistance {
+    fn default() -> Self {
+        WidthByDistance {
+            from: 1.0,
+            to: 3.0,
+            scale: 1.0,
+        }
+    }
+}
+
+impl WidthByDistance {
+    /// The width's factor at `distance` view distances.
+    pub fn at(&self, distance: f32) -> f32 {
+        let t = ((distance - self.from) / (self.to - self.from)).clamp(0.0, 1.0);
+        1.0 + (self.scale - 1.0) * t * t * (3.0 - 2.0 * t)
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Show {
@@ -244,6 +278,7 @@ impl Default for RenderParams {
             contour_normal_threshold: 0.6,
             contour_darkness: 0.85,
             contour_wobble: 1.2,
+            width_by_distance: WidthByDistance::default(),
             occlusion_strength: 0.8,
             occlusion_radius: 0.08,
             occlusion_kernel: OcclusionKernel::Hemisphere,
@@ -313,6 +348,11 @@ impl RenderParams {
         }
         if !(0.0..=4.0).contains(&self.paper_strength) {
             return Err("paper_strength must lie in 0..=4".to_owned());
+        }
+        let w = &self.width_by_distance;
+        if !(w.from >= 0.0 && w.to > w.from && w.to.is_finite() && w.scale > 0.0 && w.scale <= 1.0)
+        {
+            return Err("width_by_distance needs 0 <= from < to and scale in (0, 1]".to_owned());
         }
         self.lines.validate()
     }

@@ -225,6 +225,10 @@ impl SketchRenderer {
             stroke_space: p.stroke_space.code(),
             orthographic: u32::from(camera.is_orthographic()),
             view_distance: camera.eye.distance(camera.target).max(1e-12),
+            width_from: p.width_by_distance.from,
+            width_to: p.width_by_distance.to,
+            width_scale: p.width_by_distance.scale,
+            _padding: 0,
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));

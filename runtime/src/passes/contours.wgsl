@@ -88,5 +88,11 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let gy = (n[6] + 2.0 * n[7] + n[8]) - (n[0] + 2.0 * n[1] + n[2]);
     let turn = sqrt(dot(gx, gx) + dot(gy, gy)) / 4.0;
     let normal_edge = smoothstep(1.0, 1.5, turn / frame.contour_normal_threshold);
-    return vec4<f32>(max(max(depth_edge, normal_edge), id_edge), 0.0, 0.0, 1.0);
+    // Lighter with distance (RenderParams::width_by_distance), at the nearest surface sampled:
+    // the detector's reach is its width, so a far outline fades rather than thins.
+    let most = max(max(max(w[0], w[1]), max(w[2], w[3])), max(max(w[4], w[5]), max(max(w[6], w[7]), w[8])));
+    let least = min(min(min(w[0], w[1]), min(w[2], w[3])), min(min(w[4], w[5]), min(min(w[6], w[7]), w[8])));
+    let depth = select(1.0 / max(most, 1e-30), least, frame.orthographic != 0u);
+    let strength = max(max(depth_edge, normal_edge), id_edge) * width_at(depth);
+    return vec4<f32>(strength, 0.0, 0.0, 1.0);
 }

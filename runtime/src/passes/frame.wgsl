@@ -40,6 +40,11 @@ struct Frame {
     orthographic: u32,
     // the eye's distance to its target
     view_distance: f32,
+    // lines and contours keep their width up to width_from view distances and ease to
+    // width_scale times it at width_to
+    width_from: f32,
+    width_to: f32,
+    width_scale: f32,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }
@@ -90,6 +95,12 @@ fn pixel_span(depth: f32) -> f32 {
 // ahead in an orthographic view (scaled like p, for the callers' tolerances).
 fn view_ray(p: vec3<f32>) -> vec3<f32> {
     return select(p, vec3<f32>(0.0, 0.0, -length(p)), frame.orthographic != 0u);
+}
+
+// The width factor of lines and contours at view depth `depth` (RenderParams::width_by_distance).
+fn width_at(depth: f32) -> f32 {
+    let t = smoothstep(frame.width_from, frame.width_to, depth / frame.view_distance);
+    return mix(1.0, frame.width_scale, t);
 }
 
 // An integer hash (PCG's output permutation).

@@ -62,7 +62,9 @@ struct LineVertex {
     @location(2) depth: f32,
     // mesh units from here to the chain's end
     @location(3) to_end: f32,
-    @location(4) @interpolate(flat) role: u32,
+    // RenderParams::width_by_distance's factor at this depth
+    @location(4) width: f32,
+    @location(5) @interpolate(flat) role: u32,
 }
 
 // The six corners of the quad (two triangles) as bits: which end (0 at a, 1 at b) and which side.
@@ -104,7 +106,9 @@ fn vs_line(@builtin(vertex_index) corner: u32, segment: Segment) -> LineVertex {
     let end = f32((END_BITS >> corner) & 1u);
     let side = select(-1.0, 1.0, ((SIDE_BITS >> corner) & 1u) == 1u);
     // A pixel more than the width, for the antialiased edge.
-    let reach = drawn + 1.0;
+    let depth = -select(a, b, end > 0.5).z;
+    out.width = width_at(depth);
+    let reach = drawn * out.width + 1.0;
     let clip = select(clip_a, clip_b, end > 0.5);
     let offset = (normal * side + along * (2.0 * end - 1.0)) * reach;
     out.position = vec4<f32>(clip.xy + offset / half_viewport * clip.w, clip.z, clip.w);
@@ -113,7 +117,7 @@ fn vs_line(@builtin(vertex_index) corner: u32, segment: Segment) -> LineVertex {
     let arc_per_px = (arc_b - arc_a) / max(length_px, 1e-6);
     out.arc = mix(arc_a, arc_b, end) + (2.0 * end - 1.0) * reach * arc_per_px;
     out.to_end = segment.chain_end - out.arc;
-    out.depth = -select(a, b, end > 0.5).z;
+    out.depth = depth;
     return out;
 }
 
@@ -122,11 +126,11 @@ fn fs_line(line: LineVertex) -> @location(0) vec4<f32> {
     let style = line_roles.roles[min(line.role & 255u, 2u)];
     let surface = linear_depth(bitcast<f32>(textureLoad(ids_map, vec2<i32>(line.position.xy), 0).g));
     let slack = surface * DEPTH_SLACK + SLOPE_SLACK * (style.half_width + 1.0) * pixel_span(surface);
-    var half = style.half_width;
+    var half = style.half_width * line.width;
     let from_start = line.arc / line_object.mesh_units_per_pixel;
     if (line.depth > surface + slack) {
         let in_dash = fract(from_start / line_roles.dash_period) < style.dash_duty;
-        half = select(0.0, style.hidden_half_width, in_dash);
+        half = select(0.0, style.hidden_half_width * line.width, in_dash);
     }
     let coverage = select(0.0, clamp(half + 0.5 - abs(line.across), 0.0, 1.0), half > 0.0);
     return vec4<f32>(coverage * style.darkness * pressure(line, from_start), 0.0, 0.0, 0.0);

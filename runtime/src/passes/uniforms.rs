@@ -56,6 +56,11 @@ pub struct FrameUniform {
     /// The eye's distance to its target: what an orthographic view's depth jumps are measured
     /// against (a perspective view's against the depth itself).
     pub view_distance: f32,
+    /// `WidthByDistance`, in view distances.
+    pub width_from: f32,
+    pub width_to: f32,
+    pub width_scale: f32,
+    pub _padding: u32,
     /// Mean brightness of each TAM layer, lightest first (WGSL: four per vec4).
     pub tones: [f32; MAX_TONES],
 }
@@ -171,7 +176,7 @@ mod tests {
             tam_layers, tam_mip_level, contour_width, contour_depth_threshold,
             contour_normal_threshold, contour_darkness, near, far, contour_wobble,
             occlusion_radius, occlusion_strength, show, sphere_kernel, stroke_space, orthographic,
-            view_distance, tones);
+            view_distance, width_from, width_to, width_scale, _padding, tones);
         check(
             &frame,
             size_of::<FrameUniform>(),
