@@ -1,7 +1,9 @@
 //! Frame time of the sketch at 1920×1080 on a 1M-triangle mesh, per pass and in total, beside a
 //! plain Lambert frame of the same mesh in the same run:
-//! `cargo bench --bench frame [-- TRIANGLES WIDTH HEIGHT]`. Runs on whatever adapter wgpu finds
-//! (lavapipe on the project's CI machine); the adapter is printed with the figures.
+//! `cargo bench --bench frame [-- TRIANGLES WIDTH HEIGHT]`; then a generated assembly of 2,000
+//! parts (each its own mesh and node), whole and close up, with and without the feature lines
+//! (`-- assembly` for that part alone). Runs on whatever adapter wgpu finds (lavapipe on the
+//! project's CI machine); the adapter is printed with the figures.
 
 mod support;
 
@@ -15,6 +17,7 @@ const FRAMES: usize = 20;
 
 fn main() {
     sketch_runtime::internal::quiet_vulkan_device_select();
+    let assembly_only = std::env::args().any(|a| a == "assembly");
     let args: Vec<usize> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
@@ -24,16 +27,22 @@ fn main() {
         args.get(1).copied().unwrap_or(1920) as u32,
         args.get(2).copied().unwrap_or(1080) as u32,
     );
-    let dir = tempfile::tempdir().unwrap();
-    let glb = baked_torus(dir.path(), triangles);
-    let model = sketch_runtime::load_model(&glb).unwrap();
-    let drawn: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
-
     let gpu = Headless::new().unwrap();
     println!(
         "adapter: {} ({:?}, {:?})",
         gpu.adapter.name, gpu.adapter.backend, gpu.adapter.device_type
     );
+    if !assembly_only {
+        torus(&gpu, triangles, size);
+    }
+    assembly(&gpu, 2000, size);
+}
+
+fn torus(gpu: &Headless, triangles: usize, size: (u32, u32)) {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = baked_torus(dir.path(), triangles);
+    let model = sketch_runtime::load_model(&glb).unwrap();
+    let drawn: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
     println!(
         "mesh: torus, {drawn} triangles, {} vertices; frame {}x{}; median of {FRAMES} frames",
         model
@@ -47,7 +56,119 @@ fn main() {
     // The default mapping first, then the thesis's for comparison (issue #16).
     for stroke_space in [StrokeSpace::Surface, StrokeSpace::Screen] {
         println!("stroke_space = {stroke_space:?}");
-        measure(&gpu, &model, size, stroke_space);
+        measure(gpu, &model, size, stroke_space);
+    }
+}
+
+/// The sketch frame of a generated assembly of `parts` parts: whole (isometric, every part in
+/// view) and close up (a corner, most parts culled), at the defaults and with the technical
+/// lines (every role, hidden ones dashed).
+fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
+    let dir = tempfile::tempdir().unwrap();
+    let (source, glb) = (
+        dir.path().join("assembly.glb"),
+        dir.path().join("baked.glb"),
+    );
+    sketch_testkit::assembly(parts)
+        .write(&source, sketch_formats::Container::Glb)
+        .unwrap();
+    let start = Instant::now();
+    sketch_bake::bake(
+        &source,
+        &glb,
+        &sketch_bake::Params::default(),
+        &sketch_bake::Cache::disabled(),
+        sketch_bake::Progress::hidden(),
+    )
+    .unwrap();
+    let bake_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let model = sketch_runtime::load_model(&glb).unwrap();
+    let mut renderer = gpu.renderer(size).unwrap();
+    let mut scene = Scene::new();
+    scene
+        .add(&gpu.device, &gpu.queue, &renderer, &model, Mat4::IDENTITY)
+        .unwrap();
+    let load_s = start.elapsed().as_secs_f64();
+    let triangles: usize = model.primitives.iter().map(|p| p.indices.len() / 3).sum();
+    println!(
+        "assembly: {parts} parts, {triangles} triangles; bake {bake_s:.2} s, load + upload {load_s:.2} s; frame {}x{}; median of {FRAMES} frames",
+        size.0, size.1
+    );
+    let bounds = scene.bounds().unwrap();
+    let views = [
+        (
+            "whole, isometric",
+            Camera::standard_view(bounds, sketch_runtime::View::Isometric, 1.05),
+        ),
+        ("close up", Camera::framing(bounds, 0.6, 0.5, 0.7, 0.12)),
+    ];
+    let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench target"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: renderer.target_format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    for (lines, params) in [
+        ("defaults", RenderParams::default()),
+        (
+            "technical lines",
+            RenderParams {
+                lines: sketch_runtime::LineParams::technical(),
+                ..RenderParams::default()
+            },
+        ),
+    ] {
+        renderer.set_params(params).unwrap();
+        for (name, camera) in &views {
+            let frame = || {
+                renderer
+                    .prepare(&gpu.device, &gpu.queue, camera, &scene)
+                    .unwrap();
+                let mut e = gpu.device.create_command_encoder(&Default::default());
+                renderer.render(&mut e, &view, &scene).unwrap();
+                let start = Instant::now();
+                gpu.queue.submit([e.finish()]);
+                gpu.wait().unwrap();
+                start.elapsed().as_secs_f64() * 1e3
+            };
+            frame();
+            let ms = median((0..FRAMES).map(|_| frame()).collect());
+            let stats = renderer.frame_stats();
+            // Where the time goes: each pass alone, median of five.
+            let mut passes: Vec<(&str, Vec<f64>)> = Vec::new();
+            for _ in 0..5 {
+                let buffers = renderer.render_passes(&gpu.device, &view, &scene).unwrap();
+                for (i, (pass, buffer)) in buffers.into_iter().enumerate() {
+                    let start = Instant::now();
+                    gpu.queue.submit([buffer]);
+                    gpu.wait().unwrap();
+                    if passes.len() <= i {
+                        passes.push((pass, Vec::new()));
+                    }
+                    passes[i].1.push(start.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            let breakdown: Vec<String> = passes
+                .into_iter()
+                .map(|(pass, ms)| format!("{pass} {:.0}", median(ms)))
+                .collect();
+            println!(
+                "  {lines:<16} {name:<17} {ms:>8.1} ms  ({} of {} parts in view; ms by pass: {})",
+                stats.draws_in_view,
+                stats.draws,
+                breakdown.join(", ")
+            );
+        }
     }
 }
 

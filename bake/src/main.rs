@@ -449,8 +449,40 @@ fn output_is_file(output: &Path) -> bool {
     sketch_bake::output_container(output).is_ok()
 }
 
+/// Meshes listed one by one up to this many; an assembly of more gets one line of totals.
+const MESHES_LISTED: usize = 12;
+
 fn print_report(report: &sketch_bake::BakeReport) {
-    for m in &report.meshes {
+    if report.meshes.len() > MESHES_LISTED {
+        let sum =
+            |f: fn(&sketch_bake::MeshSummary) -> usize| report.meshes.iter().map(f).sum::<usize>();
+        let welded = sum(|m| m.welded_vertices);
+        let confident: f32 = report
+            .meshes
+            .iter()
+            .map(|m| m.confident * m.welded_vertices as f32)
+            .sum::<f32>()
+            / welded.max(1) as f32;
+        outln!(
+            "{} meshes: {} vertices ({welded} welded), {:.0}% with a clear direction, {} singular faces in the stroke field",
+            report.meshes.len(),
+            sum(|m| m.vertices),
+            confident * 100.0,
+            sum(|m| m.singular_faces)
+        );
+        outln!(
+            "feature lines: {} crease, {} border and {} part edges in {} polylines",
+            sum(|m| m.crease_edges),
+            sum(|m| m.boundary_edges),
+            sum(|m| m.part_edges),
+            sum(|m| m.line_chains)
+        );
+    }
+    for m in report
+        .meshes
+        .iter()
+        .filter(|_| report.meshes.len() <= MESHES_LISTED)
+    {
         outln!(
             "mesh {}: {} vertices ({} welded), {:.0}% with a clear direction, {} singular faces in the stroke field",
             m.mesh,

@@ -61,6 +61,20 @@ pub(crate) fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
     })
 }
 
+/// Whether any of the box `lo`..`hi` may lie in the view of `to_clip` (mesh space to clip
+/// space): false only when all eight corners lie beyond one plane of the view volume (wgpu's
+/// depth range 0..1), which culls the parts of an assembly outside the frame.
+pub(crate) fn box_in_view(to_clip: Mat4, (lo, hi): (Vec3, Vec3)) -> bool {
+    let corners = box_corners(lo, hi).map(|c| to_clip * c.extend(1.0));
+    let beyond = |outside: fn(glam::Vec4) -> bool| corners.iter().all(|&c| outside(c));
+    !(beyond(|c| c.x < -c.w)
+        || beyond(|c| c.x > c.w)
+        || beyond(|c| c.y < -c.w)
+        || beyond(|c| c.y > c.w)
+        || beyond(|c| c.z < 0.0)
+        || beyond(|c| c.z > c.w))
+}
+
 /// The pixels that the boxes (model-space bounds, each with its model-to-world transform) cover
 /// on a `size` frame under `view_projection`, grown by `margin` pixels. A box that reaches behind
 /// the camera could cover anything: then the whole frame.

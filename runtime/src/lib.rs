@@ -45,7 +45,7 @@ pub use params::{
     LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace, WidthByDistance,
 };
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
-pub use renderer::SketchRenderer;
+pub use renderer::{FrameStats, SketchRenderer};
 pub use scene::{side_by_side, ModelId, Scene};
 pub use sketch_formats::{Limits, LineRole, LineSet, MeshLines, ReadPolicy};
 pub use svg::{svg_drawing, DepthFrame};

@@ -33,6 +33,8 @@ pub(crate) struct PrimitiveBuffers {
     pub longest_edge: f32,
     /// Its bounds in scene space, over the instances it was uploaded for (`None` for none).
     pub bounds: Option<(Vec3, Vec3)>,
+    /// Its bounds in mesh space, for culling each instance.
+    pub mesh_bounds: (Vec3, Vec3),
 }
 
 /// Below this many indices, a second thread costs more than it saves.
@@ -134,9 +136,9 @@ pub(crate) fn upload_primitive(
         });
         let in_scene = in_scene.reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
         let first_edge = longest_edge(&primitive.positions, first_half);
-        ((hi - lo).length(), in_scene, first_edge)
+        ((lo, hi), in_scene, first_edge)
     };
-    let (checked, (size, scene_bounds, first_edge)) = sketch_formats::parallel::join(
+    let (checked, (mesh_bounds, scene_bounds, first_edge)) = sketch_formats::parallel::join(
         index_count >= PARALLEL_FROM_INDICES,
         fill_indices,
         fill_vertices,
@@ -148,9 +150,10 @@ pub(crate) fn upload_primitive(
         vertices,
         indices,
         index_count: index_count as u32,
-        size,
+        size: (mesh_bounds.1 - mesh_bounds.0).length(),
         longest_edge,
         bounds: scene_bounds,
+        mesh_bounds,
     })
 }
 

@@ -3,7 +3,7 @@
 //! intermediate textures, and records its passes into the host's encoder.
 
 use crate::camera::Camera;
-use crate::cover::{covered_rect, PixelRect};
+use crate::cover::{box_in_view, covered_rect, PixelRect};
 use crate::gpu_checks::{check_device, check_texture_size, validated};
 use crate::params::{OcclusionKernel, StrokeSpace};
 use crate::passes::{
@@ -28,9 +28,32 @@ pub struct SketchRenderer {
     frame_group: wgpu::BindGroup,
     params: RenderParams,
     target_format: wgpu::TextureFormat,
-    /// The pixels the prepared scene can draw on (see `cover`); the screen passes are limited
-    /// to them. Set by `prepare`, which takes `&self` like the rest of the drawing API.
-    covered: std::sync::Mutex<(PixelRect, (u32, u32))>,
+    /// What `prepare` found, which `render` draws by. `prepare` takes `&self` like the rest of
+    /// the drawing API.
+    prepared: std::sync::Mutex<Prepared>,
+}
+
+/// What `prepare` found for the frame it uploaded.
+#[derive(Clone)]
+struct Prepared {
+    /// The pixels the scene can draw on (see `cover`); the screen passes are limited to them.
+    covered: PixelRect,
+    /// The frame size it was found for.
+    size: (u32, u32),
+    /// Whether each draw (in the scene's order) may lie in view, and each instance's lines:
+    /// the parts of an assembly outside the view are not drawn.
+    draws_in_view: Vec<bool>,
+    lines_in_view: Vec<bool>,
+}
+
+/// What the last prepared frame draws: of the scene's draws (a primitive in one node instance)
+/// and line draws (an instance's feature lines), those in view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameStats {
+    pub draws: usize,
+    pub draws_in_view: usize,
+    pub line_draws: usize,
+    pub line_draws_in_view: usize,
 }
 
 /// The passes of a frame, in order.
@@ -112,7 +135,12 @@ impl SketchRenderer {
                 frame_group,
                 params: RenderParams::default(),
                 target_format,
-                covered: std::sync::Mutex::new((PixelRect::full(size), size)),
+                prepared: std::sync::Mutex::new(Prepared {
+                    covered: PixelRect::full(size),
+                    size,
+                    draws_in_view: Vec::new(),
+                    lines_in_view: Vec::new(),
+                }),
             }
         })
     }
@@ -241,7 +269,15 @@ impl SketchRenderer {
             (width, height),
             reach,
         );
-        *self.covered.lock().unwrap_or_else(|e| e.into_inner()) = (rect, (width, height));
+        let to_clip = projection * view;
+        let draws_in_view: Vec<bool> = scene
+            .draws_with_transforms()
+            .map(|(draw, transform)| box_in_view(to_clip * transform, draw.mesh_bounds))
+            .collect();
+        let lines_in_view: Vec<bool> = scene
+            .line_draws_with_transforms()
+            .map(|(draw, transform)| box_in_view(to_clip * transform, draw.mesh_bounds))
+            .collect();
         // Object ids are the draws' places in this frame, so that the interior pass finds each
         // one's cells at its id.
         let mut cells = Vec::new();
@@ -263,10 +299,31 @@ impl SketchRenderer {
             // View units a pixel spans: at unit distance in perspective, anywhere orthographic.
             let span = 2.0 / (projection.y_axis.y * height as f32);
             let ortho = camera.is_orthographic();
-            for (draw, transform) in scene.line_draws_with_transforms() {
-                let object = LineObject::new(view, transform, draw.centre, (span, ortho));
+            let in_view = scene.line_draws_with_transforms().zip(&lines_in_view);
+            for ((draw, transform), _) in in_view.filter(|(_, &shown)| shown) {
+                let (lo, hi) = draw.mesh_bounds;
+                let centre = (lo + hi) * 0.5;
+                let object = LineObject::new(view, transform, centre, (span, ortho));
                 queue.write_buffer(&draw.object, 0, bytemuck::bytes_of(&object));
             }
+        }
+        *self.prepared.lock().unwrap_or_else(|e| e.into_inner()) = Prepared {
+            covered: rect,
+            size: (width, height),
+            draws_in_view,
+            lines_in_view,
+        };
+    }
+
+    /// What the last `prepare` found in view.
+    pub fn frame_stats(&self) -> FrameStats {
+        let prepared = self.prepared.lock().unwrap_or_else(|e| e.into_inner());
+        let shown = |v: &[bool]| v.iter().filter(|&&s| s).count();
+        FrameStats {
+            draws: prepared.draws_in_view.len(),
+            draws_in_view: shown(&prepared.draws_in_view),
+            line_draws: prepared.lines_in_view.len(),
+            line_draws_in_view: shown(&prepared.lines_in_view),
         }
     }
 
@@ -324,10 +381,22 @@ impl SketchRenderer {
             return Ok(None);
         };
         let size = self.targets.size;
-        // For the frame size it was made for: a resize since `prepare` covers everything.
-        let covered = match *self.covered.lock().unwrap_or_else(|e| e.into_inner()) {
-            (rect, prepared) if prepared == size => rect,
-            _ => PixelRect::full(size),
+        // For the frame size it was made for: a resize since `prepare` covers everything, and
+        // a scene changed since draws everything.
+        let prepared = self
+            .prepared
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
+        let covered = match prepared.size == size {
+            true => prepared.covered,
+            false => PixelRect::full(size),
+        };
+        let same_scene = prepared.draws_in_view.len() == scene.draws().count()
+            && prepared.lines_in_view.len() == scene.line_draws_with_transforms().count();
+        let (draws_in_view, lines_in_view) = match same_scene {
+            true => (prepared.draws_in_view, prepared.lines_in_view),
+            false => (Vec::new(), Vec::new()),
         };
         Ok(Some(FrameContext {
             targets: &self.targets,
@@ -339,6 +408,8 @@ impl SketchRenderer {
             show: self.params.show,
             stroke_space: self.params.stroke_space,
             lines_shown: self.params.lines.any_visible(),
+            draws_in_view,
+            lines_in_view,
             output,
         }))
     }

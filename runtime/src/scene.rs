@@ -37,6 +37,8 @@ pub struct Draw {
     pub(crate) size: f32,
     /// Its longest triangle edge (mesh space): cells are at least as long (renderer.rs, prepare).
     pub(crate) longest_edge: f32,
+    /// The primitive's bounds (mesh space), for culling.
+    pub(crate) mesh_bounds: (Vec3, Vec3),
 }
 
 /// One node instance's feature lines: the segments of its mesh, every role in one buffer.
@@ -49,8 +51,8 @@ pub struct LineDraw {
     /// `GpuSegment`s, one instance each.
     pub(crate) segments: wgpu::Buffer,
     pub(crate) segment_count: u32,
-    /// The middle of the lines' bounds (mesh space): where the dash length is measured.
-    pub(crate) centre: Vec3,
+    /// The lines' bounds (mesh space), for culling; the dash length is measured at their middle.
+    pub(crate) mesh_bounds: (Vec3, Vec3),
 }
 
 struct SceneModel {
@@ -437,6 +439,7 @@ impl Scene {
                     index_count: buffers.index_count,
                     size: buffers.size,
                     longest_edge: buffers.longest_edge,
+                    mesh_bounds: buffers.mesh_bounds,
                 });
             }
         }
@@ -496,7 +499,7 @@ fn line_draws(
                 bind_group,
                 segments: buffer.clone(),
                 segment_count: segments.len() as u32,
-                centre: (lo + hi) * 0.5,
+                mesh_bounds: (lo, hi),
             });
         }
     }

@@ -102,7 +102,8 @@ impl GBufferPass {
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, frame.frame, &[]);
-        for draw in frame.scene.draws() {
+        let in_view = frame.scene.draws().enumerate();
+        for (_, draw) in in_view.filter(|&(i, _)| frame.draw_in_view(i)) {
             pass.set_bind_group(1, &draw.bind_group, &[]);
             pass.set_vertex_buffer(0, draw.vertices.slice(..));
             pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);

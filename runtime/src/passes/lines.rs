@@ -228,7 +228,8 @@ impl LinesPass {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, frame.frame, &[]);
         pass.set_bind_group(1, &self.inputs, &[]);
-        for (draw, _) in frame.scene.line_draws_with_transforms() {
+        let in_view = frame.scene.line_draws_with_transforms().enumerate();
+        for (_, (draw, _)) in in_view.filter(|&(i, _)| frame.lines_in_view(i)) {
             pass.set_bind_group(2, &draw.bind_group, &[]);
             pass.set_vertex_buffer(0, draw.segments.slice(..));
             pass.draw(0..6, 0..draw.segment_count);

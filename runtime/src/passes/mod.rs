@@ -41,8 +41,22 @@ pub(crate) struct FrameContext<'a> {
     pub stroke_space: StrokeSpace,
     /// Whether `RenderParams::lines` shows any role (the lines pass records nothing otherwise).
     pub lines_shown: bool,
+    /// Whether each draw, and each instance's lines, may lie in view (`prepare` culls the
+    /// others); empty when the scene changed since `prepare`, which draws everything.
+    pub draws_in_view: Vec<bool>,
+    pub lines_in_view: Vec<bool>,
     /// The host's view, which the composite fills.
     pub output: &'a wgpu::TextureView,
+}
+
+impl FrameContext<'_> {
+    pub fn draw_in_view(&self, draw: usize) -> bool {
+        self.draws_in_view.get(draw).copied().unwrap_or(true)
+    }
+
+    pub fn lines_in_view(&self, draw: usize) -> bool {
+        self.lines_in_view.get(draw).copied().unwrap_or(true)
+    }
 }
 
 /// WGSL shared by every pass: the frame uniform and the full-screen triangle.
