@@ -103,21 +103,7 @@ fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
         ),
         ("close up", Camera::framing(bounds, 0.6, 0.5, 0.7, 0.12)),
     ];
-    let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench target"),
-        size: wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: renderer.target_format(),
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = target.create_view(&Default::default());
+    let (_target, view) = bench_target(gpu, &renderer, size);
     for (lines, params) in [
         ("defaults", RenderParams::default()),
         (
@@ -186,21 +172,7 @@ fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), stroke_space: St
         .add(&gpu.device, &gpu.queue, &renderer, model, Mat4::IDENTITY)
         .unwrap();
     let camera = Camera::framing(scene.bounds().unwrap(), 0.5, 0.6, 0.7, 1.0);
-    let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench target"),
-        size: wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: renderer.target_format(),
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = target.create_view(&Default::default());
+    let (_target, view) = bench_target(gpu, &renderer, size);
     renderer
         .prepare(&gpu.device, &gpu.queue, &camera, &scene)
         .unwrap();
@@ -285,4 +257,28 @@ fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), stroke_space: St
         s / l
     );
     println!("frame by frame, median: sketch frame {frame_ratio:.2}x lambert, g-buffer + interior + composite {core_ratio:.2}x");
+}
+
+/// A texture of `size` in the renderer's format to draw frames into, and its view.
+fn bench_target(
+    gpu: &Headless,
+    renderer: &sketch_runtime::SketchRenderer,
+    size: (u32, u32),
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench target"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: renderer.target_format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    (target, view)
 }

@@ -120,25 +120,14 @@ fn hidden_lines_of_a_cube_are_dashed_in_the_isometric_view() {
             .collect();
         samples.iter().filter(|&&s| s).count() as f32 / samples.len() as f32
     };
-    let corner = |i: u32| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32);
     // The far corner from the eye (along +1, +1, +1) is the origin.
-    for (a, b) in [(0, 1), (0, 2), (0, 4)] {
-        let share = drawn_share(corner(a), corner(b));
+    for (a, b) in CUBE_EDGES_HIDDEN_IN_ISO {
+        let share = drawn_share(cube_corner(a), cube_corner(b));
         println!("hidden edge {a}-{b}: {:.0} % drawn", share * 100.0);
         assert!((0.3..0.75).contains(&share), "hidden edge {a}-{b}: {share}");
     }
-    for (a, b) in [
-        (1, 3),
-        (1, 5),
-        (2, 3),
-        (2, 6),
-        (4, 5),
-        (4, 6),
-        (3, 7),
-        (5, 7),
-        (6, 7),
-    ] {
-        let share = drawn_share(corner(a), corner(b));
+    for (a, b) in CUBE_EDGES_VISIBLE_IN_ISO {
+        let share = drawn_share(cube_corner(a), cube_corner(b));
         assert!(share > 0.95, "visible edge {a}-{b}: {share}");
     }
 }

@@ -77,10 +77,9 @@ fn the_drawing_of_a_cube_has_its_visible_edges_solid_and_its_hidden_ones_dashed(
             .map(|i| sa.lerp(sb, 0.2 + 0.6 * i as f32 / 239.0))
             .collect()
     };
-    let corner = |i: u32| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32);
     // The corner farthest from the eye (along +1, +1, +1) is the origin: its edges are hidden.
-    for (a, b) in [(0, 1), (0, 2), (0, 4)] {
-        let samples = along(corner(a), corner(b));
+    for (a, b) in CUBE_EDGES_HIDDEN_IN_ISO {
+        let samples = along(cube_corner(a), cube_corner(b));
         let drawn: Vec<bool> = samples.iter().map(|&p| dark(p)).collect();
         let share = drawn.iter().filter(|&&d| d).count() as f32 / drawn.len() as f32;
         // Dashes start where the line turns dark; the period is the mean distance between starts.
@@ -100,18 +99,8 @@ fn the_drawing_of_a_cube_has_its_visible_edges_solid_and_its_hidden_ones_dashed(
             "period {period}, asked {asked}"
         );
     }
-    for (a, b) in [
-        (1, 3),
-        (1, 5),
-        (2, 3),
-        (2, 6),
-        (4, 5),
-        (4, 6),
-        (3, 7),
-        (5, 7),
-        (6, 7),
-    ] {
-        let drawn = along(corner(a), corner(b))
+    for (a, b) in CUBE_EDGES_VISIBLE_IN_ISO {
+        let drawn = along(cube_corner(a), cube_corner(b))
             .into_iter()
             .filter(|&p| dark(p))
             .count();

@@ -244,3 +244,23 @@ pub fn bundled_example(aspect: f32) -> (ModelData, Camera) {
     );
     (model, camera)
 }
+
+/// Corner `i` of the unit cube (`sketch_testkit::cube`): bit 0 is x, bit 1 y, bit 2 z.
+pub fn cube_corner(i: u32) -> Vec3 {
+    Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32)
+}
+
+/// The unit cube's edges seen along its diagonal from +1, +1, +1 (the isometric view), as pairs
+/// of corners: the three at the far corner, the origin, are hidden.
+pub const CUBE_EDGES_HIDDEN_IN_ISO: [(u32, u32); 3] = [(0, 1), (0, 2), (0, 4)];
+pub const CUBE_EDGES_VISIBLE_IN_ISO: [(u32, u32); 9] = [
+    (1, 3),
+    (1, 5),
+    (2, 3),
+    (2, 6),
+    (4, 5),
+    (4, 6),
+    (3, 7),
+    (5, 7),
+    (6, 7),
+];
