@@ -30,11 +30,13 @@ fn camera() -> Camera {
 }
 
 /// Only the feature lines in the contour image: the image-space contours' thresholds out of
-/// reach, and every line at full pressure (the taper has a test of its own).
+/// reach, and every line at full pressure and without grain (the taper and the grain have tests
+/// of their own).
 fn params(lines: LineParams) -> RenderParams {
     RenderParams {
         lines: LineParams {
             taper: 0.0,
+            grain: 0.0,
             ..lines
         },
         contour_depth_threshold: 1e9,
@@ -231,23 +233,7 @@ fn a_line_lands_and_lifts_like_a_pencil_stroke() {
     // An open polyline of 12 segments across a plane facing the camera, away from its border:
     // full strength in the middle, lighter at both ends, and lighter for longer at the end where
     // the pencil lifts (twice the taper) than where it lands.
-    let plane = sketch_testkit::grid(8, 8, false, false, |u, v| {
-        Vec3::new(2.0 * u - 1.0, 2.0 * v - 1.0, 0.0)
-    });
-    let mut model = bake(&plane, "plane");
-    let points: Vec<[f32; 3]> = (0..=12)
-        .map(|i| [-0.6 + 0.1 * i as f32, 0.0, 0.0])
-        .collect();
-    model.lines = vec![sketch_runtime::MeshLines {
-        mesh: 0,
-        crease_angle: 30.0,
-        sets: vec![sketch_runtime::LineSet {
-            role: sketch_runtime::LineRole::Crease,
-            arc_lengths: (0..=12).map(|i| 0.1 * i as f32).collect(),
-            positions: points,
-            segments: (0..12).map(|i| [i, i + 1]).collect(),
-        }],
-    }];
+    let model = plane_with_a_polyline();
     let lines = LineParams {
         crease: sketch_runtime::LineStyle {
             visible: true,
@@ -380,4 +366,84 @@ fn lines_and_contours_get_finer_with_distance_as_asked() {
             "{what}: far / near {ratio}, asked 0.4"
         );
     }
+}
+
+/// A plane facing +Z with an open polyline of 12 segments across its middle, from (-0.6, 0, 0)
+/// to (0.6, 0, 0), away from its border (and from the image-space outline).
+fn plane_with_a_polyline() -> sketch_runtime::ModelData {
+    let plane = sketch_testkit::grid(8, 8, false, false, |u, v| {
+        Vec3::new(2.0 * u - 1.0, 2.0 * v - 1.0, 0.0)
+    });
+    let mut model = bake(&plane, "plane");
+    let points: Vec<[f32; 3]> = (0..=12)
+        .map(|i| [-0.6 + 0.1 * i as f32, 0.0, 0.0])
+        .collect();
+    model.lines = vec![sketch_runtime::MeshLines {
+        mesh: 0,
+        crease_angle: 30.0,
+        sets: vec![sketch_runtime::LineSet {
+            role: sketch_runtime::LineRole::Crease,
+            arc_lengths: (0..=12).map(|i| 0.1 * i as f32).collect(),
+            positions: points,
+            segments: (0..12).map(|i| [i, i + 1]).collect(),
+        }],
+    }];
+    model
+}
+
+#[test]
+fn a_line_has_graphite_streaks_fixed_to_its_edge() {
+    // Along the polyline's middle the strength varies with the grain and not without it, and
+    // the streaks stay at their places on the line when the camera turns (3°, the line moving
+    // several pixels on screen).
+    let model = plane_with_a_polyline();
+    let shown = LineParams {
+        crease: sketch_runtime::LineStyle {
+            visible: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let grain = shown.grain;
+    let profile = |yaw: f32, grain: f32| {
+        let mut p = params(shown.clone());
+        p.lines.grain = grain;
+        let camera = Camera::orbit(Vec3::ZERO, 3.0, yaw, 0.0, 40f32.to_radians());
+        let r = render(&model, SIZE, camera, p);
+        // The line's value at 200 places along its middle, on the pixel row just above its
+        // centre line (it runs along the rows: the turn is about the vertical).
+        (0..200)
+            .map(|i| {
+                let x = -0.4 + 0.8 * i as f32 / 199.0;
+                let (s, _) = project(&r.camera, SIZE, Vec3::new(x, 0.0, 0.0)).unwrap();
+                r.aovs.contours[((s.y - 0.5) as u32 * SIZE.0 + s.x as u32) as usize]
+            })
+            .collect::<Vec<f32>>()
+    };
+    let spread = |v: &[f32]| {
+        let mean = v.iter().sum::<f32>() / v.len() as f32;
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / v.len() as f32).sqrt()
+    };
+    let (flat, streaked) = (profile(0.0, 0.0), profile(0.0, grain));
+    let turned = profile(3f32.to_radians(), grain);
+    let correlation = {
+        let (ma, mb) = (
+            streaked.iter().sum::<f32>() / 200.0,
+            turned.iter().sum::<f32>() / 200.0,
+        );
+        let cov: f32 = streaked
+            .iter()
+            .zip(&turned)
+            .map(|(a, b)| (a - ma) * (b - mb))
+            .sum();
+        cov / (spread(&streaked) * spread(&turned) * 200.0)
+    };
+    println!(
+        "spread {:.3} without grain, {:.3} with; correlation after the turn {correlation:.2}",
+        spread(&flat),
+        spread(&streaked)
+    );
+    assert!(spread(&flat) < 0.01, "{}", spread(&flat));
+    assert!(spread(&streaked) > 0.03, "{}", spread(&streaked));
+    assert!(correlation > 0.8, "{correlation}");
 }

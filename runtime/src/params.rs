@@ -85,6 +85,10 @@ pub struct LineParams {
     /// its end, as it lifts (twice as long); closed loops run on. 0 draws every line at full
     /// pressure.
     pub taper: f32,
+    /// How much of the graphite's streaks show along a line, 0 (a flat band) to 1: lighter and
+    /// darker runs a few pixels long, fixed to the edge like the dashes, and a line lighter at
+    /// its sides than along its middle.
+    pub grain: f32,
 }
 
 /// One role's line.
@@ -118,6 +122,7 @@ impl Default for LineParams {
             hidden_weight: 0.5,
             dash_period: 12.0,
             taper: 6.0,
+            grain: 0.35,
         }
     }
 }
@@ -170,6 +175,9 @@ impl LineParams {
         }
         if !(self.dash_period >= 2.0 && self.dash_period <= 1000.0) {
             return Err("lines.dash_period must lie in 2..=1000 pixels".to_owned());
+        }
+        if !(0.0..=1.0).contains(&self.grain) {
+            return Err("lines.grain must lie in 0..=1".to_owned());
         }
         if !(0.0..=1000.0).contains(&self.taper) {
             return Err("lines.taper must lie in 0..=1000 pixels".to_owned());

@@ -114,6 +114,7 @@ impl LineRoles {
             roles: LineRole::ALL.map(style),
             dash_period: params.dash_period,
             taper: params.taper,
+            grain: params.grain,
         }
     }
 }

@@ -20,6 +20,8 @@ struct LineRoles {
     dash_period: f32,
     // pixels over which the pencil lands (and lifts, over twice as many)
     taper: f32,
+    // 0..1: how much of the graphite's streaks show
+    grain: f32,
 }
 
 // `LineObject` in passes/uniforms.rs: one node instance's lines.
@@ -133,7 +135,32 @@ fn fs_line(line: LineVertex) -> @location(0) vec4<f32> {
         half = select(0.0, style.hidden_half_width * line.width, in_dash);
     }
     let coverage = select(0.0, clamp(half + 0.5 - abs(line.across), 0.0, 1.0), half > 0.0);
-    return vec4<f32>(coverage * style.darkness * pressure(line, from_start), 0.0, 0.0, 0.0);
+    let graphite = style.darkness * pressure(line, from_start) * streaks(from_start, line.across, half);
+    return vec4<f32>(coverage * graphite, 0.0, 0.0, 0.0);
+}
+
+// Smooth value noise along x (pixels) at a period of `period`, on its own row of lattice values.
+fn streak_noise(x: f32, period: f32, row: u32) -> f32 {
+    let t = x / period;
+    let i = floor(t);
+    let f = t - i;
+    let seed = row * 0x9e3779b9u;
+    let a = f32(hash(u32(i32(i)) ^ seed) & 0xffffu) / 65535.0;
+    let b = f32(hash(u32(i32(i) + 1) ^ seed) & 0xffffu) / 65535.0;
+    return mix(a, b, f * f * (3.0 - 2.0 * f));
+}
+
+// The graphite of a pencil line: runs a few pixels long where it took more or less of the
+// pencil, different on each pixel row across the line (a stroke is several grains wide), and
+// lighter at the line's sides than along its middle. `along` is pixels along the chain (fixed to
+// the edge), `across` pixels from its centre line, `half` its half width. 1 where grain is 0.
+fn streaks(along: f32, across: f32, half: f32) -> f32 {
+    let grain = line_roles.grain;
+    let row = u32(i32(floor(across + 8.0)));
+    let runs = 0.6 * streak_noise(along, 3.0, row) + 0.4 * streak_noise(along, 11.0, row + 17u);
+    let side = clamp(abs(across) / max(half, 0.5), 0.0, 1.0);
+    let profile = 1.0 - 0.5 * side * side;
+    return 1.0 - grain * (1.0 - runs * profile);
 }
 
 // The pencil's pressure along an open chain: it lands over `taper` pixels and lifts over twice

@@ -125,6 +125,8 @@ pub struct LineRoles {
     pub dash_period: f32,
     /// Pixels over which the pencil lands at a line's start and lifts at its end.
     pub taper: f32,
+    /// 0..1: how much of the graphite's streaks show.
+    pub grain: f32,
 }
 
 #[cfg(test)]
@@ -206,7 +208,7 @@ mod tests {
         let style = members!(RoleStyle: half_width, darkness, hidden_half_width, dash_duty);
         check(&style, size_of::<RoleStyle>(), &lines, "RoleStyle");
         check(
-            &members!(LineRoles: roles, dash_period, taper),
+            &members!(LineRoles: roles, dash_period, taper, grain),
             size_of::<LineRoles>(),
             &lines,
             "LineRoles",
