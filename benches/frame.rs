@@ -56,8 +56,19 @@ fn torus(gpu: &Headless, triangles: usize, size: (u32, u32)) {
     // The default mapping first, then the thesis's for comparison (issue #16).
     for stroke_space in [StrokeSpace::Surface, StrokeSpace::Screen] {
         println!("stroke_space = {stroke_space:?}");
-        measure(gpu, &model, size, stroke_space);
+        let params = RenderParams {
+            stroke_space,
+            ..RenderParams::default()
+        };
+        measure(gpu, &model, size, params);
     }
+    // Issue #17: the feature lines on (the torus has none: smooth and closed).
+    println!("stroke_space = Surface, technical lines");
+    let params = RenderParams {
+        lines: sketch_runtime::LineParams::technical(),
+        ..RenderParams::default()
+    };
+    measure(gpu, &model, size, params);
 }
 
 /// The sketch frame of a generated assembly of `parts` parts: whole (isometric, every part in
@@ -116,19 +127,47 @@ fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
     ] {
         renderer.set_params(params).unwrap();
         for (name, camera) in &views {
-            let frame = || {
-                renderer
-                    .prepare(&gpu.device, &gpu.queue, camera, &scene)
-                    .unwrap();
+            renderer
+                .prepare(&gpu.device, &gpu.queue, camera, &scene)
+                .unwrap();
+            let lambert = LambertReference::new(
+                &gpu.device,
+                &gpu.queue,
+                &renderer,
+                &model,
+                (camera.view(), Mat4::IDENTITY),
+            );
+            let time = |record: &dyn Fn(&mut wgpu::CommandEncoder)| {
                 let mut e = gpu.device.create_command_encoder(&Default::default());
-                renderer.render(&mut e, &view, &scene).unwrap();
+                record(&mut e);
                 let start = Instant::now();
                 gpu.queue.submit([e.finish()]);
                 gpu.wait().unwrap();
                 start.elapsed().as_secs_f64() * 1e3
             };
-            frame();
-            let ms = median((0..FRAMES).map(|_| frame()).collect());
+            let sketch = |e: &mut wgpu::CommandEncoder| {
+                renderer
+                    .prepare(&gpu.device, &gpu.queue, camera, &scene)
+                    .unwrap();
+                renderer.render(e, &view, &scene).unwrap();
+            };
+            let plain = |e: &mut wgpu::CommandEncoder| lambert.record(e, &view);
+            time(&plain);
+            time(&sketch);
+            // Frame by frame against the Lambert frame just before, as for the torus.
+            let (mut lambert_ms, mut sketch_ms) = (Vec::new(), Vec::new());
+            for _ in 0..FRAMES {
+                lambert_ms.push(time(&plain));
+                sketch_ms.push(time(&sketch));
+            }
+            let ratio = median(
+                sketch_ms
+                    .iter()
+                    .zip(&lambert_ms)
+                    .map(|(s, l)| s / l)
+                    .collect(),
+            );
+            let ms = median(sketch_ms);
             let stats = renderer.frame_stats();
             // Where the time goes: each pass alone, median of five.
             let mut passes: Vec<(&str, Vec<f64>)> = Vec::new();
@@ -149,7 +188,8 @@ fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
                 .map(|(pass, ms)| format!("{pass} {:.0}", median(ms)))
                 .collect();
             println!(
-                "  {lines:<16} {name:<17} {ms:>8.1} ms  ({} of {} parts in view; ms by pass: {})",
+                "  {lines:<16} {name:<17} {ms:>8.1} ms, {ratio:.2}x lambert ({:.1} ms); {} of {} parts in view; ms by pass: {}",
+                median(lambert_ms),
                 stats.draws_in_view,
                 stats.draws,
                 breakdown.join(", ")
@@ -159,14 +199,9 @@ fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
 }
 
 /// Times a Lambert frame, the sketch frame and each of its passes, frame by frame.
-fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), stroke_space: StrokeSpace) {
+fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), params: RenderParams) {
     let mut renderer = gpu.renderer(size).unwrap();
-    renderer
-        .set_params(RenderParams {
-            stroke_space,
-            ..RenderParams::default()
-        })
-        .unwrap();
+    renderer.set_params(params).unwrap();
     let mut scene = Scene::new();
     scene
         .add(&gpu.device, &gpu.queue, &renderer, model, Mat4::IDENTITY)

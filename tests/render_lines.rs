@@ -10,23 +10,12 @@ use sketch_runtime::{Camera, LineParams, ModelData, RenderParams};
 
 const SIZE: (u32, u32) = (480, 360);
 
-/// The unit cube, and in front of its left half (towards +Z, where the camera is) a plate.
 fn cube_behind_a_plate() -> ModelData {
-    let mut mesh = sketch_testkit::cube();
-    let base = mesh.positions.len() as u32;
-    mesh.positions.extend([
-        Vec3::new(-0.6, -0.4, 1.8),
-        Vec3::new(0.9, -0.4, 1.8),
-        Vec3::new(0.9, 1.4, 1.8),
-        Vec3::new(-0.6, 1.4, 1.8),
-    ]);
-    mesh.triangles
-        .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
-    bake(&mesh, "cube-and-plate")
+    bake(&cube_and_plate(), "cube-and-plate")
 }
 
 fn camera() -> Camera {
-    Camera::orbit(Vec3::new(0.5, 0.5, 0.5), 4.5, 0.25, 0.3, 40f32.to_radians())
+    cube_and_plate_camera()
 }
 
 /// Only the feature lines in the contour image: the image-space contours' thresholds out of

@@ -133,3 +133,100 @@ fn the_drawing_of_a_cube_has_its_visible_edges_solid_and_its_hidden_ones_dashed(
         grey[(face.y as u32 * SIZE.0 + face.x as u32) as usize]
     );
 }
+
+/// The drawing's paths: (class, polylines of points).
+fn paths(svg: &str) -> Vec<(String, Vec<Vec<Vec2>>)> {
+    svg.split("<path ")
+        .skip(1)
+        .map(|element| {
+            let attribute = |name: &str| {
+                let start = element.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+                let end = start + element[start..].find('"').unwrap();
+                element[start..end].to_owned()
+            };
+            let (class, d) = (attribute("class"), attribute("d"));
+            let mut lines: Vec<Vec<Vec2>> = Vec::new();
+            let mut tokens = d.split_whitespace();
+            while let Some(first) = tokens.next() {
+                let x: f32 = first[1..].parse().unwrap();
+                let y: f32 = tokens.next().unwrap().parse().unwrap();
+                if first.starts_with('M') {
+                    lines.push(Vec::new());
+                }
+                lines.last_mut().unwrap().push(Vec2::new(x, y));
+            }
+            (class, lines)
+        })
+        .collect()
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
+}
+
+#[test]
+fn the_drawing_splits_each_edge_where_a_ray_test_does_and_stays_in_its_view_box() {
+    let mesh = cube_and_plate();
+    let model = bake(&mesh, "cube-and-plate");
+    let camera = cube_and_plate_camera();
+    let params = RenderParams {
+        lines: LineParams::technical(),
+        ..RenderParams::default()
+    };
+    let r = render(&model, SIZE, camera, params.clone());
+    let frame = DepthFrame {
+        camera: &camera,
+        size: SIZE,
+        depth: &r.aovs.depth,
+    };
+    let svg = svg_drawing(&[(&model, Mat4::IDENTITY)], &frame, &params);
+    // It parses: librsvg reads it.
+    rasterise(&svg, tempfile::tempdir().unwrap().path());
+    let paths = paths(&svg);
+    let points = paths.iter().flat_map(|(_, lines)| lines.iter().flatten());
+    let (w, h) = (SIZE.0 as f32, SIZE.1 as f32);
+    assert!(points.clone().count() > 20);
+    assert!(
+        points
+            .clone()
+            .all(|p| (0.0..=w).contains(&p.x) && (0.0..=h).contains(&p.y)),
+        "a path leaves the view box"
+    );
+    // Each of the cube's 12 edges, sampled; the drawing's class at a sample is that of the
+    // nearest piece of crease line within 2 px.
+    let creases: Vec<(bool, Vec2, Vec2)> = paths
+        .iter()
+        .filter(|(class, _)| class.starts_with("crease"))
+        .flat_map(|(class, lines)| {
+            let hidden = class.ends_with("hidden");
+            lines
+                .iter()
+                .flat_map(move |l| l.windows(2).map(move |s| (hidden, s[0], s[1])))
+        })
+        .collect();
+    let edges = (0..8u32)
+        .flat_map(|a| [1, 2, 4].map(|bit| (a, a | bit)))
+        .filter(|(a, b)| a != b);
+    let (mut agree, mut total) = (0, 0);
+    for (a, b) in edges {
+        for i in 0..50 {
+            let p = cube_corner(a).lerp(cube_corner(b), 0.05 + 0.9 * i as f32 / 49.0);
+            let (s, _) = project(&camera, SIZE, p).unwrap();
+            let drawn = creases
+                .iter()
+                .map(|&(hidden, x, y)| (distance_to_segment(s, x, y), hidden))
+                .min_by(|x, y| x.0.total_cmp(&y.0))
+                .filter(|(d, _)| *d <= 2.0)
+                .map(|(_, hidden)| hidden);
+            total += 1;
+            if drawn == Some(hidden_by(&mesh, p, camera.eye)) {
+                agree += 1;
+            }
+        }
+    }
+    let share = agree as f32 / total as f32;
+    println!("{agree} of {total} sampled points agree with the ray test");
+    assert!(share >= 0.95, "{share}");
+}

@@ -131,11 +131,17 @@ fn add_segment(
     let mut run: Option<(bool, Vec2, Vec2)> = None;
     for i in 0..=steps {
         let p = a.lerp(b, i as f32 / steps as f32);
-        let Some((s, depth)) = screen(p) else {
+        // Only what lies in the view box is drawn: a sample outside ends the run.
+        let sample = screen(p).filter(|(s, _)| s.x >= 0.0 && s.y >= 0.0 && s.x < w && s.y < h);
+        let Some((s, depth)) = sample else {
+            if let Some((hidden, start, end)) = run.take() {
+                if start != end {
+                    paths.piece(kind, hidden, start, end);
+                }
+            }
             continue;
         };
-        let inside = s.x >= 0.0 && s.y >= 0.0 && s.x < w && s.y < h;
-        let hidden = inside && {
+        let hidden = {
             let surface = frame.nearest_surface(s.x as i64, s.y as i64);
             let slack = surface * DEPTH_SLACK
                 + SLOPE_SLACK * (half_width + 1.0) * frame.pixel_span(surface);

@@ -264,3 +264,45 @@ pub const CUBE_EDGES_VISIBLE_IN_ISO: [(u32, u32); 9] = [
     (5, 7),
     (6, 7),
 ];
+
+/// The unit cube, and in front of most of it (towards +Z, where `cube_and_plate_camera` is) a
+/// plate at z = 1.8 from x = -0.6 to 0.9 and y = -0.4 to 1.4.
+pub fn cube_and_plate() -> Mesh {
+    let mut mesh = sketch_testkit::cube();
+    let base = mesh.positions.len() as u32;
+    mesh.positions.extend([
+        Vec3::new(-0.6, -0.4, 1.8),
+        Vec3::new(0.9, -0.4, 1.8),
+        Vec3::new(0.9, 1.4, 1.8),
+        Vec3::new(-0.6, 1.4, 1.8),
+    ]);
+    mesh.triangles
+        .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
+    mesh
+}
+
+/// The view of `cube_and_plate` its tests use: from the front, a little right and above.
+pub fn cube_and_plate_camera() -> Camera {
+    Camera::orbit(Vec3::new(0.5, 0.5, 0.5), 4.5, 0.25, 0.3, 40f32.to_radians())
+}
+
+/// Whether `mesh` hides point `p` from `eye`: a triangle crosses the segment between them, other
+/// than at `p` itself (a point on an edge lies on its faces). Möller–Trumbore.
+pub fn hidden_by(mesh: &Mesh, p: Vec3, eye: Vec3) -> bool {
+    let ray = eye - p;
+    mesh.triangles.iter().any(|t| {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let (e1, e2) = (b - a, c - a);
+        let h = ray.cross(e2);
+        let det = e1.dot(h);
+        if det.abs() < 1e-12 {
+            return false;
+        }
+        let s = p - a;
+        let u = s.dot(h) / det;
+        let q = s.cross(e1);
+        let v = ray.dot(q) / det;
+        let t = e2.dot(q) / det;
+        (0.0..=1.0).contains(&u) && v >= 0.0 && u + v <= 1.0 && t > 1e-3 && t < 1.0
+    })
+}

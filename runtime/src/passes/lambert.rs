@@ -150,9 +150,10 @@ impl LambertPass {
     }
 }
 
-/// The benchmark's reference frame, whole: a Lambert pass over a model's primitives, seen by a
-/// renderer's prepared camera, with its own depth buffer of the renderer's size. Reached
-/// through `sketch_runtime::bench`, which is not part of the public API.
+/// The benchmark's reference frame, whole: a Lambert pass over a model's primitives in each of
+/// their node instances, seen by a renderer's prepared camera, with its own depth buffer of the
+/// renderer's size. Reached through `sketch_runtime::internal`, which is not part of the public
+/// API.
 pub struct LambertReference {
     pass: LambertPass,
     meshes: Vec<LambertMesh>,
@@ -161,7 +162,8 @@ pub struct LambertReference {
 }
 
 impl LambertReference {
-    /// The model drawn at `transform` under `view`, the camera the renderer's next frame uses.
+    /// The model drawn at `transform` under `view`, the camera the renderer's next frame uses:
+    /// every primitive in every node instance of its mesh (a buffer set each).
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -170,13 +172,14 @@ impl LambertReference {
         (view, transform): (glam::Mat4, glam::Mat4),
     ) -> LambertReference {
         let pass = LambertPass::new(device, renderer.layouts(), renderer.target_format());
-        let meshes: Vec<LambertMesh> = model
-            .primitives
-            .iter()
-            .map(|p| pass.mesh(device, p))
-            .collect();
-        for mesh in &meshes {
-            pass.prepare(queue, mesh, &ObjectUniform::new(view, transform, 1, 1.0));
+        let mut meshes = Vec::new();
+        for instance in &model.instances {
+            for primitive in model.primitives.iter().filter(|p| p.mesh == instance.mesh) {
+                let mesh = pass.mesh(device, primitive);
+                let world = transform * instance.world;
+                pass.prepare(queue, &mesh, &ObjectUniform::new(view, world, 1, 1.0));
+                meshes.push(mesh);
+            }
         }
         let depth = crate::targets::frame_texture(
             device,
