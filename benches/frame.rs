@@ -169,6 +169,7 @@ fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
             );
             let ms = median(sketch_ms);
             let stats = renderer.frame_stats();
+            let covered = covered_share(gpu, &renderer);
             // Where the time goes: each pass alone, median of five.
             let mut passes: Vec<(&str, Vec<f64>)> = Vec::new();
             for _ in 0..5 {
@@ -188,10 +189,11 @@ fn assembly(gpu: &Headless, parts: usize, size: (u32, u32)) {
                 .map(|(pass, ms)| format!("{pass} {:.0}", median(ms)))
                 .collect();
             println!(
-                "  {lines:<16} {name:<17} {ms:>8.1} ms, {ratio:.2}x lambert ({:.1} ms); {} of {} parts in view; ms by pass: {}",
+                "  {lines:<16} {name:<17} {ms:>8.1} ms, {ratio:.2}x lambert ({:.1} ms); {} of {} parts in view, {:.0} % of the pixels covered; ms by pass: {}",
                 median(lambert_ms),
                 stats.draws_in_view,
                 stats.draws,
+                covered * 100.0,
                 breakdown.join(", ")
             );
         }
@@ -276,6 +278,10 @@ fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), params: RenderPa
     let core_ratio =
         ratio(&|i| pass_ms("gbuffer", i) + pass_ms("interior", i) + pass_ms("composite", i));
     let (l, s) = (median(lambert_ms.clone()), median(sketch_ms.clone()));
+    println!(
+        "{:.0} % of the pixels covered by the model",
+        covered_share(gpu, &renderer) * 100.0
+    );
     println!("{:<22} {:>9.1} ms", "lambert (reference)", l);
     for (name, ms) in &passes {
         println!(
@@ -292,6 +298,12 @@ fn measure(gpu: &Headless, model: &ModelData, size: (u32, u32), params: RenderPa
         s / l
     );
     println!("frame by frame, median: sketch frame {frame_ratio:.2}x lambert, g-buffer + interior + composite {core_ratio:.2}x");
+}
+
+/// The share of the last frame's pixels that a surface covers.
+fn covered_share(gpu: &Headless, renderer: &sketch_runtime::SketchRenderer) -> f64 {
+    let coverage = gpu.aovs(renderer).unwrap().coverage;
+    coverage.iter().filter(|&&c| c > 0.5).count() as f64 / coverage.len() as f64
 }
 
 /// A texture of `size` in the renderer's format to draw frames into, and its view.

@@ -49,14 +49,14 @@ pub struct LineSet {
 }
 
 impl LineSet {
-    /// The chains, as ranges of `positions`: a chain ends where the next segment does not start
-    /// at the previous one's end.
+    /// The chains, each as its run of segments: a chain ends where the next segment does not
+    /// start at the previous one's end.
+    pub fn chains(&self) -> impl Iterator<Item = &[[u32; 2]]> {
+        self.segments.chunk_by(|a, b| b[0] == a[1])
+    }
+
     pub fn chain_count(&self) -> usize {
-        let continues = |w: &[[u32; 2]]| w[1][0] == w[0][1];
-        match self.segments.is_empty() {
-            true => 0,
-            false => 1 + self.segments.windows(2).filter(|w| !continues(w)).count(),
-        }
+        self.chains().count()
     }
 
     /// The total length of its segments (mesh units).

@@ -35,13 +35,7 @@ impl GpuSegment {
             [x, y, z, set.arc_lengths[i as usize]]
         };
         let mut out = Vec::with_capacity(set.segments.len());
-        let mut start = 0;
-        while start < set.segments.len() {
-            let mut stop = start + 1;
-            while stop < set.segments.len() && set.segments[stop][0] == set.segments[stop - 1][1] {
-                stop += 1;
-            }
-            let chain = &set.segments[start..stop];
+        for chain in set.chains() {
             let (first, last) = (chain[0][0], chain[chain.len() - 1][1]);
             let closed = set.positions[first as usize] == set.positions[last as usize];
             let flags = role_code(set.role) | if closed { CLOSED } else { 0 };
@@ -51,7 +45,6 @@ impl GpuSegment {
                 chain_end: set.arc_lengths[last as usize],
                 role: flags,
             }));
-            start = stop;
         }
         out
     }
