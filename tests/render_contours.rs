@@ -19,10 +19,7 @@ fn feature_pixels(
     aovs: &sketch_runtime::Aovs,
     crease_degrees: f32,
 ) -> Vec<(u32, u32)> {
-    let linear = |d: f32| match camera.is_orthographic() {
-        true => camera.near + d * (camera.far - camera.near),
-        false => camera.near * camera.far / (camera.far - d * (camera.far - camera.near)),
-    };
+    let linear = |d: f32| camera.linear_depth(d);
     let mut out = Vec::new();
     for p in &model.primitives {
         // Weld by position so seams do not look like boundaries.

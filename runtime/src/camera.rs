@@ -152,6 +152,25 @@ impl Camera {
         matches!(self.projection, Projection::Orthographic { .. })
     }
 
+    /// The view-space depth of a depth-buffer value `d` (0 at the near plane, 1 at the far).
+    pub fn linear_depth(&self, d: f32) -> f32 {
+        let (near, far) = (self.near, self.far);
+        match self.projection {
+            Projection::Perspective { .. } => near * far / (far - d * (far - near)),
+            Projection::Orthographic { .. } => near + d * (far - near),
+        }
+    }
+
+    /// View units one pixel spans, vertically, at view depth `depth` in an image `height`
+    /// pixels high (the same at every depth in an orthographic view).
+    pub fn pixel_span(&self, depth: f32, height: u32) -> f32 {
+        let height = height.max(1) as f32;
+        match self.projection {
+            Projection::Perspective { fov_y } => 2.0 * (0.5 * fov_y).tan() * depth / height,
+            Projection::Orthographic { height: world } => world / height,
+        }
+    }
+
     pub fn view(&self) -> Mat4 {
         Mat4::look_at_rh(self.eye, self.target, self.up)
     }
@@ -214,5 +233,27 @@ mod tests {
                 .transform_vector3(Vec3::new(1.0, 0.5, 0.0));
         let at = |cam: &Camera| (cam.projection(1.5) * cam.view()).project_point3(p);
         assert!(at(&c).truncate().distance(at(&o).truncate()) < 1e-4);
+    }
+
+    #[test]
+    fn depth_and_pixel_span_agree_with_the_projection_matrix() {
+        let c = Camera::orbit(Vec3::ZERO, 10.0, 0.3, 0.2, 0.5);
+        for camera in [c, c.orthographic()] {
+            let projection = camera.projection(1.5);
+            let at_unit = 2.0 / (projection.y_axis.y * 480.0);
+            let expected = if camera.is_orthographic() {
+                at_unit
+            } else {
+                7.0 * at_unit
+            };
+            assert!((camera.pixel_span(7.0, 480) - expected).abs() < 1e-6 * expected);
+            // A point 7 units in front of the eye: its depth-buffer value maps back to 7.
+            let d = projection.project_point3(Vec3::new(0.0, 0.0, -7.0)).z;
+            assert!(
+                (camera.linear_depth(d) - 7.0).abs() < 1e-3,
+                "{}",
+                camera.linear_depth(d)
+            );
+        }
     }
 }

@@ -297,7 +297,7 @@ impl SketchRenderer {
         if p.lines.any_visible() {
             self.passes.lines.write_roles(queue, &p.lines);
             // View units a pixel spans: at unit distance in perspective, anywhere orthographic.
-            let span = 2.0 / (projection.y_axis.y * height as f32);
+            let span = camera.pixel_span(1.0, height);
             let ortho = camera.is_orthographic();
             let in_view = scene.line_draws_with_transforms().zip(&lines_in_view);
             for ((draw, transform), _) in in_view.filter(|(_, &shown)| shown) {

@@ -34,14 +34,6 @@ pub struct DepthFrame<'a> {
 }
 
 impl DepthFrame<'_> {
-    fn linear(&self, d: f32) -> f32 {
-        let (near, far) = (self.camera.near, self.camera.far);
-        match self.camera.is_orthographic() {
-            true => near + d * (far - near),
-            false => near * far / (far - d * (far - near)),
-        }
-    }
-
     /// The nearest surface around pixel (x, y), as a linear depth: a line lying on a surface is
     /// compared with the nearest of its pixel's neighbours, as a pixel of its width would be.
     fn nearest_surface(&self, x: i64, y: i64) -> f32 {
@@ -51,19 +43,7 @@ impl DepthFrame<'_> {
             let (u, v) = ((x + dx).clamp(0, w - 1), (y + dy).clamp(0, h - 1));
             nearest = nearest.min(self.depth[(v * w + u) as usize]);
         }
-        self.linear(nearest)
-    }
-
-    /// View units a pixel spans at linear depth `depth`.
-    fn pixel_span(&self, depth: f32) -> f32 {
-        let projection = self
-            .camera
-            .projection(self.size.0 as f32 / self.size.1 as f32);
-        let at_unit = 2.0 / (projection.y_axis.y * self.size.1 as f32);
-        match self.camera.is_orthographic() {
-            true => at_unit,
-            false => at_unit * depth,
-        }
+        self.camera.linear_depth(nearest)
     }
 }
 
@@ -144,7 +124,7 @@ fn add_segment(
         let hidden = {
             let surface = frame.nearest_surface(s.x as i64, s.y as i64);
             let slack = surface * DEPTH_SLACK
-                + SLOPE_SLACK * (half_width + 1.0) * frame.pixel_span(surface);
+                + SLOPE_SLACK * (half_width + 1.0) * frame.camera.pixel_span(surface, frame.size.1);
             depth > surface + slack
         };
         run = match run {
