@@ -49,6 +49,7 @@ fn baked_assets_pass_the_khronos_validator() {
     let mut sources: Vec<(String, GltfDocument)> = Vec::new();
     for name in [
         "box_textured.glb",
+        "box_textured_khronos.glb",
         "suzanne_seams.glb",
         "fandisk.glb",
         "2CylinderEngine.glb",

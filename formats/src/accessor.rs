@@ -24,6 +24,22 @@ fn elements<'a>(
     allowed: &[DataType],
     dims: Dimensions,
 ) -> Result<(&'a [u8], usize, usize), DataError> {
+    if accessor.normalized() {
+        return Err(DataError::new(format!(
+            "accessor {}: normalized integers are not supported here",
+            accessor.index()
+        )));
+    }
+    elements_of_any(accessor, bin, allowed, dims)
+}
+
+/// [`elements`], normalized integers allowed.
+fn elements_of_any<'a>(
+    accessor: &gltf::Accessor,
+    bin: &'a [u8],
+    allowed: &[DataType],
+    dims: Dimensions,
+) -> Result<(&'a [u8], usize, usize), DataError> {
     let name = format!("accessor {}", accessor.index());
     if accessor.sparse().is_some() {
         return Err(DataError::new(format!(
@@ -35,11 +51,6 @@ fn elements<'a>(
             "{name}: {:?} {:?}, expected {dims:?} of {allowed:?}",
             accessor.dimensions(),
             accessor.data_type()
-        )));
-    }
-    if accessor.normalized() {
-        return Err(DataError::new(format!(
-            "{name}: normalized integers are not supported here"
         )));
     }
     let view = accessor
@@ -128,6 +139,43 @@ pub fn read_f32<const N: usize>(
         let mut value = [0.0f32; N];
         for (v, b) in value.iter_mut().zip(e.chunks_exact(4)) {
             *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        value
+    }));
+    Ok(out)
+}
+
+/// Reads a texture coordinate (N = 2) or vertex colour (N = 4) accessor as glTF allows them:
+/// floats, or unsigned bytes or shorts normalized to [0, 1]. An RGB colour gets alpha 1.
+pub fn read_unit<const N: usize>(
+    accessor: &gltf::Accessor,
+    bin: &[u8],
+) -> Result<Vec<[f32; N]>, DataError> {
+    let dims = match (N, accessor.dimensions()) {
+        (4, Dimensions::Vec3) => Dimensions::Vec3,
+        (2, _) => Dimensions::Vec2,
+        _ => Dimensions::Vec4,
+    };
+    let (data_type, components) = (accessor.data_type(), dims_len(dims));
+    let integer = data_type != DataType::F32;
+    if integer && !accessor.normalized() {
+        return Err(DataError::new(format!(
+            "accessor {}: integer texture coordinates or colours must be normalized",
+            accessor.index()
+        )));
+    }
+    let allowed = [DataType::F32, DataType::U8, DataType::U16];
+    let found = elements_of_any(accessor, bin, &allowed, dims)?;
+    let size = data_type.size();
+    let mut out = crate::large::vec_with_capacity(found.2);
+    out.extend(each(found, size * components).map(|e| {
+        let mut value = [1.0f32; N];
+        for (v, b) in value.iter_mut().zip(e.chunks_exact(size)) {
+            *v = match data_type {
+                DataType::U8 => f32::from(b[0]) / 255.0,
+                DataType::U16 => f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0,
+                _ => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            };
         }
         value
     }));

@@ -1,6 +1,7 @@
 //! A baked asset on the CPU, flattened for drawing: each triangle primitive with its vertex
 //! streams, and the instances (node world transforms) that place its mesh in the scene.
 
+use crate::material::{material_of, Images, MaterialData};
 use crate::RuntimeError;
 use glam::Mat4;
 use sketch_formats::corners::CornerColours;
@@ -25,6 +26,9 @@ pub struct PrimitiveData {
     /// `Scene::add`, since a host may build or edit `ModelData`); `None` for an asset baked
     /// before the format carried it, which `Scene::add` then colours itself.
     pub corners: Option<CornerColours>,
+    /// Its glTF material, for the styles that colour the strokes by it
+    /// (`RenderParams::colour`); the default is white, drawn as graphite.
+    pub material: MaterialData,
 }
 
 /// A node that draws a mesh, with its transform from mesh space to scene space.
@@ -55,9 +59,10 @@ pub fn load_model(path: &Path) -> Result<ModelData, RuntimeError> {
 /// models (a batch bake's subfolders), or other limits.
 pub fn load_model_with(path: &Path, policy: &ReadPolicy) -> Result<ModelData, RuntimeError> {
     let mut asset = read_baked_with(path, policy)?;
+    let mut images = Images::new(&asset.gltf, &asset.document.bin);
     let primitives = std::mem::take(&mut asset.primitives)
         .into_iter()
-        .map(|baked| primitive_data(&asset, baked))
+        .map(|baked| primitive_data(&asset, baked, &mut images))
         .collect::<Result<Vec<_>, DataError>>()
         .at(path)?;
     Ok(ModelData {
@@ -74,6 +79,7 @@ const PARALLEL_FROM_VERTICES: usize = 100_000;
 fn primitive_data(
     asset: &BakedAsset,
     baked: sketch_formats::PrimitiveBake,
+    images: &mut Images,
 ) -> Result<PrimitiveData, DataError> {
     let at = |e: DataError| {
         DataError::new(format!(
@@ -119,6 +125,7 @@ fn primitive_data(
         read_streams,
     );
     let ((positions, normals), indices) = (streams.map_err(at)?, indices.map_err(at)?);
+    let material = material_of(&primitive, bin, vertex_count, images).map_err(at)?;
     Ok(PrimitiveData {
         mesh: baked.mesh,
         primitive: baked.primitive,
@@ -128,6 +135,7 @@ fn primitive_data(
         weights: baked.weights,
         indices,
         corners: baked.corners,
+        material,
     })
 }
 

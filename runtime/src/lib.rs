@@ -28,12 +28,15 @@ mod cover;
 mod error;
 mod gpu_checks;
 mod headless;
+mod material;
+mod material_upload;
 mod mesh_upload;
 mod params;
 mod passes;
 mod reload;
 mod renderer;
 mod scene;
+mod styles;
 mod svg;
 mod targets;
 
@@ -41,13 +44,16 @@ pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveD
 pub use camera::{Camera, Projection, View};
 pub use error::RuntimeError;
 pub use headless::{Aovs, Frame, Headless, FRAME_FORMAT};
+pub use material::{MaterialData, MaterialTexture, TextureImage, TextureSampler, Wrap};
 pub use params::{
-    LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace, WidthByDistance,
+    ColourParams, LineParams, LineStyle, OcclusionKernel, RenderParams, Show, StrokeSpace,
+    WidthByDistance,
 };
 pub use reload::{HotReload, Reload, Reloaded, WatchedFile};
 pub use renderer::{FrameStats, SketchRenderer};
 pub use scene::{side_by_side, ModelId, Scene};
 pub use sketch_formats::{Limits, LineRole, LineSet, MeshLines, ReadPolicy};
+pub use styles::DrawingStyle;
 pub use svg::{svg_drawing, DepthFrame};
 
 /// What the crate's own viewer and frame benchmark use beyond the API; not part of it.

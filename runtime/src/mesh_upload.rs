@@ -6,6 +6,7 @@
 //! memory in pieces that stay in the cache, and fills the two buffers on two cores.
 
 use crate::asset::PrimitiveData;
+use crate::material_upload::{material_vertex, GpuMaterialVertex};
 use crate::RuntimeError;
 use glam::{Mat4, Vec3};
 use sketch_formats::corners::colour_corners;
@@ -25,6 +26,9 @@ pub(crate) struct GpuVertex {
 /// A primitive on the GPU, shared by the draws of its node instances.
 pub(crate) struct PrimitiveBuffers {
     pub vertices: wgpu::Buffer,
+    /// The material stream (`GpuMaterialVertex`) of a primitive whose colour varies (a
+    /// texture, vertex colours), one per vertex copy.
+    pub material_vertices: Option<wgpu::Buffer>,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     /// Diagonal of the primitive's bounds (mesh space): the unit of the stroke-pattern cells.
@@ -71,6 +75,17 @@ pub(crate) fn upload_primitive(
     corners
         .check_sizes(primitive.indices.len() / 3, n)
         .map_err(invalid)?;
+    let material = &primitive.material;
+    for (what, len) in [
+        ("texture coordinates", material.tex_coords.len()),
+        ("vertex colours", material.colours.len()),
+    ] {
+        if len != 0 && len != n {
+            return Err(invalid(DataError::new(format!(
+                "{len} {what} for {n} vertices"
+            ))));
+        }
+    }
     // Whole triangles only: a host's `ModelData` may end in a partial one.
     let index_count = primitive.indices.len() / 3 * 3;
     let vertex_size = std::mem::size_of::<GpuVertex>();
@@ -81,6 +96,19 @@ pub(crate) fn upload_primitive(
         wgpu::BufferUsages::VERTEX,
         corners.copy_count() * vertex_size,
     );
+    let (material_vertices, mut material_staging) = match material.varies() {
+        true => {
+            let (buffer, staging) = staged_buffer(
+                device,
+                queue,
+                "sketch material vertices",
+                wgpu::BufferUsages::VERTEX,
+                corners.copy_count() * std::mem::size_of::<GpuMaterialVertex>(),
+            );
+            (Some(buffer), staging)
+        }
+        false => (None, None),
+    };
     let (indices, mut index_staging) = staged_buffer(
         device,
         queue,
@@ -125,6 +153,10 @@ pub(crate) fn upload_primitive(
             let vertex = |(v, colour)| gpu_vertex(primitive, v, colour);
             write_in_pieces(staging.slice(..), corners.copies().map(vertex));
         }
+        if let Some(staging) = material_staging.as_mut() {
+            let vertex = |(v, _)| material_vertex(material, v as usize);
+            write_in_pieces(staging.slice(..), corners.copies().map(vertex));
+        }
         let (lo, hi) = bounds(primitive.positions.iter().map(|p| Vec3::from(*p)));
         let in_scene = instances.iter().map(|world| {
             bounds(
@@ -145,9 +177,10 @@ pub(crate) fn upload_primitive(
     );
     let longest_edge = checked.map_err(invalid)?.max(first_edge);
     // Dropping the staging views queues the writes.
-    drop((vertex_staging, index_staging));
+    drop((vertex_staging, material_staging, index_staging));
     Ok(PrimitiveBuffers {
         vertices,
+        material_vertices,
         indices,
         index_count: index_count as u32,
         size: (mesh_bounds.1 - mesh_bounds.0).length(),

@@ -62,6 +62,58 @@ pub struct RenderParams {
     /// The feature lines baked with the asset (creases, open borders, borders between parts),
     /// drawn with the contours' graphite: each role on or off, with its width and darkness.
     pub lines: LineParams,
+    /// What the marks and the paper are coloured: graphite on white paper by default; each
+    /// part's material (coloured pencil); light chalk on a dark ground (blueprint).
+    pub colour: ColourParams,
+}
+
+/// The colours of a drawing (`RenderParams::colour`). Colours are linear RGB, 0..1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ColourParams {
+    /// Colour the interior strokes by each part's glTF material (`baseColorFactor` × its base
+    /// colour texture × `COLOR_0`): coloured pencil. The pigment glazes the paper (a
+    /// multiplicative, Beer–Lambert mix: darker strokes are thicker layers, so more saturated),
+    /// and the tone follows the light times the material's luminance, so a dark part is
+    /// hatched densely and a light one lightly. A part without a material is white: graphite.
+    pub materials: bool,
+    /// With `materials`: how much the contours and feature lines take a shade of their part's
+    /// colour, 0 (graphite) to 1.
+    pub contour_tint: f32,
+    /// The colour of every mark where `materials` is off: black is graphite; a light colour on
+    /// a dark `paper` draws the inverted, blueprint drawing (marks lighter than the ground).
+    pub lead: [f32; 3],
+    /// The paper's colour; absent, the baked paper's own albedo (every style shares the baked
+    /// paper's relief).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper: Option<[f32; 3]>,
+    /// With `paper`: how much the baked paper's height shades its colour, 0 (flat) to 1.
+    pub paper_grain: f32,
+}
+
+impl Default for ColourParams {
+    fn default() -> Self {
+        ColourParams {
+            materials: false,
+            contour_tint: 0.0,
+            lead: [0.0; 3],
+            paper: None,
+            paper_grain: 0.3,
+        }
+    }
+}
+
+impl ColourParams {
+    fn validate(&self) -> Result<(), String> {
+        let unit = |c: &[f32; 3]| c.iter().all(|v| (0.0..=1.0).contains(v));
+        if !unit(&self.lead) || !self.paper.as_ref().is_none_or(unit) {
+            return Err("colour.lead and colour.paper must be RGB in 0..=1".to_owned());
+        }
+        if !(0.0..=1.0).contains(&self.contour_tint) || !(0.0..=1.0).contains(&self.paper_grain) {
+            return Err("colour.contour_tint and colour.paper_grain must lie in 0..=1".to_owned());
+        }
+        Ok(())
+    }
 }
 
 /// How the baked feature lines are drawn (formats/SPEC.md 3.4). Off by default in the sketch
@@ -292,6 +344,7 @@ impl Default for RenderParams {
             occlusion_kernel: OcclusionKernel::Hemisphere,
             show: Show::Final,
             lines: LineParams::default(),
+            colour: ColourParams::default(),
         }
     }
 }
@@ -362,6 +415,7 @@ impl RenderParams {
         {
             return Err("width_by_distance needs 0 <= from < to and scale in (0, 1]".to_owned());
         }
+        self.colour.validate()?;
         self.lines.validate()
     }
 }

@@ -256,7 +256,11 @@ impl SketchRenderer {
             width_from: p.width_by_distance.from,
             width_to: p.width_by_distance.to,
             width_scale: p.width_by_distance.scale,
-            _padding: 0,
+            contour_tint: p.colour.contour_tint,
+            paper_colour: p.colour.paper.unwrap_or([1.0; 3]),
+            paper_colour_set: u32::from(p.colour.paper.is_some()),
+            lead_colour: p.colour.lead,
+            paper_grain: p.colour.paper_grain,
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
@@ -408,6 +412,7 @@ impl SketchRenderer {
             show: self.params.show,
             stroke_space: self.params.stroke_space,
             lines_shown: self.params.lines.any_visible(),
+            materials: self.params.colour.materials,
             draws_in_view,
             lines_in_view,
             output,

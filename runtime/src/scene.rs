@@ -32,6 +32,10 @@ pub struct Draw {
     pub(crate) indices: wgpu::Buffer,
     /// The coloured vertex copies (`GpuVertex`), shared by the primitive's instances.
     pub(crate) vertices: wgpu::Buffer,
+    /// The primitive's material (group 2 of the G-buffer) and, where its colour varies over the
+    /// surface, its per-vertex stream (material_upload.rs).
+    pub(crate) material: wgpu::BindGroup,
+    pub(crate) material_vertices: Option<wgpu::Buffer>,
     pub(crate) index_count: u32,
     /// Diagonal of the primitive's bounds (mesh space): the unit of the stroke-pattern cells.
     pub(crate) size: f32,
@@ -398,6 +402,7 @@ impl Scene {
     ) -> Result<SceneModel, RuntimeError> {
         let mut draws = Vec::new();
         let mut bounds: Option<(Vec3, Vec3)> = None;
+        let mut textures = crate::material_upload::MaterialTextures::default();
         for primitive in &model.primitives {
             let n = primitive.positions.len();
             if primitive.normals.len() != n
@@ -419,6 +424,7 @@ impl Scene {
                 .map(|i| i.world)
                 .collect();
             let buffers = crate::mesh_upload::upload_primitive(device, queue, primitive, &worlds)?;
+            let material = textures.group(device, queue, &layouts.material, &primitive.material);
             if let Some((lo, hi)) = buffers.bounds {
                 bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
             }
@@ -436,6 +442,8 @@ impl Scene {
                     bind_group,
                     indices: buffers.indices.clone(),
                     vertices: buffers.vertices.clone(),
+                    material: material.clone(),
+                    material_vertices: buffers.material_vertices.clone(),
                     index_count: buffers.index_count,
                     size: buffers.size,
                     longest_edge: buffers.longest_edge,

@@ -271,3 +271,58 @@ fn the_svg_drawing_of_a_view_is_written_alone_and_atomically() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+#[test]
+fn a_style_prints_as_a_parameter_file_and_renders_by_name() {
+    // --print-style gives every value of the style, which reads back as the style itself.
+    for style in sketch_runtime::DrawingStyle::ALL {
+        let out = render(&["--print-style".as_ref(), style.name().as_ref()]);
+        assert!(out.status.success(), "{}", style.name());
+        let text = String::from_utf8(out.stdout).unwrap();
+        let params: sketch_runtime::RenderParams = toml::from_str(&text).unwrap();
+        assert_eq!(params, style.params(), "{}", style.name());
+    }
+    // --style blueprint draws on the blueprint's ground; an unknown style is refused by name,
+    // and a style with a parameter file is refused (one or the other).
+    let dir = tempfile::tempdir().unwrap();
+    let glb = baked_square(dir.path());
+    let png = dir.path().join("blueprint.png");
+    let args = |style: &str, png: &std::path::Path| {
+        vec![
+            glb.clone().into_os_string(),
+            "-o".into(),
+            png.as_os_str().to_owned(),
+            "--width".into(),
+            "64".into(),
+            "--height".into(),
+            "64".into(),
+            "--style".into(),
+            style.into(),
+        ]
+    };
+    let run = |args: Vec<std::ffi::OsString>| {
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+        render(&args)
+    };
+    let out = run(args("blueprint", &png));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frame = image::open(&png).unwrap().to_rgba8();
+    let corner = frame.get_pixel(0, 0).0;
+    assert!(corner[2] > corner[0] + 50, "a blue ground: {corner:?}");
+    let bad = dir.path().join("bad.png");
+    let out = run(args("sepia", &bad));
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("expected one of graphite, coloured-pencil"),
+        "{stderr}"
+    );
+    let mut both = args("graphite", &bad);
+    both.extend(["-p".into(), dir.path().join("p.toml").into_os_string()]);
+    assert!(!run(both).status.success());
+    assert!(!bad.exists());
+}

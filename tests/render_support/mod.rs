@@ -5,6 +5,7 @@
 use glam::{Mat4, Vec3, Vec4Swizzles};
 use sketch_runtime::{Aovs, Frame, Headless};
 use sketch_runtime::{Camera, ModelData, RenderParams, Scene};
+use std::collections::HashMap;
 use std::f32::consts::{PI, TAU};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -305,4 +306,135 @@ pub fn hidden_by(mesh: &Mesh, p: Vec3, eye: Vec3) -> bool {
         let t = e2.dot(q) / det;
         (0.0..=1.0).contains(&u) && v >= 0.0 && u + v <= 1.0 && t > 1e-3 && t < 1.0
     })
+}
+
+/// Screen samples (every half pixel) of the visible silhouette and crease edges: edges between
+/// a front- and a back-facing triangle, boundary edges, and edges whose faces meet at more than
+/// `crease_degrees`. Visible: not farther than the depth buffer around it (within 10 %).
+pub fn silhouette_pixels(
+    model: &ModelData,
+    camera: &Camera,
+    aovs: &sketch_runtime::Aovs,
+    crease_degrees: f32,
+) -> Vec<(u32, u32)> {
+    let size = (aovs.width, aovs.height);
+    let linear = |d: f32| camera.linear_depth(d);
+    let mut out = Vec::new();
+    for p in &model.primitives {
+        // Weld by position so seams do not look like boundaries.
+        let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+        let welded: Vec<u32> = p
+            .positions
+            .iter()
+            .map(|q| {
+                let n = ids.len() as u32;
+                *ids.entry(q.map(f32::to_bits)).or_insert(n)
+            })
+            .collect();
+        let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+        let tris: Vec<[u32; 3]> = p
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        for (f, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (welded[t[k] as usize], welded[t[(k + 1) % 3] as usize]);
+                edges.entry((a.min(b), a.max(b))).or_default().push(f);
+            }
+        }
+        let corner = |f: usize, k: usize| Vec3::from(p.positions[tris[f][k] as usize]);
+        let normal = |f: usize| {
+            (corner(f, 1) - corner(f, 0))
+                .cross(corner(f, 2) - corner(f, 0))
+                .normalize_or_zero()
+        };
+        // Towards the eye, or along the view's direction in an orthographic view.
+        let towards_eye = |f: usize| match camera.is_orthographic() {
+            true => camera.eye - camera.target,
+            false => camera.eye - corner(f, 0),
+        };
+        let facing = |f: usize| normal(f).dot(towards_eye(f)) > 0.0;
+        let position_of: HashMap<u32, Vec3> = p
+            .positions
+            .iter()
+            .zip(&welded)
+            .map(|(q, w)| (*w, Vec3::from(*q)))
+            .collect();
+        for ((a, b), faces) in &edges {
+            let feature = match faces.as_slice() {
+                [f] => facing(*f),
+                [f, g] => {
+                    facing(*f) != facing(*g)
+                        || normal(*f).dot(normal(*g)) < crease_degrees.to_radians().cos()
+                            && (facing(*f) || facing(*g))
+                }
+                _ => false,
+            };
+            if !feature {
+                continue;
+            }
+            let (pa, pb) = (position_of[a], position_of[b]);
+            let (Some((sa, _)), Some((sb, _))) =
+                (project(camera, size, pa), project(camera, size, pb))
+            else {
+                continue;
+            };
+            let steps = ((sb - sa).length() * 2.0).ceil().max(1.0) as usize;
+            for i in 0..=steps {
+                let t = i as f32 / steps as f32;
+                let q = pa.lerp(pb, t);
+                let Some((s, _)) = project(camera, size, q) else {
+                    continue;
+                };
+                let (x, y) = (s.x.floor() as i64, s.y.floor() as i64);
+                if x < 1 || y < 1 || x >= size.0 as i64 - 1 || y >= size.1 as i64 - 1 {
+                    continue;
+                }
+                let distance = (camera.view().transform_point3(q)).z.abs();
+                let mut nearest = f32::MAX;
+                for dy in -2..=2 {
+                    for dx in -2..=2 {
+                        let (x, y) = (
+                            (x + dx).clamp(0, size.0 as i64 - 1),
+                            (y + dy).clamp(0, size.1 as i64 - 1),
+                        );
+                        let pixel = (y as u32 * size.0 + x as u32) as usize;
+                        nearest = nearest.min(linear(aovs.depth[pixel]));
+                    }
+                }
+                // Depth changes fast across a pixel where the surface turns away: allow 10 %.
+                if distance <= nearest * 1.1 {
+                    out.push((x as u32, y as u32));
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// Fraction of `from` pixels with a `to` pixel within `radius`.
+pub fn near_fraction(from: &[(u32, u32)], to: &[(u32, u32)], radius: i64, size: (u32, u32)) -> f64 {
+    let mut grid = vec![false; (size.0 * size.1) as usize];
+    for &(x, y) in to {
+        grid[(y * size.0 + x) as usize] = true;
+    }
+    let hit = from
+        .iter()
+        .filter(|&&(x, y)| {
+            (-radius..=radius).any(|dy| {
+                (-radius..=radius).any(|dx| {
+                    let (u, v) = (x as i64 + dx, y as i64 + dy);
+                    u >= 0
+                        && v >= 0
+                        && u < size.0 as i64
+                        && v < size.1 as i64
+                        && grid[(v as u32 * size.0 + u as u32) as usize]
+                })
+            })
+        })
+        .count();
+    hit as f64 / from.len().max(1) as f64
 }

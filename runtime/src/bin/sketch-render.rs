@@ -4,8 +4,8 @@
 use clap::Parser;
 use glam::Vec3;
 use sketch_runtime::{
-    load_model_with, side_by_side, svg_drawing, Camera, DepthFrame, ReadPolicy, RenderParams,
-    RuntimeError, Scene, View,
+    load_model_with, side_by_side, svg_drawing, Camera, DepthFrame, DrawingStyle, ReadPolicy,
+    RenderParams, RuntimeError, Scene, View,
 };
 use sketch_runtime::{Aovs, Headless};
 use std::path::{Path, PathBuf};
@@ -18,10 +18,10 @@ use std::process::ExitCode;
 )]
 struct Args {
     /// Baked .glb / .gltf files; several are placed side by side along +X.
-    #[arg(required_unless_present = "print_default_params")]
+    #[arg(required_unless_present_any = ["print_default_params", "print_style"])]
     models: Vec<PathBuf>,
     /// The PNG to write.
-    #[arg(short, long, required_unless_present_any = ["print_default_params", "svg"])]
+    #[arg(short, long, required_unless_present_any = ["print_default_params", "print_style", "svg"])]
     output: Option<PathBuf>,
     /// Also (or only) write the view as a vector line drawing: silhouettes and the baked
     /// feature lines, visible ones solid and hidden ones dashed, at the parameters' widths.
@@ -55,9 +55,14 @@ struct Args {
     /// Direction towards the light, world space, as x,y,z (overrides the parameter file).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     light: Option<Vec3>,
-    /// Render parameters (TOML; see --print-default-params).
+    /// Render parameters (TOML; see --print-default-params and --print-style).
     #[arg(short, long)]
     params: Option<PathBuf>,
+    /// A drawing style's parameters instead of a file: graphite (the default), coloured-pencil
+    /// (each part's material colour), blueprint (white on Prussian blue) or technical (every
+    /// feature line, hidden ones dashed, orthographic unless --view says otherwise).
+    #[arg(long, value_parser = parse_style, conflicts_with = "params")]
+    style: Option<DrawingStyle>,
     /// Also write depth, normal, tone and strokes as layers of this EXR file.
     #[arg(long)]
     aovs: Option<PathBuf>,
@@ -68,6 +73,16 @@ struct Args {
     /// Print the render parameters with their defaults, as TOML, and exit.
     #[arg(long)]
     print_default_params: bool,
+    /// Print a style's render parameters, as TOML (a parameter file to start from), and exit.
+    #[arg(long, value_name = "STYLE", value_parser = parse_style)]
+    print_style: Option<DrawingStyle>,
+}
+
+fn parse_style(text: &str) -> Result<DrawingStyle, String> {
+    DrawingStyle::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = DrawingStyle::ALL.iter().map(|s| s.name()).collect();
+        format!("expected one of {}", names.join(", "))
+    })
 }
 
 fn parse_view(text: &str) -> Result<View, String> {
@@ -91,11 +106,9 @@ fn parse_vec3(text: &str) -> Result<Vec3, String> {
 fn main() -> ExitCode {
     sketch_runtime::internal::quiet_vulkan_device_select();
     let args = Args::parse();
-    if args.print_default_params {
-        print!(
-            "{}",
-            toml::to_string(&RenderParams::default()).unwrap_or_default()
-        );
+    if args.print_default_params || args.print_style.is_some() {
+        let style = args.print_style.unwrap_or(DrawingStyle::Graphite);
+        print!("{}", toml::to_string(&style.params()).unwrap_or_default());
         return ExitCode::SUCCESS;
     }
     match run(&args) {
@@ -113,9 +126,10 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
             "width and height must lie in 1..=16384".to_owned(),
         ));
     }
+    let style = args.style.unwrap_or(DrawingStyle::Graphite);
     let mut params = match &args.params {
         Some(path) => RenderParams::from_file(path)?,
-        None => RenderParams::default(),
+        None => style.params(),
     };
     if let Some(light) = args.light {
         params.light_direction = light.to_array();
@@ -152,6 +166,7 @@ fn run(args: &Args) -> Result<(), RuntimeError> {
     let camera = match (args.view, args.ortho) {
         (Some(view), _) => Camera::standard_view(bounds, view, args.distance),
         (None, true) => framed().orthographic(),
+        (None, false) if style.orthographic() => framed().orthographic(),
         (None, false) => framed(),
     };
     let frame = gpu.render(&renderer, &camera, &scene)?;

@@ -4,14 +4,16 @@
 //! strokes between the surface and the screen (`stroke_space`); L steps the baked feature lines
 //! through off, shown, and shown with hidden ones dashed (`lines`); O switches between perspective
 //! and orthographic; V steps through the standard views (front, back, left, right, top, bottom,
-//! isometric), orthographic; R resets the camera. The title shows the frame time. A baked file or parameter file that changes on disk
+//! isometric), orthographic; C cycles the drawing styles (graphite, coloured pencil,
+//! blueprint, technical; the technical one turns the view orthographic); R resets the camera.
+//! The title shows the frame time. A baked file or parameter file that changes on disk
 //! is reloaded (the camera stays); a bad one is reported and the last good one stays on screen.
 
 use clap::Parser;
 use glam::{Mat4, Vec3};
 use sketch_runtime::{
-    load_model_with, side_by_side, Camera, HotReload, ReadPolicy, Reload, RenderParams,
-    RuntimeError, Scene, Show, SketchRenderer, StrokeSpace, View,
+    load_model_with, side_by_side, Camera, DrawingStyle, HotReload, ReadPolicy, Reload,
+    RenderParams, RuntimeError, Scene, Show, SketchRenderer, StrokeSpace, View,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -34,6 +36,10 @@ struct Args {
     /// Render parameters (TOML, see `sketch-render --print-default-params`); reloaded on change.
     #[arg(short, long)]
     params: Option<PathBuf>,
+    /// Start from a drawing style's parameters instead of a file: graphite, coloured-pencil,
+    /// blueprint or technical (C cycles them).
+    #[arg(long, value_parser = parse_style, conflicts_with = "params")]
+    style: Option<DrawingStyle>,
     #[arg(long, default_value_t = 1280)]
     width: u32,
     #[arg(long, default_value_t = 800)]
@@ -48,6 +54,13 @@ struct Args {
     /// it they must be inside the model's own folder.
     #[arg(long, value_name = "DIR")]
     asset_root: Option<PathBuf>,
+}
+
+fn parse_style(text: &str) -> Result<DrawingStyle, String> {
+    DrawingStyle::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = DrawingStyle::ALL.iter().map(|s| s.name()).collect();
+        format!("expected one of {}", names.join(", "))
+    })
 }
 
 impl Args {
@@ -117,6 +130,8 @@ struct Gpu {
 struct Viewer {
     args: Args,
     params: RenderParams,
+    /// The style C last chose (or --style).
+    style: DrawingStyle,
     gpu: Option<Gpu>,
     orbit: Option<Orbit>,
     home: Option<Orbit>,
@@ -142,7 +157,7 @@ fn main() -> std::process::ExitCode {
                 return std::process::ExitCode::FAILURE;
             }
         },
-        None => RenderParams::default(),
+        None => args.style.unwrap_or(DrawingStyle::Graphite).params(),
     };
     let event_loop = match EventLoop::new() {
         Ok(l) => l,
@@ -157,6 +172,7 @@ fn main() -> std::process::ExitCode {
         reload.track_params(path);
     }
     let mut viewer = Viewer {
+        style: args.style.unwrap_or(DrawingStyle::Graphite),
         args,
         params,
         gpu: None,
@@ -343,8 +359,9 @@ impl Viewer {
             let ms = self.frame_times.iter().sum::<f32>() / self.frame_times.len() as f32;
             self.frame_times.clear();
             gpu.window.set_title(&format!(
-                "sketch-view — {ms:.1} ms ({:.0} fps) — {:?}, strokes on the {:?}, lines {} — {}",
+                "sketch-view — {ms:.1} ms ({:.0} fps) — {}, {:?}, strokes on the {:?}, lines {} — {}",
                 1e3 / ms.max(1e-3),
+                self.style.name(),
                 self.params.show,
                 self.params.stroke_space,
                 match (self.params.lines.any_visible(), self.params.lines.hidden) {
@@ -387,6 +404,17 @@ impl Viewer {
                 params.stroke_space = match params.stroke_space {
                     StrokeSpace::Surface => StrokeSpace::Screen,
                     StrokeSpace::Screen => StrokeSpace::Surface,
+                }
+            }
+            Key::Character(c) if c.as_str().eq_ignore_ascii_case("c") => {
+                self.style = self.style.next();
+                // The light stays where the user put it.
+                params = RenderParams {
+                    light_direction: params.light_direction,
+                    ..self.style.params()
+                };
+                if let Some(orbit) = self.orbit.as_mut() {
+                    orbit.orthographic = self.style.orthographic();
                 }
             }
             Key::Character(c) if c.as_str().eq_ignore_ascii_case("l") => {

@@ -31,7 +31,8 @@ fn wobble_table(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu::Buf
 
 #[derive(Clone)]
 pub struct CompositePass {
-    pipeline: wgpu::RenderPipeline,
+    /// The sketch, without and with the materials' colours.
+    pipeline: [wgpu::RenderPipeline; 2],
     /// Bare paper, for the pixels the scene does not cover.
     paper: wgpu::RenderPipeline,
     /// One intermediate image alone (RenderParams::show).
@@ -71,6 +72,7 @@ impl CompositePass {
                     },
                     count: None,
                 },
+                super::uint_texture_entry(5),
             ],
         });
         let module = super::shader(device, "sketch composite", include_str!("composite.wgsl"));
@@ -80,7 +82,7 @@ impl CompositePass {
             &[&layouts.frame, &inputs_layout, &layouts.style],
         );
         let srgb = if target_format.is_srgb() { 1.0 } else { 0.0 };
-        let pipeline = |entry, one_image: f64| {
+        let pipeline = |entry, one_image: f64, materials: f64| {
             super::fullscreen_pipeline(
                 device,
                 ("sketch composite", entry),
@@ -88,12 +90,16 @@ impl CompositePass {
                 &layout,
                 target_format,
                 super::Cover::Screen,
-                &[("SRGB_TARGET", srgb), ("SHOWS_ONE_IMAGE", one_image)],
+                &[
+                    ("SRGB_TARGET", srgb),
+                    ("SHOWS_ONE_IMAGE", one_image),
+                    ("MATERIALS", materials),
+                ],
             )
         };
-        let paper = pipeline("fs_paper", 0.0);
-        let one_image = pipeline("fs_main", 1.0);
-        let pipeline = pipeline("fs_main", 0.0);
+        let paper = pipeline("fs_paper", 0.0, 0.0);
+        let one_image = pipeline("fs_main", 1.0, 0.0);
+        let pipeline = [0.0, 1.0].map(|materials| pipeline("fs_main", 0.0, materials));
         let clamp = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sketch composite clamp"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -120,7 +126,8 @@ impl CompositePass {
     /// the scene's strokes and lines can reach), bare paper around it; the whole frame when one
     /// image is shown alone.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameContext) {
-        let paper_around = [(&self.paper, None), (&self.pipeline, Some(frame.covered))];
+        let sketch = &self.pipeline[usize::from(frame.materials)];
+        let paper_around = [(&self.paper, None), (sketch, Some(frame.covered))];
         let alone = [(&self.one_image, None)];
         super::draw_fullscreen(
             encoder,
@@ -167,6 +174,10 @@ fn inputs(
             wgpu::BindGroupEntry {
                 binding: 4,
                 resource: wobble.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 5,
+                resource: wgpu::BindingResource::TextureView(&targets.strokes.view),
             },
         ],
     })

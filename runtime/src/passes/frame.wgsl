@@ -45,6 +45,14 @@ struct Frame {
     width_from: f32,
     width_to: f32,
     width_scale: f32,
+    // ColourParams (params.rs): contours' share of the part's colour, the paper's colour (used
+    // where paper_colour_set is 1, else the baked albedo) and how its height shades it, the
+    // marks' colour without materials. Linear RGB.
+    contour_tint: f32,
+    paper_colour: vec3<f32>,
+    paper_colour_set: u32,
+    lead_colour: vec3<f32>,
+    paper_grain: f32,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }
@@ -108,4 +116,21 @@ fn hash(x: u32) -> u32 {
     var h = x * 747796405u + 2891336453u;
     h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
     return (h >> 22u) ^ h;
+}
+
+// A surface's colour (linear RGB) in the stroke target's 17 spare bits (gbuffer.wgsl), for the
+// coloured styles: sRGB-encoded as 5, 6 and 5 bits (R, G, B), the low 9 above the top of z's
+// 23 used bits, the high 7 above w's 24.
+fn with_albedo(strokes: vec4<u32>, colour: vec3<f32>) -> vec4<u32> {
+    let encoded = pow(clamp(colour, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2));
+    let q = vec3<u32>(round(encoded * vec3<f32>(31.0, 63.0, 31.0)));
+    let bits = (q.r << 11u) | (q.g << 5u) | q.b;
+    return vec4<u32>(strokes.x, strokes.y, strokes.z | ((bits & 0x1ffu) << 23u), strokes.w | ((bits >> 9u) << 24u));
+}
+
+// The colour with_albedo stored, linear RGB.
+fn albedo_of(strokes: vec4<u32>) -> vec3<f32> {
+    let bits = (strokes.z >> 23u) | ((strokes.w >> 24u) << 9u);
+    let q = vec3<f32>(f32(bits >> 11u), f32((bits >> 5u) & 63u), f32(bits & 31u));
+    return pow(q / vec3<f32>(31.0, 63.0, 31.0), vec3<f32>(2.2));
 }

@@ -56,6 +56,10 @@ fn corner_value(code: f32, slot: u32) -> f32 {
 
 @vertex
 fn vs_main(v: Vertex) -> Varyings {
+    return varyings_of(v);
+}
+
+fn varyings_of(v: Vertex) -> Varyings {
     let corner = u32(v.position.w);
     let p_view = object.model_view * vec4<f32>(v.position.xyz, 1.0);
     let d_view = object.model_view * vec4<f32>(v.direction.xyz, 0.0);
@@ -133,8 +137,8 @@ fn corner_at(scaled: f32, b: f32) -> Corner {
     return Corner(code, s / AXES, s % AXES);
 }
 
-@fragment
-fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
+// The G-buffer of one fragment, without its colour.
+fn targets_of(in: Varyings, front: bool) -> Targets {
     var n = normalize(in.normal_b0.xyz);
     // Open meshes show their inside: light it as the side that faces the camera.
     if (!front) {
@@ -157,5 +161,63 @@ fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
         pack2x16unorm(vec2<f32>(c2.code, 0.0)) | ((c0.axis | (c1.axis << 2u) | (c2.axis << 4u) | (u32(front) << 6u)) << 16u),
         c0.residue | (c1.residue << 8u) | (c2.residue << 16u),
     );
+    return out;
+}
+
+// The coloured styles (RenderParams::colour.materials): which colour the pipeline writes into
+// the stroke target's spare bits. 0: none (graphite); 1: the material's base colour factor
+// alone; 2: the factor times the base colour texture and the vertex colour (vs_material and
+// fs_material, with the material vertex stream).
+override MATERIAL: u32 = 0u;
+
+// The primitive's material (material_upload.rs, MaterialUniform).
+struct Material {
+    // linear RGBA (glTF baseColorFactor)
+    base_colour: vec4<f32>,
+}
+
+@group(2) @binding(0) var<uniform> material: Material;
+@group(2) @binding(1) var base_colour_texture: texture_2d<f32>;
+@group(2) @binding(2) var base_colour_sampler: sampler;
+
+@fragment
+fn fs_main(in: Varyings, @builtin(front_facing) front: bool) -> Targets {
+    var out = targets_of(in, front);
+    if (MATERIAL == 1u) {
+        out.strokes = with_albedo(out.strokes, material.base_colour.rgb);
+    }
+    return out;
+}
+
+// A vertex with its material stream (material_upload.rs, GpuMaterialVertex).
+struct MaterialVertex {
+    @location(0) position: vec4<f32>,
+    @location(1) normal: vec4<f32>,
+    @location(2) direction: vec4<f32>,
+    // the base colour texture's coordinates, KHR_texture_transform applied
+    @location(3) uv: vec2<f32>,
+    // COLOR_0, linear (white where the primitive has none)
+    @location(4) colour: vec4<f32>,
+}
+
+struct MaterialVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal_b0: vec4<f32>,
+    @location(1) corners_b1: vec4<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) colour: vec4<f32>,
+}
+
+@vertex
+fn vs_material(v: MaterialVertex) -> MaterialVaryings {
+    let plain = varyings_of(Vertex(v.position, v.normal, v.direction));
+    return MaterialVaryings(plain.clip, plain.normal_b0, plain.corners_b1, v.uv, v.colour);
+}
+
+@fragment
+fn fs_material(in: MaterialVaryings, @builtin(front_facing) front: bool) -> Targets {
+    let texel = textureSample(base_colour_texture, base_colour_sampler, in.uv);
+    var out = targets_of(Varyings(in.clip, in.normal_b0, in.corners_b1), front);
+    out.strokes = with_albedo(out.strokes, material.base_colour.rgb * texel.rgb * in.colour.rgb);
     return out;
 }

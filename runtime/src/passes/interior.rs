@@ -53,8 +53,9 @@ const BACKGROUND: wgpu::Color = wgpu::Color {
 
 #[derive(Clone)]
 pub struct InteriorPass {
-    surface: wgpu::RenderPipeline,
-    screen: wgpu::RenderPipeline,
+    /// By stroke space, then without and with the materials' colours.
+    surface: [wgpu::RenderPipeline; 2],
+    screen: [wgpu::RenderPipeline; 2],
     inputs_layout: wgpu::BindGroupLayout,
     inputs: wgpu::BindGroup,
 }
@@ -90,7 +91,7 @@ impl InteriorPass {
         );
         // One pipeline a stroke space: llvmpipe ran both branches' code when the choice was a
         // uniform, and the screen mapping took twice its time beside the surface mapping.
-        let pipeline = |space: StrokeSpace| {
+        let pipeline = |space: StrokeSpace, materials: bool| {
             super::fullscreen_pipeline(
                 device,
                 ("sketch interior", "fs_main"),
@@ -98,13 +99,16 @@ impl InteriorPass {
                 &layout,
                 targets::INTERIOR_FORMAT,
                 super::Cover::Surface,
-                &[("STROKE_SPACE", space.code() as f64)],
+                &[
+                    ("STROKE_SPACE", space.code() as f64),
+                    ("MATERIALS", f64::from(u8::from(materials))),
+                ],
             )
         };
         let inputs = inputs(device, &inputs_layout, targets);
         InteriorPass {
-            surface: pipeline(StrokeSpace::Surface),
-            screen: pipeline(StrokeSpace::Screen),
+            surface: [false, true].map(|m| pipeline(StrokeSpace::Surface, m)),
+            screen: [false, true].map(|m| pipeline(StrokeSpace::Screen, m)),
             inputs_layout,
             inputs,
         }
@@ -122,10 +126,10 @@ impl InteriorPass {
             (&frame.targets.interior.view, Some(BACKGROUND)),
             Some(&frame.targets.depth.view),
             &[(
-                match frame.stroke_space {
+                &match frame.stroke_space {
                     StrokeSpace::Surface => &self.surface,
                     StrokeSpace::Screen => &self.screen,
-                },
+                }[usize::from(frame.materials)],
                 None,
             )],
             &[

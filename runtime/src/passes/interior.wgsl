@@ -6,6 +6,12 @@
 
 // StrokeSpace::code of the pipeline (interior.rs): 0 surface, 1 screen.
 override STROKE_SPACE: u32;
+// Whether the G-buffer wrote each surface's colour (RenderParams::colour.materials): the tone
+// is then the light times the colour's luminance, so a dark part is hatched densely.
+override MATERIALS: bool = false;
+
+// Relative luminance of a linear RGB colour (Rec. 709).
+const LUMINANCE: vec3<f32> = vec3<f32>(0.2126, 0.7152, 0.0722);
 
 @group(1) @binding(0) var normal_map: texture_2d<f32>;
 @group(1) @binding(1) var stroke_map: texture_2d<u32>;
@@ -152,9 +158,13 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let diffuse = max(dot(n, frame.light_direction), 0.0);
     // Occlusion (half resolution) darkens the tone: more strokes in creases.
     let occlusion = textureLoad(occlusion_map, pixel / 2, 0).r;
-    let shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0) * mix(1.0, occlusion, frame.occlusion_strength);
-    let layer = tone_layer(shade);
+    var shade = clamp(ambient + (1.0 - ambient) * diffuse, 0.0, 1.0) * mix(1.0, occlusion, frame.occlusion_strength);
     let packed = textureLoad(stroke_map, pixel, 0);
+    if (MATERIALS) {
+        // Tones are brightnesses as drawn (display values): the luminance's display value.
+        shade *= pow(dot(albedo_of(packed), LUMINANCE), 1.0 / 2.2);
+    }
+    let layer = tone_layer(shade);
     let b = unpack2x16unorm(packed.y);
     let bary = vec3<f32>(b, max(1.0 - b.x - b.y, 0.0));
     let codes = vec3<f32>(unpack2x16unorm(packed.x), unpack2x16unorm(packed.z).x) * 4.0;

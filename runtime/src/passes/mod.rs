@@ -6,7 +6,7 @@
 //!
 //! Bind groups: 0 = the frame uniform (every pass), 1 = the pass's own inputs, 2 = the style
 //! (TAM, paper) where a pass samples it, 3 = the scene's objects (interior pass); the lines pass
-//! takes an instance's `LineObject` at 2.
+//! takes an instance's `LineObject` at 2, the G-buffer a primitive's material.
 
 pub mod composite;
 pub mod contours;
@@ -41,6 +41,9 @@ pub(crate) struct FrameContext<'a> {
     pub stroke_space: StrokeSpace,
     /// Whether `RenderParams::lines` shows any role (the lines pass records nothing otherwise).
     pub lines_shown: bool,
+    /// Whether the strokes take each part's material colour (`RenderParams::colour`): the
+    /// G-buffer writes it, the interior and composite read it.
+    pub materials: bool,
     /// Whether each draw, and each instance's lines, may lie in view (`prepare` culls the
     /// others); empty when the scene changed since `prepare`, which draws everything.
     pub draws_in_view: Vec<bool>,
@@ -74,6 +77,8 @@ pub struct Layouts {
     pub style: wgpu::BindGroupLayout,
     /// What the interior pass needs of each draw (interior.rs, `ObjectCells`), a storage buffer.
     pub objects: wgpu::BindGroupLayout,
+    /// A primitive's material (G-buffer): uniform, base colour texture, its sampler.
+    pub material: wgpu::BindGroupLayout,
 }
 
 impl Layouts {
@@ -114,11 +119,25 @@ impl Layouts {
                 count: None,
             }],
         });
+        let material = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sketch material"),
+            entries: &[
+                uniform_entry(0, S::FRAGMENT),
+                texture_entry(1, wgpu::TextureViewDimension::D2, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: S::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
         Layouts {
             frame,
             object,
             style,
             objects,
+            material,
         }
     }
 }

@@ -60,7 +60,14 @@ pub struct FrameUniform {
     pub width_from: f32,
     pub width_to: f32,
     pub width_scale: f32,
-    pub _padding: u32,
+    /// `ColourParams::contour_tint` (coloured pencil).
+    pub contour_tint: f32,
+    /// `ColourParams::paper` (linear RGB), when `paper_colour_set` is 1; else the baked albedo.
+    pub paper_colour: [f32; 3],
+    pub paper_colour_set: u32,
+    /// `ColourParams::lead`, linear RGB: the marks' colour without materials.
+    pub lead_colour: [f32; 3],
+    pub paper_grain: f32,
     /// Mean brightness of each TAM layer, lightest first (WGSL: four per vec4).
     pub tones: [f32; MAX_TONES],
 }
@@ -178,7 +185,8 @@ mod tests {
             tam_layers, tam_mip_level, contour_width, contour_depth_threshold,
             contour_normal_threshold, contour_darkness, near, far, contour_wobble,
             occlusion_radius, occlusion_strength, show, sphere_kernel, stroke_space, orthographic,
-            view_distance, width_from, width_to, width_scale, _padding, tones);
+            view_distance, width_from, width_to, width_scale, contour_tint, paper_colour,
+            paper_colour_set, lead_colour, paper_grain, tones);
         check(
             &frame,
             size_of::<FrameUniform>(),
