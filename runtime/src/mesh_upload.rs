@@ -86,7 +86,19 @@ pub(crate) fn upload_primitive(
             ))));
         }
     }
-    // Whole triangles only: a host's `ModelData` may end in a partial one.
+    if let Some(texture) = &material.texture {
+        let image = &texture.image;
+        let texels = image.width as u64 * image.height as u64 * 4;
+        if texels == 0 || texels != image.texels.len() as u64 {
+            return Err(invalid(DataError::new(format!(
+                "a {}x{} texture image of {} bytes",
+                image.width,
+                image.height,
+                image.texels.len()
+            ))));
+        }
+    }
+        // Whole triangles only: a host's `ModelData` may end in a partial one.
     let index_count = primitive.indices.len() / 3 * 3;
     let vertex_size = std::mem::size_of::<GpuVertex>();
     let (vertices, mut vertex_staging) = staged_buffer(

@@ -165,7 +165,7 @@ fn a_host_model_whose_parts_do_not_fit_is_an_error() {
         edit(p);
         model
     };
-    let cases: [(&str, ModelData); 6] = [
+    let cases: [(&str, ModelData); 8] = [
         ("past the", edited(&|p| p.indices[4] = 1_000_000)),
         (
             "past its",
@@ -196,6 +196,30 @@ fn a_host_model_whose_parts_do_not_fit_is_an_error() {
             "different lengths",
             edited(&|p| {
                 p.weights.pop();
+            }),
+        ),
+        (
+            "vertex colours for",
+            edited(&|p| p.material.colours = vec![[1.0; 4]; 3]),
+        ),
+        (
+            "texture image of",
+            edited(&|p| {
+                p.material.tex_coords = vec![[0.0; 2]; p.positions.len()];
+                p.material.texture = Some(sketch_runtime::MaterialTexture {
+                    image: std::sync::Arc::new(sketch_runtime::TextureImage {
+                        width: 4096,
+                        height: 4096,
+                        texels: vec![0; 16],
+                    }),
+                    sampler: sketch_runtime::TextureSampler {
+                        wrap_u: sketch_runtime::Wrap::Repeat,
+                        wrap_v: sketch_runtime::Wrap::Repeat,
+                        linear_mag: true,
+                        linear_min: true,
+                        linear_mip: true,
+                    },
+                });
             }),
         ),
     ];
