@@ -2,7 +2,8 @@
 //! plain Lambert frame of the same mesh in the same run:
 //! `cargo bench --bench frame [-- TRIANGLES WIDTH HEIGHT]`; then a generated assembly of 2,000
 //! parts (each its own mesh and node), whole and close up, with and without the feature lines
-//! (`-- assembly` for that part alone). Runs on whatever adapter wgpu finds (lavapipe on the
+//! (`-- assembly` for that part alone), and the torus in coloured pencil (one base colour; a
+//! texture and vertex colours). Runs on whatever adapter wgpu finds (lavapipe on the
 //! project's CI machine); the adapter is printed with the figures.
 
 mod support;
@@ -69,6 +70,58 @@ fn torus(gpu: &Headless, triangles: usize, size: (u32, u32)) {
         ..RenderParams::default()
     };
     measure(gpu, &model, size, params);
+    // Issue #18: coloured pencil, with one base colour (the G-buffer writes it from a uniform),
+    // then with a texture and vertex colours (a second vertex stream and two more varyings).
+    println!("stroke_space = Surface, coloured pencil, one base colour");
+    let coloured = sketch_runtime::DrawingStyle::ColouredPencil.params();
+    let mut plain = model.clone();
+    for p in &mut plain.primitives {
+        p.material.base_colour = [0.8, 0.3, 0.1, 1.0];
+    }
+    measure(gpu, &plain, size, coloured.clone());
+    println!("stroke_space = Surface, coloured pencil, a 512x512 texture and vertex colours");
+    measure(gpu, &textured(&model), size, coloured);
+}
+
+/// `model` with a 512 × 512 checker texture mapped by angle about Y and height, and vertex
+/// colours by height.
+fn textured(model: &ModelData) -> ModelData {
+    let side = 512u32;
+    let texels = (0..side * side)
+        .flat_map(|i| match ((i % side) / 32 + (i / side) / 32) % 2 {
+            0 => [230, 120, 40, 255],
+            _ => [40, 120, 230, 255],
+        })
+        .collect();
+    let image = std::sync::Arc::new(sketch_runtime::TextureImage {
+        width: side,
+        height: side,
+        texels,
+    });
+    let mut out = model.clone();
+    for p in &mut out.primitives {
+        p.material.tex_coords = p
+            .positions
+            .iter()
+            .map(|[x, y, z]| [z.atan2(*x) * 2.0, *y])
+            .collect();
+        p.material.colours = p
+            .positions
+            .iter()
+            .map(|[_, y, _]| [1.0, 0.5 + 0.5 * y.tanh(), 1.0, 1.0])
+            .collect();
+        p.material.texture = Some(sketch_runtime::MaterialTexture {
+            image: image.clone(),
+            sampler: sketch_runtime::TextureSampler {
+                wrap_u: sketch_runtime::Wrap::Repeat,
+                wrap_v: sketch_runtime::Wrap::Repeat,
+                linear_mag: true,
+                linear_min: true,
+                linear_mip: true,
+            },
+        });
+    }
+    out
 }
 
 /// The sketch frame of a generated assembly of `parts` parts: whole (isometric, every part in

@@ -436,3 +436,46 @@ fn a_graphite_drawing_is_unchanged_by_the_colour_parameters_it_does_not_use() {
     );
     assert_eq!(plain.frame.rgba, red.frame.rgba);
 }
+
+#[test]
+fn a_replaced_model_brings_its_materials_to_the_screen() {
+    // A hot reload replaces the model: what is drawn is the new file's colour, not the old one.
+    let sphere = bake(&sphere(48, 24), "sphere");
+    let gpu = gpu();
+    let size = (160, 160);
+    let mut renderer = gpu.renderer(size).unwrap();
+    renderer.set_params(coloured_pencil()).unwrap();
+    let camera = Camera::orbit(Vec3::ZERO, 4.0, 0.3, 0.2, 0.7);
+    let mut scene = Scene::new();
+    let id = scene
+        .add(
+            &gpu.device,
+            &gpu.queue,
+            &renderer,
+            &in_colour(&sphere, [0.8, 0.05, 0.05]),
+            Mat4::IDENTITY,
+        )
+        .unwrap();
+    let hue_at_centre = |scene: &Scene| {
+        let frame = gpu.render(&renderer, &camera, scene).unwrap();
+        let centre = 4 * (80 * size.0 + 80) as usize;
+        let hues = (-5i64..=5).flat_map(|dy| (-5i64..=5).map(move |dx| (dx, dy)));
+        circular_mean(hues.map(|(dx, dy)| {
+            let i = centre as i64 + 4 * (dy * size.0 as i64 + dx);
+            hsv(&frame.rgba[i as usize..]).0
+        }))
+    };
+    let red = hue_at_centre(&scene);
+    scene
+        .replace(
+            &gpu.device,
+            &gpu.queue,
+            &renderer,
+            id,
+            &in_colour(&sphere, [0.05, 0.05, 0.8]),
+        )
+        .unwrap();
+    let blue = hue_at_centre(&scene);
+    println!("hue before {red:.1}°, after the replace {blue:.1}°");
+    assert!(hue_difference(red, 0.0) < 20.0 && hue_difference(blue, 240.0) < 20.0);
+}

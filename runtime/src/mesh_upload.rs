@@ -98,7 +98,7 @@ pub(crate) fn upload_primitive(
             ))));
         }
     }
-        // Whole triangles only: a host's `ModelData` may end in a partial one.
+    // Whole triangles only: a host's `ModelData` may end in a partial one.
     let index_count = primitive.indices.len() / 3 * 3;
     let vertex_size = std::mem::size_of::<GpuVertex>();
     let (vertices, mut vertex_staging) = staged_buffer(

@@ -83,12 +83,20 @@ impl DrawingStyle {
                 },
                 ..graphite
             },
-            DrawingStyle::Technical => RenderParams {
-                ambient: 0.6,
-                occlusion_strength: 0.3,
-                lines: LineParams::technical(),
-                ..graphite
-            },
+            DrawingStyle::Technical => {
+                // Finer lines than the sketch's and little shading, so that the lines carry
+                // the drawing.
+                let mut lines = LineParams::technical();
+                for role in [&mut lines.crease, &mut lines.boundary, &mut lines.part] {
+                    role.width = 1.5;
+                }
+                RenderParams {
+                    ambient: 0.8,
+                    occlusion_strength: 0.15,
+                    lines,
+                    ..graphite
+                }
+            }
         }
     }
 }
