@@ -111,6 +111,7 @@ impl FlatVertices {
 const SHADED_FLAT_DEGREES: f32 = 0.25;
 
 fn flat_vertices(
+    graph: &crate::curvature::EdgeGraph,
     mesh: &SurfaceMesh,
     welded: &crate::mesh::WeldedSurface,
     field: &[glam::Vec3],
@@ -144,6 +145,7 @@ fn flat_vertices(
         })
         .collect();
     let (region_of_triangle, regions) = crate::field::flat_regions(
+        graph,
         &welded.positions,
         &welded.triangles,
         &shaded_flat,
@@ -249,7 +251,7 @@ fn bake_mesh(
         },
     )?;
     let (directions, singular_faces) = (field.directions, field.singular_faces);
-    let flat = flat_vertices(mesh, &welded, &directions, &params.field);
+    let flat = flat_vertices(graph(), mesh, &welded, &directions, &params.field);
     let lines = params.lines.enabled.then(|| {
         lines::feature_lines(
             mesh.mesh,

@@ -3,6 +3,8 @@
 //! parallel strokes at one angle, so each large planar region gets one direction in its plane,
 //! in model space (the same from every view).
 
+use crate::curvature::edges::NONE;
+use crate::curvature::EdgeGraph;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -43,6 +45,7 @@ const FLATTEST_BOW: f32 = 1e-3;
 /// Returns each triangle's region (None where it is in none) and the regions, with directions
 /// chosen by `policy` from `field` (the smoothed direction of each welded vertex).
 pub fn flat_regions(
+    graph: &EdgeGraph,
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     shaded_flat: &[bool],
@@ -59,21 +62,6 @@ pub fn flat_regions(
     let areas: Vec<f32> = crosses.iter().map(|c| 0.5 * c.length()).collect();
     let normals: Vec<Vec3> = crosses.iter().map(|c| c.normalize_or_zero()).collect();
     let total: f32 = areas.iter().sum();
-    // Only the triangles that may be in a region need their neighbours.
-    let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    for (f, t) in triangles
-        .iter()
-        .enumerate()
-        .filter(|(f, _)| shaded_flat[*f])
-    {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            by_edge
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push(f as u32);
-        }
-    }
     let same_plane = angle.cos();
     let mut region_of = vec![None; triangles.len()];
     let mut grown = vec![false; triangles.len()];
@@ -91,7 +79,7 @@ pub fn flat_regions(
             next += 1;
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                for &g in by_edge.get(&(a.min(b), a.max(b))).into_iter().flatten() {
+                for g in faces_on_edge(graph, a, b) {
                     let g = g as usize;
                     if !grown[g] && shaded_flat[g] && normals[g].dot(normal) >= same_plane {
                         grown[g] = true;
@@ -121,6 +109,21 @@ pub fn flat_regions(
         regions.push(FlatRegion { normal, direction });
     }
     (region_of, regions)
+}
+
+/// The faces on the edge between vertices `a` and `b` (the first two of a non-manifold edge;
+/// none where there is no such edge, as around a degenerate triangle, which the graph skips).
+/// The edge graph the curvature built, searched from the lower end (a handful of edges):
+/// a hash map of edges to faces cost 17 s and over a gigabyte at 4M vertices.
+fn faces_on_edge(graph: &EdgeGraph, a: u32, b: u32) -> impl Iterator<Item = u32> + '_ {
+    let (lo, hi) = (a.min(b), a.max(b));
+    let edge = graph
+        .edges_of(lo)
+        .iter()
+        .find(|&&e| graph.ends[e as usize] == [lo, hi]);
+    edge.into_iter()
+        .flat_map(|&e| graph.faces[e as usize])
+        .filter(|&f| f != NONE)
 }
 
 /// The vertices of the region's triangles, each once.
@@ -278,7 +281,9 @@ mod tests {
             .collect();
         // Shaded flat on the plate; smooth on the roll, whose facets are planar strips.
         let shaded_flat: Vec<bool> = (0..t.len()).map(|f| f < 128).collect();
+        let graph = crate::curvature::edge_graph(&p, &t);
         let (region_of, regions) = flat_regions(
+            &graph,
             &p,
             &t,
             &shaded_flat,
@@ -295,6 +300,7 @@ mod tests {
         );
 
         let (_, by_edge) = flat_regions(
+            &graph,
             &p,
             &t,
             &shaded_flat,
