@@ -117,6 +117,11 @@ struct Common {
     /// No progress output (it is also hidden when stderr is not a terminal).
     #[arg(short, long, global = true)]
     quiet: bool,
+
+    /// Print each stage's duration as a line on stderr, terminal or not (with the parts of the
+    /// curvature and field stage, and the loading rate): for logs and benchmarks.
+    #[arg(long, global = true)]
+    timings: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -254,7 +259,7 @@ fn run(cli: Cli) -> Result<(), BakeError> {
         asset_root: cli.common.asset_root.clone(),
     };
     let params = source.load()?;
-    let progress = Progress::new(cli.common.quiet);
+    let progress = Progress::with_timings(cli.common.quiet, cli.common.timings);
     match cli.command {
         Some(Command::Inspect { inputs, json }) => {
             let mut failed = 0;

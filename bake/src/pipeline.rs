@@ -196,8 +196,9 @@ fn bake_mesh(
     params: &Params,
     input: &Path,
     cache: &Cache,
+    parts: &crate::progress::Parts,
 ) -> Result<MeshBake, BakeError> {
-    let welded = mesh.welded(params.weld.tolerance);
+    let welded = parts.time("weld", || mesh.welded(params.weld.tolerance));
     // Keyed by the welded surface itself, so a renamed source or an unrelated edit elsewhere in
     // the file still finds it (the normals are a function of positions and triangles).
     let surface = match cache.enabled() {
@@ -215,52 +216,71 @@ fn bake_mesh(
     let n = welded.positions.len();
     // The edge graph is only needed by the stages that are computed.
     let graph = std::cell::OnceCell::new();
-    let graph =
-        || graph.get_or_init(|| curvature::edge_graph(&welded.positions, &welded.triangles));
+    let graph = || {
+        graph.get_or_init(|| {
+            parts.time("edge graph", || {
+                curvature::edge_graph(&welded.positions, &welded.triangles)
+            })
+        })
+    };
     let (curv, curvature_reuse) = cache.cached(
         &curvature_key,
         |c: &Curvature| c.principal.len() == n && c.weights.len() == n,
         || {
-            Ok::<_, BakeError>(curvature::estimate(
-                graph(),
-                &welded.positions,
-                &welded.normals,
-                &welded.triangles,
-                &params.curvature,
-            ))
+            let graph = graph();
+            Ok::<_, BakeError>(parts.time("curvature", || {
+                curvature::estimate(
+                    graph,
+                    &welded.positions,
+                    &welded.normals,
+                    &welded.triangles,
+                    &params.curvature,
+                )
+            }))
         },
     )?;
     let (field, field_reuse) = cache.cached(
         &field_key,
         |f: &LineField| f.directions.len() == n,
         || {
-            field::line_field(
-                graph(),
-                &welded.positions,
-                &welded.normals,
-                &welded.triangles,
-                &curv.principal,
-                &curv.weights,
-                &params.field,
-            )
-            .map(|(directions, singular_faces)| LineField {
-                directions,
-                singular_faces,
-            })
-            .map_err(|message| BakeError::input(input, format!("mesh {}: {message}", mesh.mesh)))
+            let graph = graph();
+            parts
+                .time("field", || {
+                    field::line_field(
+                        graph,
+                        &welded.positions,
+                        &welded.normals,
+                        &welded.triangles,
+                        &curv.principal,
+                        &curv.weights,
+                        &params.field,
+                    )
+                })
+                .map(|(directions, singular_faces)| LineField {
+                    directions,
+                    singular_faces,
+                })
+                .map_err(|message| {
+                    BakeError::input(input, format!("mesh {}: {message}", mesh.mesh))
+                })
         },
     )?;
     let (directions, singular_faces) = (field.directions, field.singular_faces);
-    let flat = flat_vertices(graph(), mesh, &welded, &directions, &params.field);
+    let graph = graph();
+    let flat = parts.time("flat regions", || {
+        flat_vertices(graph, mesh, &welded, &directions, &params.field)
+    });
     let lines = params.lines.enabled.then(|| {
-        lines::feature_lines(
-            mesh.mesh,
-            graph(),
-            &welded.positions,
-            &welded.triangles,
-            &part_of_face(mesh),
-            &params.lines,
-        )
+        parts.time("feature lines", || {
+            lines::feature_lines(
+                mesh.mesh,
+                graph,
+                &welded.positions,
+                &welded.triangles,
+                &part_of_face(mesh),
+                &params.lines,
+            )
+        })
     });
     let mut primitives = Vec::new();
     let mut normals = Vec::new();
@@ -579,14 +599,15 @@ fn mesh_stages(
     cache: &Cache,
     progress: Progress,
 ) -> Result<(std::sync::Arc<crate::mesh::SourceModel>, Vec<MeshBake>), BakeError> {
-    let model = progress.stage(&format!("loading {}", input.display()), || {
+    let bytes = std::fs::metadata(input).map_or(0, |m| m.len());
+    let model = progress.stage_reading(&format!("loading {}", input.display()), bytes, || {
         cache.source_model(input, &params.weld, &params.input.policy())
     })?;
-    let baked = progress.stage("curvature and stroke field", || {
+    let baked = progress.stage_with_parts("curvature and stroke field", |parts| {
         model
             .meshes
             .iter()
-            .map(|m| bake_mesh(m, params, input, cache))
+            .map(|m| bake_mesh(m, params, input, cache, parts))
             .collect::<Result<Vec<_>, _>>()
     })?;
     Ok((model, baked))

@@ -1,27 +1,71 @@
-//! Progress on stderr for long stages; silent when stderr is not a terminal or with `--quiet`.
+//! Progress on stderr for long stages; silent when stderr is not a terminal or with `--quiet`,
+//! and with `--timings` one plain line per stage with its duration (and its parts), for logs and
+//! benchmarks.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
     visible: bool,
+    /// Print each finished stage as a line, terminal or not.
+    timings: bool,
 }
 
 impl Progress {
     pub fn new(quiet: bool) -> Self {
         Progress {
             visible: !quiet && std::io::stderr().is_terminal(),
+            timings: false,
+        }
+    }
+
+    /// [`Progress::new`], and with `timings` a line per finished stage whatever stderr is.
+    pub fn with_timings(quiet: bool, timings: bool) -> Self {
+        Progress {
+            timings,
+            ..Progress::new(quiet && !timings)
         }
     }
 
     pub fn hidden() -> Self {
-        Progress { visible: false }
+        Progress {
+            visible: false,
+            timings: false,
+        }
     }
 
     /// Runs `work` under a spinner labelled `label`, then leaves a line with its duration.
     pub fn stage<T>(&self, label: &str, work: impl FnOnce() -> T) -> T {
+        self.stage_with_parts(label, |_| work())
+    }
+
+    /// [`Progress::stage`] for reading `bytes`: the line ends with the rate.
+    pub fn stage_reading<T>(&self, label: &str, bytes: u64, work: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let bar = self.spinner(label);
+        let result = work();
+        let seconds = start.elapsed().as_secs_f64();
+        let rate = bytes as f64 / seconds.max(1e-9) / 1e6;
+        self.finish(bar, format!("{label} ({seconds:.2} s, {rate:.0} MB/s)"));
+        result
+    }
+
+    /// [`Progress::stage`] whose work times its parts on the [`Parts`] it is given (summed over
+    /// the meshes of a model): the line lists them after the total.
+    pub fn stage_with_parts<T>(&self, label: &str, work: impl FnOnce(&Parts) -> T) -> T {
+        let start = Instant::now();
+        let bar = self.spinner(label);
+        let parts = Parts::default();
+        let result = work(&parts);
+        let seconds = start.elapsed().as_secs_f64();
+        self.finish(bar, format!("{label} ({seconds:.2} s{})", parts.summary()));
+        result
+    }
+
+    fn spinner(&self, label: &str) -> ProgressBar {
         let bar = if self.visible {
             ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
         } else {
@@ -33,9 +77,66 @@ impl Progress {
         );
         bar.set_message(label.to_owned());
         bar.enable_steady_tick(Duration::from_millis(100));
+        bar
+    }
+
+    fn finish(&self, bar: ProgressBar, line: String) {
+        match (self.visible, self.timings) {
+            (true, _) => bar.finish_with_message(line),
+            (false, true) => eprintln!("{line}"),
+            (false, false) => {}
+        }
+    }
+}
+
+/// The durations of a stage's named parts, added up as they finish (from any thread).
+#[derive(Default)]
+pub struct Parts {
+    spent: Mutex<Vec<(&'static str, Duration)>>,
+}
+
+impl Parts {
+    /// Runs `work`, adding its duration to part `name`.
+    pub fn time<T>(&self, name: &'static str, work: impl FnOnce() -> T) -> T {
         let start = Instant::now();
         let result = work();
-        bar.finish_with_message(format!("{label} ({:.2} s)", start.elapsed().as_secs_f64()));
+        let elapsed = start.elapsed();
+        let mut spent = self.spent.lock().unwrap_or_else(|e| e.into_inner());
+        match spent.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, total)) => *total += elapsed,
+            None => spent.push((name, elapsed)),
+        }
         result
+    }
+
+    /// ": name 1.23 s, other 0.45 s", or nothing when no part was timed.
+    fn summary(&self) -> String {
+        let spent = self.spent.lock().unwrap_or_else(|e| e.into_inner());
+        if spent.is_empty() {
+            return String::new();
+        }
+        let parts: Vec<String> = spent
+            .iter()
+            .map(|(name, d)| format!("{name} {:.2} s", d.as_secs_f64()))
+            .collect();
+        format!(": {}", parts.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parts_add_up_by_name_in_the_order_first_seen() {
+        let parts = Parts::default();
+        for _ in 0..2 {
+            parts.time("curvature", || std::thread::sleep(Duration::from_millis(2)));
+            parts.time("field", || ());
+        }
+        let summary = parts.summary();
+        assert!(summary.starts_with(": curvature 0.0"), "{summary}");
+        assert!(summary.contains(", field 0.00 s"), "{summary}");
+        assert_eq!(Parts::default().summary(), "");
     }
 }

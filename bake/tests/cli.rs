@@ -59,7 +59,7 @@ fn inspect_reads_every_real_mesh() {
         assert!(mesh["topology"]["triangles"].as_u64().unwrap() > 0);
         seen += 1;
     }
-    assert_eq!(seen, 9);
+    assert_eq!(seen, 10);
 }
 
 #[test]
@@ -597,4 +597,43 @@ fn outputs_inside_the_input_directory_are_not_baked_again() {
         );
     }
     assert!(!out.join("baked").exists());
+}
+
+#[test]
+fn timings_print_each_stage_with_its_parts_and_the_loading_rate() {
+    // Not a terminal here, so without --timings the stages print nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("bunny.glb");
+    let bunny = meshes().join("bunny.obj");
+    let out = out_path.to_str().unwrap();
+    let quiet = sketch_bake(&[bunny.to_str().unwrap(), "-o", out, "--no-cache"]);
+    assert!(quiet.status.success(), "{}", stderr(&quiet));
+    assert!(!stderr(&quiet).contains(" s)"), "{}", stderr(&quiet));
+    let timed = sketch_bake(&[
+        bunny.to_str().unwrap(),
+        "-o",
+        out,
+        "--no-cache",
+        "--timings",
+    ]);
+    assert!(timed.status.success(), "{}", stderr(&timed));
+    let err = stderr(&timed);
+    let line = |start: &str| {
+        err.lines()
+            .find(|l| l.starts_with(start))
+            .unwrap_or_else(|| panic!("no {start:?} line in {err}"))
+            .to_owned()
+    };
+    assert!(line("loading").ends_with(" MB/s)"), "{err}");
+    let stages = line("curvature and stroke field (");
+    for part in [
+        "edge graph",
+        "curvature",
+        "field",
+        "flat regions",
+        "feature lines",
+    ] {
+        assert!(stages.contains(&format!("{part} ")), "{part}: {stages}");
+    }
+    assert!(line("writing").ends_with(" s)"), "{err}");
 }

@@ -36,58 +36,73 @@ impl EdgeGraph {
     }
 }
 
-/// Builds the edge graph. Degenerate triangles (repeated vertex) are skipped.
+/// One edge as the graph stores it: its ends, its faces, its dihedral angle.
+type Edge = ([u32; 2], [u32; 2], f32);
+
+/// Vertices a task of the graph's parallel passes takes (a few thousand half-edges).
+const VERTICES_PER_TASK: usize = 1024;
+
+/// Builds the edge graph. Degenerate triangles (repeated vertex) are skipped. Edges are numbered
+/// in the order of their (lower, higher) end, and each lists its faces in index order.
 pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
-    // (low, high, face) per half-edge, sorted so equal edges are adjacent.
-    let mut half: Vec<(u32, u32, u32)> = Vec::with_capacity(triangles.len() * 3);
-    for (f, t) in triangles.iter().enumerate() {
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            continue;
-        }
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            half.push((a.min(b), a.max(b), f as u32));
-        }
-    }
-    half.par_sort_unstable();
+    let half = half_edges_by_lower_end(positions.len(), triangles);
     let face_normal = |f: u32| {
         let t = triangles[f as usize].map(|i| positions[i as usize]);
         (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero()
     };
+    let dihedral = |a: u32, b: u32, faces: [u32; 2]| {
+        if faces[1] == NONE {
+            return 0.0;
+        }
+        let (n1, n2) = (face_normal(faces[0]), face_normal(faces[1]));
+        let angle = n1.dot(n2).clamp(-1.0, 1.0).acos();
+        // Convex when the second face's far vertex lies below the first face's plane.
+        let far = triangles[faces[1] as usize]
+            .into_iter()
+            .find(|&v| v != a && v != b)
+            .unwrap_or(a);
+        let below = n1.dot(positions[far as usize] - positions[a as usize]) < 0.0;
+        if below {
+            angle
+        } else {
+            -angle
+        }
+    };
+    // Each task turns its vertices' runs of equal higher ends into edges; the pieces are joined
+    // in vertex order.
+    let pieces: Vec<Vec<Edge>> = (0..positions.len())
+        .step_by(VERTICES_PER_TASK)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|first| {
+            let last = (first + VERTICES_PER_TASK).min(positions.len());
+            let mut edges = Vec::new();
+            for lo in first..last {
+                let bucket = &half.entries[half.starts[lo] as usize..half.starts[lo + 1] as usize];
+                for run in bucket.chunk_by(|x, y| x.0 == y.0) {
+                    let (a, b) = (lo as u32, run[0].0);
+                    let faces = [run[0].1, run.get(1).map_or(NONE, |h| h.1)];
+                    let beta = if run.len() == 2 {
+                        dihedral(a, b, faces)
+                    } else {
+                        0.0
+                    };
+                    edges.push(([a, b], faces, beta));
+                }
+            }
+            edges
+        })
+        .collect();
+    drop(half);
+    let count = pieces.iter().map(Vec::len).sum();
     let mut graph = EdgeGraph {
-        ends: Vec::new(),
-        dihedral: Vec::new(),
-        faces: Vec::new(),
+        ends: Vec::with_capacity(count),
+        dihedral: Vec::with_capacity(count),
+        faces: Vec::with_capacity(count),
         offsets: Vec::new(),
         vertex_edges: Vec::new(),
     };
-    let runs: Vec<&[(u32, u32, u32)]> = half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)).collect();
-    let edges: Vec<([u32; 2], [u32; 2], f32)> = runs
-        .par_iter()
-        .map(|run| {
-            let (a, b) = (run[0].0, run[0].1);
-            let faces = [run[0].2, run.get(1).map_or(NONE, |h| h.2)];
-            let beta = if run.len() == 2 {
-                let (n1, n2) = (face_normal(faces[0]), face_normal(faces[1]));
-                let angle = n1.dot(n2).clamp(-1.0, 1.0).acos();
-                // Convex when the second face's far vertex lies below the first face's plane.
-                let far = triangles[faces[1] as usize]
-                    .into_iter()
-                    .find(|&v| v != a && v != b)
-                    .unwrap_or(a);
-                let below = n1.dot(positions[far as usize] - positions[a as usize]) < 0.0;
-                if below {
-                    angle
-                } else {
-                    -angle
-                }
-            } else {
-                0.0
-            };
-            ([a, b], faces, beta)
-        })
-        .collect();
-    for (ends, faces, beta) in edges {
+    for (ends, faces, beta) in pieces.into_iter().flatten() {
         graph.ends.push(ends);
         graph.faces.push(faces);
         graph.dihedral.push(beta);
@@ -111,6 +126,58 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
     }
     graph.offsets = counts;
     graph
+}
+
+/// Every half-edge as (higher end, face), bucketed by its lower end:
+/// `entries[starts[v]..starts[v + 1]]` for vertex v, sorted by higher end then face.
+struct HalfEdges {
+    starts: Vec<u32>,
+    entries: Vec<(u32, u32)>,
+}
+
+/// A counting sort by the lower end, then a sort of each (small) bucket: linear, where one
+/// comparison sort of every half-edge grew faster than the mesh (60M of them at 10M vertices).
+fn half_edges_by_lower_end(vertex_count: usize, triangles: &[[u32; 3]]) -> HalfEdges {
+    let valid = |t: &&[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+    let sides =
+        |t: [u32; 3]| [0, 1, 2].map(|k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])));
+    let mut starts = vec![0u32; vertex_count + 1];
+    for t in triangles.iter().filter(valid) {
+        for (lo, _) in sides(*t) {
+            starts[lo as usize + 1] += 1;
+        }
+    }
+    for v in 1..starts.len() {
+        starts[v] += starts[v - 1];
+    }
+    let mut fill = starts.clone();
+    let mut entries = vec![(0u32, 0u32); starts[vertex_count] as usize];
+    // Faces go in in index order, so a stable sort of each bucket by higher end keeps them so.
+    for (f, t) in triangles.iter().enumerate().filter(|(_, t)| valid(t)) {
+        for (lo, hi) in sides(*t) {
+            entries[fill[lo as usize] as usize] = (hi, f as u32);
+            fill[lo as usize] += 1;
+        }
+    }
+    drop(fill);
+    // The buckets of each task's vertices, as disjoint slices sorted in parallel.
+    let mut tasks = Vec::new();
+    let mut rest = entries.as_mut_slice();
+    for first in (0..vertex_count).step_by(VERTICES_PER_TASK) {
+        let last = (first + VERTICES_PER_TASK).min(vertex_count);
+        let (mine, after) = rest.split_at_mut((starts[last] - starts[first]) as usize);
+        tasks.push((first, mine));
+        rest = after;
+    }
+    tasks.into_par_iter().for_each(|(first, slice)| {
+        let base = starts[first] as usize;
+        let last = (first + VERTICES_PER_TASK).min(vertex_count);
+        for v in first..last {
+            let bucket = &mut slice[starts[v] as usize - base..starts[v + 1] as usize - base];
+            bucket.sort_by_key(|h| h.0);
+        }
+    });
+    HalfEdges { starts, entries }
 }
 
 #[cfg(test)]
@@ -139,5 +206,61 @@ mod tests {
         let e = g.ends.iter().position(|&e| e == [0, 1]).unwrap();
         assert!((g.dihedral[e] + std::f32::consts::FRAC_PI_2).abs() < 1e-6);
         assert_eq!(g.edges_of(0).len(), 3);
+    }
+
+    #[test]
+    fn the_graph_numbers_edges_by_their_ends_with_faces_in_order() {
+        // A strip of a grid with a non-manifold fin (three faces on one edge) and a degenerate
+        // triangle, against the plain sort of every half-edge the graph used to make.
+        let mut p = Vec::new();
+        for j in 0..4 {
+            for i in 0..3000 {
+                p.push(Vec3::new(
+                    i as f32,
+                    j as f32,
+                    ((i * 7 + j * 3) % 5) as f32 * 0.1,
+                ));
+            }
+        }
+        p.push(Vec3::new(0.5, 0.5, 3.0));
+        let id = |i: u32, j: u32| j * 3000 + i;
+        let mut t = Vec::new();
+        for j in 0..3 {
+            for i in 0..2999 {
+                t.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                t.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let fin = p.len() as u32 - 1;
+        t.push([id(0, 0), id(1, 1), fin]);
+        t.push([id(5, 1), id(5, 1), id(6, 1)]);
+        let g = edge_graph(&p, &t);
+        let mut half: Vec<(u32, u32, u32)> = Vec::new();
+        for (f, tri) in t.iter().enumerate() {
+            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                half.push((a.min(b), a.max(b), f as u32));
+            }
+        }
+        half.sort_unstable();
+        let runs: Vec<&[(u32, u32, u32)]> =
+            half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)).collect();
+        assert_eq!(g.ends.len(), runs.len());
+        for (e, run) in runs.iter().enumerate() {
+            assert_eq!(g.ends[e], [run[0].0, run[0].1]);
+            assert_eq!(g.faces[e], [run[0].2, run.get(1).map_or(NONE, |h| h.2)]);
+            if run.len() != 2 {
+                assert_eq!(g.dihedral[e], 0.0);
+            }
+        }
+        let shared = g
+            .ends
+            .iter()
+            .position(|&e| e == [id(0, 0), id(1, 1)])
+            .unwrap();
+        assert_eq!(g.faces[shared], [0, 1], "the fin is the third face");
     }
 }
