@@ -141,10 +141,17 @@ pub fn rings_tensor(
 
 /// A third of the area of every triangle around each vertex (barycentric dual area).
 pub fn vertex_areas(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f32> {
+    use rayon::prelude::*;
+    // The faces' thirds on every core, added up per vertex in face order.
+    let thirds: Vec<f32> = triangles
+        .par_iter()
+        .map(|t| {
+            let p = t.map(|i| positions[i as usize]);
+            (p[1] - p[0]).cross(p[2] - p[0]).length() / 6.0
+        })
+        .collect();
     let mut area = vec![0.0; positions.len()];
-    for t in triangles {
-        let p = t.map(|i| positions[i as usize]);
-        let third = (p[1] - p[0]).cross(p[2] - p[0]).length() / 6.0;
+    for (t, third) in triangles.iter().zip(thirds) {
         for &i in t {
             area[i as usize] += third;
         }

@@ -383,10 +383,16 @@ fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]])
             .clamp(-1.0, 1.0)
             .acos()
     };
+    // The angles on every core (three arc cosines a face were most of this at 4M vertices),
+    // summed per vertex in face order as before.
+    let angles: Vec<[f64; 3]> = triangles
+        .par_iter()
+        .map(|t| [0, 1, 2].map(|k| angle(t, k)))
+        .collect();
     let mut total = vec![0.0f64; positions.len()];
-    for t in triangles {
+    for (t, a) in triangles.iter().zip(&angles) {
         for k in 0..3 {
-            total[t[k] as usize] += angle(t, k);
+            total[t[k] as usize] += a[k];
         }
     }
     let mut boundary = vec![false; positions.len()];
@@ -399,12 +405,13 @@ fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]])
     }
     triangles
         .par_iter()
-        .map(|t| {
+        .zip(&angles)
+        .map(|(t, a)| {
             (0..3)
                 .filter(|&k| !boundary[t[k] as usize] && total[t[k] as usize] > 0.0)
                 .map(|k| {
                     let v = t[k] as usize;
-                    (std::f64::consts::TAU - total[v]) * angle(t, k) / total[v]
+                    (std::f64::consts::TAU - total[v]) * a[k] / total[v]
                 })
                 .sum()
         })
