@@ -112,13 +112,7 @@ fn textured(model: &ModelData) -> ModelData {
             .collect();
         p.material.texture = Some(sketch_runtime::MaterialTexture {
             image: image.clone(),
-            sampler: sketch_runtime::TextureSampler {
-                wrap_u: sketch_runtime::Wrap::Repeat,
-                wrap_v: sketch_runtime::Wrap::Repeat,
-                linear_mag: true,
-                linear_min: true,
-                linear_mip: true,
-            },
+            sampler: Default::default(),
         });
     }
     out

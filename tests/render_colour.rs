@@ -178,66 +178,22 @@ fn each_sphere_takes_its_materials_hue_and_saturates_where_its_strokes_are_dark(
     }
 }
 
-/// For every pixel, the texture coordinates of the nearest triangle of `model` there (CPU
-/// rasteriser with a depth test), or `None` off the model.
+/// For every pixel, the texture coordinates of the nearest triangle of `model` there (the
+/// screen weights stand in for perspective-correct ones: the box's triangles are small on
+/// screen), or `None` off the model.
 fn uv_at_pixels(model: &ModelData, camera: &Camera, size: (u32, u32)) -> Vec<Option<[f32; 2]>> {
-    let mut depth = vec![f32::MAX; (size.0 * size.1) as usize];
-    let mut uv = vec![None; depth.len()];
-    for instance in &model.instances {
-        for p in model.primitives.iter().filter(|p| p.mesh == instance.mesh) {
-            let screen: Vec<Option<(glam::Vec2, f32)>> = p
-                .positions
-                .iter()
-                .map(|q| {
-                    project(
-                        camera,
-                        size,
-                        instance.world.transform_point3(Vec3::from(*q)),
-                    )
-                })
-                .collect();
-            for t in p.indices.chunks_exact(3) {
-                let corners = [0, 1, 2].map(|k| screen[t[k] as usize]);
-                let [Some(a), Some(b), Some(c)] = corners else {
-                    continue;
-                };
-                let area = (b.0 - a.0).perp_dot(c.0 - a.0);
-                if area.abs() < 1e-9 {
-                    continue;
-                }
-                let lo = a.0.min(b.0).min(c.0).floor().max(glam::Vec2::ZERO);
-                let hi =
-                    a.0.max(b.0)
-                        .max(c.0)
-                        .ceil()
-                        .min(glam::Vec2::new(size.0 as f32, size.1 as f32));
-                for y in lo.y as u32..hi.y as u32 {
-                    for x in lo.x as u32..hi.x as u32 {
-                        let s = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                        let w = [
-                            (c.0 - b.0).perp_dot(s - b.0) / area,
-                            (a.0 - c.0).perp_dot(s - c.0) / area,
-                            (b.0 - a.0).perp_dot(s - a.0) / area,
-                        ];
-                        if w.iter().any(|&w| w < 0.0) {
-                            continue;
-                        }
-                        let z = w[0] * a.1 + w[1] * b.1 + w[2] * c.1;
-                        let i = (y * size.0 + x) as usize;
-                        if z < depth[i] {
-                            depth[i] = z;
-                            // Perspective-correct: weights over the clip w, which for these
-                            // small triangles differ little; the screen weights suffice.
-                            let tc =
-                                |k: usize| glam::Vec2::from(p.material.tex_coords[t[k] as usize]);
-                            uv[i] = Some((tc(0) * w[0] + tc(1) * w[1] + tc(2) * w[2]).to_array());
-                        }
-                    }
-                }
-            }
-        }
-    }
-    uv
+    cpu_nearest(model, camera, size)
+        .into_iter()
+        .map(|hit| {
+            let hit = hit?;
+            let p = &model.primitives[hit.primitive];
+            let corner = |k: usize| {
+                let v = p.indices[3 * hit.triangle + k] as usize;
+                glam::Vec2::from(p.material.tex_coords[v]) * hit.weights[k]
+            };
+            Some((corner(0) + corner(1) + corner(2)).to_array())
+        })
+        .collect()
 }
 
 #[test]

@@ -73,6 +73,19 @@ pub struct TextureSampler {
     pub linear_mip: bool,
 }
 
+/// glTF's defaults for a texture without a sampler: repeat, filtered, mipmapped.
+impl Default for TextureSampler {
+    fn default() -> Self {
+        TextureSampler {
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            linear_mag: true,
+            linear_min: true,
+            linear_mip: true,
+        }
+    }
+}
+
 /// Largest side of a material image the runtime decodes (the decoder refuses larger ones before
 /// allocating); a side the device cannot hold is drawn from a smaller mip level.
 const MAX_IMAGE_SIDE: u32 = 16384;

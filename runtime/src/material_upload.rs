@@ -71,7 +71,7 @@ impl MaterialTextures {
         );
         let key = match &material.texture {
             Some(t) => (Some(std::sync::Arc::as_ptr(&t.image) as usize), t.sampler),
-            None => (None, DEFAULT_SAMPLER),
+            None => (None, TextureSampler::default()),
         };
         let (view, sampler) = self.made.entry(key).or_insert_with(|| {
             let white = TextureImage {
@@ -107,14 +107,6 @@ impl MaterialTextures {
         })
     }
 }
-
-const DEFAULT_SAMPLER: TextureSampler = TextureSampler {
-    wrap_u: Wrap::Repeat,
-    wrap_v: Wrap::Repeat,
-    linear_mag: true,
-    linear_min: true,
-    linear_mip: true,
-};
 
 fn sampler_descriptor(s: TextureSampler) -> wgpu::SamplerDescriptor<'static> {
     let address = |w| match w {

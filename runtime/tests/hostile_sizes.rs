@@ -212,13 +212,7 @@ fn a_host_model_whose_parts_do_not_fit_is_an_error() {
                         height: 4096,
                         texels: vec![0; 16],
                     }),
-                    sampler: sketch_runtime::TextureSampler {
-                        wrap_u: sketch_runtime::Wrap::Repeat,
-                        wrap_v: sketch_runtime::Wrap::Repeat,
-                        linear_mag: true,
-                        linear_min: true,
-                        linear_mip: true,
-                    },
+                    sampler: Default::default(),
                 });
             }),
         ),

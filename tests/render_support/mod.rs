@@ -133,10 +133,32 @@ pub fn project(camera: &Camera, size: (u32, u32), p: Vec3) -> Option<(glam::Vec2
 
 /// Pixels whose centre a triangle of the model covers, rasterised on the CPU.
 pub fn cpu_coverage(model: &ModelData, camera: &Camera, size: (u32, u32)) -> Vec<bool> {
-    let mut mask = vec![false; (size.0 * size.1) as usize];
+    cpu_nearest(model, camera, size)
+        .iter()
+        .map(Option::is_some)
+        .collect()
+}
+
+/// The nearest triangle at a pixel's centre: its primitive (index into `model.primitives`),
+/// its triangle, and the pixel's screen-space barycentric weights in it.
+#[derive(Debug, Clone, Copy)]
+pub struct Hit {
+    pub primitive: usize,
+    pub triangle: usize,
+    pub weights: [f32; 3],
+}
+
+/// For every pixel, the nearest triangle of the model there (a CPU rasteriser with a depth
+/// test on the projected depth), or `None` off the model.
+pub fn cpu_nearest(model: &ModelData, camera: &Camera, size: (u32, u32)) -> Vec<Option<Hit>> {
+    let mut depth = vec![f32::MAX; (size.0 * size.1) as usize];
+    let mut hits = vec![None; depth.len()];
     for instance in &model.instances {
-        for primitive in model.primitives.iter().filter(|p| p.mesh == instance.mesh) {
-            let screen: Vec<Option<glam::Vec2>> = primitive
+        for (index, primitive) in model.primitives.iter().enumerate() {
+            if primitive.mesh != instance.mesh {
+                continue;
+            }
+            let screen: Vec<Option<(glam::Vec2, f32)>> = primitive
                 .positions
                 .iter()
                 .map(|p| {
@@ -145,10 +167,9 @@ pub fn cpu_coverage(model: &ModelData, camera: &Camera, size: (u32, u32)) -> Vec
                         size,
                         instance.world.transform_point3(Vec3::from(*p)),
                     )
-                    .map(|s| s.0)
                 })
                 .collect();
-            for t in primitive.indices.chunks_exact(3) {
+            for (triangle, t) in primitive.indices.chunks_exact(3).enumerate() {
                 let (Some(a), Some(b), Some(c)) = (
                     screen[t[0] as usize],
                     screen[t[1] as usize],
@@ -156,33 +177,43 @@ pub fn cpu_coverage(model: &ModelData, camera: &Camera, size: (u32, u32)) -> Vec
                 ) else {
                     continue;
                 };
-                let area = (b - a).perp_dot(c - a);
+                let area = (b.0 - a.0).perp_dot(c.0 - a.0);
                 if area == 0.0 {
                     continue;
                 }
-                let lo = a.min(b).min(c).floor().max(glam::Vec2::ZERO);
-                let hi = a
-                    .max(b)
-                    .max(c)
-                    .ceil()
-                    .min(glam::Vec2::new(size.0 as f32, size.1 as f32));
+                let lo = a.0.min(b.0).min(c.0).floor().max(glam::Vec2::ZERO);
+                let hi =
+                    a.0.max(b.0)
+                        .max(c.0)
+                        .ceil()
+                        .min(glam::Vec2::new(size.0 as f32, size.1 as f32));
                 for y in lo.y as u32..hi.y as u32 {
                     for x in lo.x as u32..hi.x as u32 {
                         let p = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                         let w = [
-                            (c - b).perp_dot(p - b),
-                            (a - c).perp_dot(p - c),
-                            (b - a).perp_dot(p - a),
+                            (c.0 - b.0).perp_dot(p - b.0) / area,
+                            (a.0 - c.0).perp_dot(p - c.0) / area,
+                            (b.0 - a.0).perp_dot(p - a.0) / area,
                         ];
-                        if w.iter().all(|&w| w * area.signum() >= 0.0) {
-                            mask[(y * size.0 + x) as usize] = true;
+                        if w.iter().any(|&w| w < 0.0) {
+                            continue;
+                        }
+                        let z = w[0] * a.1 + w[1] * b.1 + w[2] * c.1;
+                        let i = (y * size.0 + x) as usize;
+                        if z < depth[i] {
+                            depth[i] = z;
+                            hits[i] = Some(Hit {
+                                primitive: index,
+                                triangle,
+                                weights: w,
+                            });
                         }
                     }
                 }
             }
         }
     }
-    mask
+    hits
 }
 
 /// Luminance of a frame's pixel, 0..1 (sRGB-encoded values, as seen).
