@@ -277,6 +277,9 @@ pub fn bake_document(
     let gltf = source.typed()?;
     check_textures(&bake.textures)?;
     let mut doc = source.clone();
+    // Room for everything the bake appends, so the buffer is not grown by doubling (at 10M
+    // vertices its slack was gigabytes of the bake's peak).
+    doc.bin.reserve(appended_bytes(bake));
     let wanted = triangle_primitives(&doc.json);
     for &(mesh, primitive) in &wanted {
         let mut matching = bake
@@ -408,6 +411,46 @@ fn check_corners(
             crate::accessor::primitive_triangle_indices(&p, &source.bin, vertices).map_err(at)
         })?;
     corners.check(&triangles, vertices).map_err(at)
+}
+
+/// An upper bound of the bytes [`bake_document`] appends to the buffer: the streams, corner
+/// colours, added normals, feature lines and embedded textures, each padded to 4 bytes.
+fn appended_bytes(bake: &Bake) -> usize {
+    let padded = |bytes: usize| bytes + 4;
+    let primitives: usize = bake
+        .primitives
+        .iter()
+        .map(|p| {
+            let corners = p.corners.as_ref().map_or(0, |c| {
+                padded(c.vertex_colours.len()) + padded(c.triangle_colours.len())
+            });
+            padded(12 * p.directions.len())
+                + padded(8 * p.curvatures.len())
+                + padded(4 * p.weights.len())
+                + corners
+        })
+        .sum();
+    let normals: usize = bake
+        .added_normals
+        .iter()
+        .map(|(_, n)| padded(12 * n.len()))
+        .sum();
+    let lines: usize = bake
+        .feature_lines
+        .iter()
+        .flat_map(|m| &m.sets)
+        .map(|s| {
+            padded(12 * s.positions.len())
+                + padded(4 * s.arc_lengths.len())
+                + padded(8 * s.segments.len())
+        })
+        .sum();
+    let t = &bake.textures;
+    let textures: usize = [&t.tam, &t.paper_albedo, &t.paper_relief]
+        .iter()
+        .map(|k| k.levels.iter().map(Vec::len).sum::<usize>() + 4096)
+        .sum();
+    primitives + normals + lines + textures
 }
 
 fn set_extension(object: &mut Value, value: Value) {

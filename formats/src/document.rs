@@ -291,10 +291,11 @@ impl GltfDocument {
         }
         let mut json_chunk = serde_json::to_vec(&json).unwrap_or_default();
         json_chunk.resize(json_chunk.len().next_multiple_of(4), b' ');
-        let mut bin_chunk = self.bin.clone();
-        bin_chunk.resize(bin_chunk.len().next_multiple_of(4), 0);
+        // The buffer goes straight into the file's bytes, padded there (a copy of it first was
+        // one more copy of the whole model at the bake's peak).
+        let bin_len = self.bin.len().next_multiple_of(4);
         let has_bin = !self.bin.is_empty();
-        let total = 12 + 8 + json_chunk.len() + if has_bin { 8 + bin_chunk.len() } else { 0 };
+        let total = 12 + 8 + json_chunk.len() + if has_bin { 8 + bin_len } else { 0 };
         let mut out = Vec::with_capacity(total);
         for word in [
             GLB_MAGIC,
@@ -307,9 +308,10 @@ impl GltfDocument {
         }
         out.extend_from_slice(&json_chunk);
         if has_bin {
-            out.extend_from_slice(&(bin_chunk.len() as u32).to_le_bytes());
+            out.extend_from_slice(&(bin_len as u32).to_le_bytes());
             out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
-            out.extend_from_slice(&bin_chunk);
+            out.extend_from_slice(&self.bin);
+            out.resize(total, 0);
         }
         out
     }

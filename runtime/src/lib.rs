@@ -5,7 +5,9 @@
 //! screen directions of the baked strokes and their cells), the contours, the ambient occlusion,
 //! the interior strokes (tone n·l onto the TAM, rotated along the strokes), and the composite on
 //! paper. Passes, targets and uniforms are private: a host sees the renderer, the scene, the
-//! camera, the parameters, the errors, hot reload, the asset loader and the headless renderer.
+//! camera, the parameters (and the drawing styles, [`DrawingStyle`], named sets of them), the
+//! errors, hot reload, the asset loader (with each primitive's material) and the headless
+//! renderer.
 //!
 //! ```no_run
 //! # fn host(device: &wgpu::Device, queue: &wgpu::Queue, view: &wgpu::TextureView) -> Result<(), sketch_runtime::RuntimeError> {

@@ -264,7 +264,8 @@ pub fn global_system(
     let mut diagonal = Vec::with_capacity(n);
     let mut rhs = Vec::with_capacity(n);
     let mut offsets = Vec::with_capacity(n + 1);
-    let mut entries = Vec::with_capacity(graph.vertex_edges.len());
+    let mut columns = Vec::with_capacity(graph.vertex_edges.len());
+    let mut values = Vec::with_capacity(graph.vertex_edges.len());
     offsets.push(0u32);
     for v in 0..n {
         let mut laplacian = 0.0;
@@ -279,9 +280,10 @@ pub fn global_system(
             } else {
                 (a, t.conj())
             };
-            entries.push((column, r.scale(-w)));
+            columns.push(column);
+            values.push(r.scale(-w));
         }
-        offsets.push(entries.len() as u32);
+        offsets.push(columns.len() as u32);
         let data = lambda * area[v] as f64 * weights[v] as f64;
         // A small mass term keeps the system definite where no vertex is confident.
         diagonal.push(laplacian + data + 1e-8 * lambda * area[v] as f64 + 1e-12);
@@ -290,7 +292,8 @@ pub fn global_system(
     System {
         diagonal,
         offsets,
-        entries,
+        columns,
+        values,
         rhs,
     }
 }

@@ -20,9 +20,12 @@ use rayon::prelude::*;
 /// Rows of the Hermitian matrix A and the right-hand side b of A z = b.
 pub struct System {
     pub diagonal: Vec<f64>,
-    /// Off-diagonal entries of row v: `entries[offsets[v]..offsets[v + 1]]`, as (column, value).
+    /// Off-diagonal entries of row v: `columns[offsets[v]..offsets[v + 1]]` and `values` at the
+    /// same places (two arrays: a (u32, C) pair is padded to 24 bytes, 144 a vertex of the bake's
+    /// peak memory, against 120 apart).
     pub offsets: Vec<u32>,
-    pub entries: Vec<(u32, C)>,
+    pub columns: Vec<u32>,
+    pub values: Vec<C>,
     pub rhs: Vec<C>,
 }
 
@@ -39,15 +42,19 @@ impl System {
         self.diagonal.len()
     }
 
-    fn row(&self, v: usize) -> &[(u32, C)] {
-        &self.entries[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    fn row(&self, v: usize) -> impl Iterator<Item = (u32, C)> + '_ {
+        let range = self.offsets[v] as usize..self.offsets[v + 1] as usize;
+        self.columns[range.clone()]
+            .iter()
+            .copied()
+            .zip(self.values[range].iter().copied())
     }
 
     /// out = A x, in parallel over rows.
     fn multiply(&self, x: &[C], out: &mut [C]) {
         out.par_iter_mut().enumerate().for_each(|(v, o)| {
             let mut sum = x[v].scale(self.diagonal[v]);
-            for &(column, value) in self.row(v) {
+            for (column, value) in self.row(v) {
                 sum = sum + value * x[column as usize];
             }
             *o = sum;
@@ -80,12 +87,25 @@ pub fn conjugate_gradient(
     max_iterations: u32,
 ) -> (Vec<C>, Convergence) {
     let n = system.len();
-    let inverse_diagonal: Vec<f64> = system.diagonal.iter().map(|d| 1.0 / d).collect();
-    let precondition = |r: &[C], z: &mut [C]| {
-        z.par_iter_mut()
-            .zip(r)
-            .zip(&inverse_diagonal)
-            .for_each(|((z, r), m)| *z = r.scale(*m));
+    // The Jacobi preconditioner M⁻¹ r is taken where it is used rather than stored (two
+    // vectors fewer at the bake's peak memory; the same values, computed the same way).
+    let precondition = |r: C, d: f64| r.scale(1.0 / d);
+    let preconditioned_dot = |r: &[C]| {
+        const CHUNK: usize = 4096;
+        let partial: Vec<f64> = r
+            .par_chunks(CHUNK)
+            .zip(system.diagonal.par_chunks(CHUNK))
+            .map(|(r, d)| {
+                r.iter()
+                    .zip(d)
+                    .map(|(x, d)| {
+                        let y = precondition(*x, *d);
+                        x.0 * y.0 + x.1 * y.1
+                    })
+                    .sum()
+            })
+            .collect();
+        partial.iter().sum::<f64>()
     };
     let mut x = start.to_vec();
     let mut r = vec![C::default(); n];
@@ -94,10 +114,12 @@ pub fn conjugate_gradient(
         .zip(&system.rhs)
         .for_each(|(r, b)| *r = *b + r.scale(-1.0));
     let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
-    let mut z = vec![C::default(); n];
-    precondition(&r, &mut z);
-    let mut p = z.clone();
-    let mut rz = dot(&r, &z);
+    let mut p: Vec<C> = r
+        .par_iter()
+        .zip(&system.diagonal)
+        .map(|(r, d)| precondition(*r, *d))
+        .collect();
+    let mut rz = preconditioned_dot(&r);
     let mut ap = vec![C::default(); n];
     let mut iterations = 0;
     let mut residual = dot(&r, &r).sqrt() / b_norm;
@@ -110,13 +132,13 @@ pub fn conjugate_gradient(
         r.par_iter_mut()
             .zip(&ap)
             .for_each(|(r, ap)| *r = *r + ap.scale(-alpha));
-        precondition(&r, &mut z);
-        let rz_next = dot(&r, &z);
+        let rz_next = preconditioned_dot(&r);
         let beta = rz_next / rz.max(1e-300);
         rz = rz_next;
         p.par_iter_mut()
-            .zip(&z)
-            .for_each(|(p, z)| *p = *z + p.scale(beta));
+            .zip(&r)
+            .zip(&system.diagonal)
+            .for_each(|((p, r), d)| *p = precondition(*r, *d) + p.scale(beta));
         iterations += 1;
         residual = dot(&r, &r).sqrt() / b_norm;
     }
@@ -133,10 +155,10 @@ pub fn conjugate_gradient(
 pub fn cholesky(system: &System) -> Result<Vec<C>, String> {
     let n = system.len();
     let mut triplets: Vec<Triplet<usize, usize, c64>> =
-        Vec::with_capacity(system.entries.len() + n);
+        Vec::with_capacity(system.columns.len() + n);
     for v in 0..n {
         triplets.push(Triplet::new(v, v, c64::new(system.diagonal[v], 0.0)));
-        for &(column, C(re, im)) in system.row(v) {
+        for (column, C(re, im)) in system.row(v) {
             triplets.push(Triplet::new(v, column as usize, c64::new(re, im)));
         }
     }

@@ -40,9 +40,11 @@ pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
         }
         return out;
     }
-    // Cells twice the tolerance wide: a point is within reach of at most one neighbouring cell
-    // per axis, so at most 8 cells are searched, not 27.
-    let cell_size = 2.0 * tolerance;
+    // Cells four times the tolerance wide: a point is within reach of at most one neighbouring
+    // cell per axis, and of none along an axis where it lies in the middle half of its cell, so
+    // 1 to 8 cells are searched, 3.4 on average, where cells twice the tolerance wide needed 8
+    // (the lookups' cache misses were most of the weld at 4M vertices).
+    let cell_size = 4.0 * tolerance;
     let cell_of = |p: Vec3| ((p - min) / cell_size).floor().as_ivec3();
     // Representatives per cell as chains: `heads` maps a cell to its latest representative,
     // `next` links each representative to the previous one in the same cell.
@@ -52,17 +54,21 @@ pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
     for p in positions {
         let cell = cell_of(*p);
         let offset = (*p - min) / cell_size - cell.as_vec3();
-        let side = |f: f32| -> [i32; 2] {
-            if f < 0.5 {
-                [0, -1]
+        // The cells along one axis within reach: its own, and the neighbour on its side when
+        // the point lies within a quarter cell (the tolerance) of that side.
+        let side = |f: f32| -> &'static [i32] {
+            if f < 0.25 {
+                &[0, -1]
+            } else if f > 0.75 {
+                &[0, 1]
             } else {
-                [0, 1]
+                &[0]
             }
         };
         let mut found: Option<u32> = None;
-        for dz in side(offset.z) {
-            for dy in side(offset.y) {
-                for dx in side(offset.x) {
+        for &dz in side(offset.z) {
+            for &dy in side(offset.y) {
+                for &dx in side(offset.x) {
                     let key = cell_key(cell + glam::IVec3::new(dx, dy, dz));
                     let mut r = heads.get(&key).copied().unwrap_or(NONE);
                     while r != NONE {
