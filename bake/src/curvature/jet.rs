@@ -109,11 +109,19 @@ fn fit(
         // outvote a coarse one), and nearer points count more: the jet is a local approximation.
         let w = area / (1.0 + (x * x + y * y) * 4.0);
         let m = monomials(x, y);
+        // The normal matrix is symmetric: its upper triangle is accumulated, then mirrored.
         for i in 0..TERMS {
-            for j in 0..TERMS {
-                ata[i][j] += w * m[i] * m[j];
+            let wm = w * m[i];
+            for j in i..TERMS {
+                ata[i][j] += wm * m[j];
             }
-            atb[i] += w * m[i] * z;
+            atb[i] += wm * z;
+        }
+    }
+    let upper = ata;
+    for (i, row) in ata.iter_mut().enumerate() {
+        for (j, value) in row.iter_mut().enumerate().take(i) {
+            *value = upper[j][i];
         }
     }
     let c = solve(ata, atb)?;
@@ -133,6 +141,14 @@ fn fit(
     Some(([s11, s12, s22], t1, t2))
 }
 
+/// One thread's buffers for the vertex it fits: the neighbours' indices, points and areas.
+#[derive(Default)]
+struct Neighbourhood {
+    ring: Vec<u32>,
+    points: Vec<DVec3>,
+    areas: Vec<f64>,
+}
+
 /// The principal frame at every vertex, and the mean |β| of its edges (for the confidence).
 pub fn jet(
     graph: &EdgeGraph,
@@ -144,7 +160,12 @@ pub fn jet(
     let vertex_area = super::normal_cycle::vertex_areas(positions, triangles);
     (0..positions.len() as u32)
         .into_par_iter()
-        .map_init(Vec::new, |ring, v| {
+        .map_init(Neighbourhood::default, |buffers, v| {
+            let Neighbourhood {
+                ring,
+                points,
+                areas,
+            } = buffers;
             let normal = normals[v as usize];
             let edges = graph.edges_of(v);
             let (beta_sum, length_sum) = edges.iter().fold((0.0f32, 0.0f32), |(b, l), &e| {
@@ -156,16 +177,15 @@ pub fn jet(
             });
             let bending = beta_sum / length_sum.max(1e-30);
             neighbourhood(graph, v, rings, 2 * TERMS, ring);
-            let points: Vec<DVec3> = ring
-                .iter()
-                .map(|&i| positions[i as usize].as_dvec3())
-                .collect();
-            let areas: Vec<f64> = ring
-                .iter()
-                .map(|&i| vertex_area[i as usize].max(1e-30) as f64)
-                .collect();
+            points.clear();
+            points.extend(ring.iter().map(|&i| positions[i as usize].as_dvec3()));
+            areas.clear();
+            areas.extend(
+                ring.iter()
+                    .map(|&i| vertex_area[i as usize].max(1e-30) as f64),
+            );
             let centre = positions[v as usize].as_dvec3();
-            let Some(([a, b, c], t1, t2)) = fit(&points, &areas, centre, normal.as_dvec3()) else {
+            let Some(([a, b, c], t1, t2)) = fit(points, areas, centre, normal.as_dvec3()) else {
                 return (Principal::undefined(normal), 0.0);
             };
             // t1, t2 span the vertex's tangent plane, so the directions are tangent to its normal.
