@@ -65,7 +65,7 @@ fn baked_assets_pass_the_khronos_validator() {
             &Default::default(),
         )
         .unwrap();
-        sources.push((name.to_owned(), model.document));
+        sources.push((name.to_owned(), model.document().into_owned()));
     }
     let external = write_external_gltf(dir.path());
     sources.push((

@@ -58,6 +58,7 @@ fn main() {
             &curv.principal,
             &curv.weights,
             &params.field,
+            &|_| {},
         )
         .unwrap();
         let global = seconds(t);
@@ -74,6 +75,7 @@ fn main() {
             &curv.principal,
             &curv.weights,
             &thesis_params,
+            &|_| {},
         )
         .unwrap();
         let thesis = seconds(t);

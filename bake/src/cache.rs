@@ -16,7 +16,7 @@
 //! A build farm's remote cache ([`RemoteCache`]) is the last tier: asked after memory and the
 //! directory, written with them, and what it returns is kept locally too.
 
-use crate::mesh::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
+use crate::mesh::{load_model_from, read_source, SourceFormat, SourceModel};
 use crate::remote::{RemoteCache, RemoteStats};
 use crate::BakeError;
 use serde::de::DeserializeOwned;
@@ -184,13 +184,19 @@ impl Cache {
     /// bytes are those loaded before, it skips parsing and welding (a TAM-only rebake then does
     /// not read the mesh again). Only OBJ and PLY, which are the whole source: a glTF's buffers
     /// and images may lie in other files.
+    /// `meter` is advanced by the bytes parsed.
     pub fn source_model(
         &self,
         path: &Path,
         weld: &crate::WeldParams,
         policy: &ReadPolicy,
+        meter: &crate::Meter,
     ) -> Result<Arc<SourceModel>, BakeError> {
-        let load = || load_model(path, weld, policy).map(Arc::new);
+        let load = || {
+            SourceFormat::of(path)?;
+            let bytes = read_source(path, policy)?;
+            load_model_from(path, &bytes, weld, policy, meter).map(Arc::new)
+        };
         let Some(sources) = &self.sources else {
             return load();
         };
@@ -216,11 +222,12 @@ impl Cache {
                 let known = sources.remove(i);
                 let model = known.model.clone();
                 sources.push(known);
+                meter.advance(bytes.len() as u64);
                 return Ok(model);
             }
         }
         // Loaded from the bytes just hashed: the file is read once.
-        let model = Arc::new(load_model_from(path, &bytes, weld, policy)?);
+        let model = Arc::new(load_model_from(path, &bytes, weld, policy, meter)?);
         let mut sources = lock();
         sources.retain(|s| s.path != path);
         if sources.len() == REMEMBERED_SOURCES {
@@ -416,6 +423,7 @@ fn prune(dir: &Path, limit: u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Meter;
 
     fn weld(tolerance: f64) -> crate::WeldParams {
         crate::WeldParams {
@@ -434,24 +442,24 @@ mod tests {
         write(0.0);
         let watching = Cache::disabled().in_memory();
         let first = watching
-            .source_model(&path, &weld(1e-6), &ReadPolicy::default())
+            .source_model(&path, &weld(1e-6), &ReadPolicy::default(), &Meter::hidden())
             .unwrap();
         assert!(Arc::ptr_eq(
             &first,
             &watching
-                .source_model(&path, &weld(1e-6), &ReadPolicy::default())
+                .source_model(&path, &weld(1e-6), &ReadPolicy::default(), &Meter::hidden())
                 .unwrap()
         ));
         // Another weld tolerance, or new bytes: read again.
         assert!(!Arc::ptr_eq(
             &first,
             &watching
-                .source_model(&path, &weld(1e-3), &ReadPolicy::default())
+                .source_model(&path, &weld(1e-3), &ReadPolicy::default(), &Meter::hidden())
                 .unwrap()
         ));
         write(0.5);
         let edited = watching
-            .source_model(&path, &weld(1e-6), &ReadPolicy::default())
+            .source_model(&path, &weld(1e-6), &ReadPolicy::default(), &Meter::hidden())
             .unwrap();
         assert!(!Arc::ptr_eq(&first, &edited));
         assert_ne!(first.hash, edited.hash);
@@ -459,10 +467,10 @@ mod tests {
         let plain = Cache::disabled();
         assert!(!Arc::ptr_eq(
             &plain
-                .source_model(&path, &weld(1e-6), &ReadPolicy::default())
+                .source_model(&path, &weld(1e-6), &ReadPolicy::default(), &Meter::hidden())
                 .unwrap(),
             &plain
-                .source_model(&path, &weld(1e-6), &ReadPolicy::default())
+                .source_model(&path, &weld(1e-6), &ReadPolicy::default(), &Meter::hidden())
                 .unwrap()
         ));
     }

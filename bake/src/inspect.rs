@@ -54,14 +54,9 @@ pub fn inspect(path: &Path, params: &Params, progress: Progress) -> Result<FileR
         path: path.to_owned(),
         format: model.format,
         blake3: model.hash.to_hex().to_string(),
-        compression: model.document.compression.clone(),
+        compression: model.compression().to_vec(),
         bytes: std::fs::metadata(path).map_or(0, |m| m.len()),
-        nodes: model
-            .document
-            .json
-            .get("nodes")
-            .and_then(|n| n.as_array())
-            .map_or(0, Vec::len),
+        nodes: model.node_meshes().len(),
         meshes,
     })
 }
@@ -69,16 +64,15 @@ pub fn inspect(path: &Path, params: &Params, progress: Progress) -> Result<FileR
 fn mesh_report(model: &SourceModel, mesh: &SurfaceMesh, params: &Params) -> MeshReport {
     let welded = mesh.welded(params.weld.tolerance);
     let (lo, hi) = bounds(&mesh.positions);
-    let nodes = model.document.json.get("nodes").and_then(|n| n.as_array());
     MeshReport {
         mesh: mesh.mesh,
         name: mesh.name.clone(),
         primitives: mesh.primitives.len(),
         skipped_primitives: mesh.skipped_primitives,
-        instances: nodes
-            .into_iter()
-            .flatten()
-            .filter(|n| n.get("mesh").and_then(|m| m.as_u64()) == Some(mesh.mesh as u64))
+        instances: model
+            .node_meshes()
+            .iter()
+            .filter(|&&m| m == Some(mesh.mesh))
             .count(),
         vertices: mesh.positions.len(),
         welded_vertices: welded.positions.len(),

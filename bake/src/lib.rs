@@ -29,7 +29,7 @@ pub use params::{Params, WeldParams};
 pub use pipeline::{
     bake, bake_batch, output_container, BakeReport, BatchJob, BatchReport, MeshSummary,
 };
-pub use progress::Progress;
+pub use progress::{Meter, Progress};
 
 /// Written into every output as the glTF `asset.generator` and the extension's `generator`.
 pub const GENERATOR: &str = concat!("sketch-bake ", env!("CARGO_PKG_VERSION"));

@@ -526,6 +526,7 @@ fn megabytes(bytes: u64) -> String {
 }
 
 fn main() -> ExitCode {
+    return_freed_memory();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -534,3 +535,23 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// Makes glibc's allocator hand blocks of a mebibyte or more straight back to the system when
+/// they are freed. By default it raises that threshold to 32 MiB after the first such block is
+/// freed, and the bake's stages free many blocks of a few MiB to tens of MiB (a 1M-vertex mesh's
+/// arrays), which then stay in the process's arenas: a 1M-vertex bake peaked at 580 MB resident
+/// for 420 MB of live heap, 483 MB with this.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn return_freed_memory() {
+    const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
+    extern "C" {
+        fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
+    }
+    // SAFETY: mallopt only sets an allocator parameter; it is called before any thread starts.
+    unsafe {
+        mallopt(M_MMAP_THRESHOLD, 1 << 20);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn return_freed_memory() {}

@@ -254,6 +254,13 @@ fn bake_mesh(
                         &curv.principal,
                         &curv.weights,
                         &params.field,
+                        &|c: field::solve::Convergence| {
+                            parts.meter().note(&format!(
+                                "field, conjugate gradients: iteration {}, residual {:.1e} \
+                                 (to {:.0e})",
+                                c.iterations, c.relative_residual, params.field.tolerance
+                            ))
+                        },
                     )
                 })
                 .map(|(directions, singular_faces)| LineField {
@@ -600,9 +607,10 @@ fn mesh_stages(
     progress: Progress,
 ) -> Result<(std::sync::Arc<crate::mesh::SourceModel>, Vec<MeshBake>), BakeError> {
     let bytes = std::fs::metadata(input).map_or(0, |m| m.len());
-    let model = progress.stage_reading(&format!("loading {}", input.display()), bytes, || {
-        cache.source_model(input, &params.weld, &params.input.policy())
-    })?;
+    let model =
+        progress.stage_reading(&format!("loading {}", input.display()), bytes, |meter| {
+            cache.source_model(input, &params.weld, &params.input.policy(), meter)
+        })?;
     let baked = progress.stage_with_parts("curvature and stroke field", |parts| {
         model
             .meshes
@@ -654,10 +662,13 @@ fn write_output(
         bake.feature_lines.extend(mesh.lines);
         meshes.push(mesh.summary);
     }
-    colour_corners(&model.document, &mut bake.primitives)
-        .map_err(|e| BakeError::input(input, e.to_string()))?;
     progress.stage(&format!("writing {}", output.display()), || {
-        write_baked(output, &model.document, &bake, container, &tam_storage)
+        // An OBJ or PLY's document is made here, from the mesh (see SourceModel::document).
+        let document = model.document();
+        colour_corners(&document, &mut bake.primitives)
+            .map_err(|e| BakeError::input(input, e.to_string()))?;
+        write_baked(output, &document, &bake, container, &tam_storage)?;
+        Ok::<_, BakeError>(())
     })?;
     let size = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());
     let output_bytes = match container {
@@ -671,7 +682,7 @@ fn write_output(
         meshes,
         tam: tam_reuse,
         paper: paper_reuse,
-        compression: model.document.compression.clone(),
+        compression: model.compression().to_vec(),
         source_bytes: size(input),
         output_bytes,
     })

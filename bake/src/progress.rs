@@ -42,11 +42,16 @@ impl Progress {
         self.stage_with_parts(label, |_| work())
     }
 
-    /// [`Progress::stage`] for reading `bytes`: the line ends with the rate.
-    pub fn stage_reading<T>(&self, label: &str, bytes: u64, work: impl FnOnce() -> T) -> T {
+    /// [`Progress::stage`] for reading `bytes`: on a terminal a bar of the bytes the work has
+    /// read so far (it advances the [`Meter`] it is given) with the rate; the line ends with the
+    /// rate.
+    pub fn stage_reading<T>(&self, label: &str, bytes: u64, work: impl FnOnce(&Meter) -> T) -> T {
         let start = Instant::now();
-        let bar = self.spinner(label);
-        let result = work();
+        let bar = self.bar(label, bytes);
+        let result = work(&Meter {
+            bar: Some(bar.clone()),
+            label: label.to_owned(),
+        });
         let seconds = start.elapsed().as_secs_f64();
         let rate = bytes as f64 / seconds.max(1e-9) / 1e6;
         self.finish(bar, format!("{label} ({seconds:.2} s, {rate:.0} MB/s)"));
@@ -58,7 +63,13 @@ impl Progress {
     pub fn stage_with_parts<T>(&self, label: &str, work: impl FnOnce(&Parts) -> T) -> T {
         let start = Instant::now();
         let bar = self.spinner(label);
-        let parts = Parts::default();
+        let parts = Parts {
+            meter: Meter {
+                bar: Some(bar.clone()),
+                label: label.to_owned(),
+            },
+            ..Parts::default()
+        };
         let result = work(&parts);
         let seconds = start.elapsed().as_secs_f64();
         self.finish(bar, format!("{label} ({seconds:.2} s{})", parts.summary()));
@@ -80,11 +91,79 @@ impl Progress {
         bar
     }
 
+    /// A bar of `total` bytes, with the rate and what is left.
+    fn bar(&self, label: &str, total: u64) -> ProgressBar {
+        let bar = if self.visible {
+            ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} {msg} [{bar:30}] {bytes}/{total_bytes} ({bytes_per_sec}, {eta} left)",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar.set_message(label.to_owned());
+        bar.enable_steady_tick(Duration::from_millis(100));
+        bar
+    }
+
     fn finish(&self, bar: ProgressBar, line: String) {
         match (self.visible, self.timings) {
-            (true, _) => bar.finish_with_message(line),
+            (true, _) => {
+                // The finished line is the label and the figures, without the bar.
+                if let Ok(style) = ProgressStyle::with_template("  {msg}") {
+                    bar.set_style(style);
+                }
+                bar.finish_with_message(line)
+            }
             (false, true) => eprintln!("{line}"),
             (false, false) => {}
+        }
+    }
+}
+
+/// What a stage's work reports as it goes: how much it has done of the stage's bar and what it
+/// is doing now (shown after the stage's label). Shared by the threads of the work; does nothing
+/// where the progress is not shown.
+#[derive(Debug, Clone, Default)]
+pub struct Meter {
+    bar: Option<ProgressBar>,
+    label: String,
+}
+
+impl Meter {
+    /// A meter that shows nothing.
+    pub fn hidden() -> Self {
+        Meter::default()
+    }
+
+    /// A meter that shows nothing but counts what it is advanced by (see [`Meter::done`]).
+    pub fn counting() -> Self {
+        Meter {
+            bar: Some(ProgressBar::hidden()),
+            label: String::new(),
+        }
+    }
+
+    /// The work done so far (0 for a [`Meter::hidden`]).
+    pub fn done(&self) -> u64 {
+        self.bar.as_ref().map_or(0, ProgressBar::position)
+    }
+
+    /// Adds `amount` (bytes, for a reading stage) to the work done.
+    pub fn advance(&self, amount: u64) {
+        if let Some(bar) = &self.bar {
+            bar.inc(amount);
+        }
+    }
+
+    /// Says what the work is doing now.
+    pub fn note(&self, doing: &str) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(format!("{}: {doing}", self.label));
         }
     }
 }
@@ -93,11 +172,18 @@ impl Progress {
 #[derive(Default)]
 pub struct Parts {
     spent: Mutex<Vec<(&'static str, Duration)>>,
+    meter: Meter,
 }
 
 impl Parts {
-    /// Runs `work`, adding its duration to part `name`.
+    /// What the part running now reports (see [`Meter::note`]).
+    pub fn meter(&self) -> &Meter {
+        &self.meter
+    }
+
+    /// Runs `work`, adding its duration to part `name` (which the stage's spinner shows).
     pub fn time<T>(&self, name: &'static str, work: impl FnOnce() -> T) -> T {
+        self.meter.note(name);
         let start = Instant::now();
         let result = work();
         let elapsed = start.elapsed();

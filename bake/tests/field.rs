@@ -8,14 +8,14 @@ use sketch_bake::field::*;
 use surfaces::*;
 
 struct Prepared {
-    welded: sketch_bake::mesh::WeldedSurface,
+    welded: sketch_bake::mesh::WeldedSurface<'static>,
     graph: sketch_bake::curvature::EdgeGraph,
     principal: Vec<Principal>,
     weights: Vec<f32>,
 }
 
 fn prepare(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Prepared {
-    let welded = sketch_bake::mesh::weld_surface(positions, triangles, 1e-6);
+    let welded = sketch_bake::mesh::weld_surface(positions, triangles, 1e-6).into_owned();
     let graph = edge_graph(&welded.positions, &welded.triangles);
     let frames = jet(
         &graph,
@@ -51,6 +51,7 @@ fn fields(p: &Prepared) -> (Frames, Vec<C3>) {
         &raw,
         &p.weights,
         &FieldParams::default(),
+        &|_| {},
     )
     .unwrap();
     (frames, vec![raw, thesis, global])
@@ -109,7 +110,7 @@ fn the_global_field_keeps_the_principal_directions_where_they_are_clear() {
     );
     assert!(median < 0.5 && p90 < 1.5, "median {median}°, p90 {p90}°");
     // Tangent and unit.
-    for (d, n) in dirs.iter().zip(&p.welded.normals) {
+    for (d, n) in dirs.iter().zip(p.welded.normals.iter()) {
         assert!((d.length() - 1.0).abs() < 1e-4 && d.dot(*n).abs() < 1e-3);
     }
 }
@@ -187,8 +188,18 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
         );
         let exact = solve::cholesky(&system).unwrap();
         let defaults = FieldParams::default();
-        let (iterative, convergence) =
-            solve::conjugate_gradient(&system, &raw, defaults.tolerance, defaults.max_iterations);
+        // The observer (a progress display) sees every iteration, the last as the result says.
+        let seen = std::sync::Mutex::new(Vec::new());
+        let observe = |c: solve::Convergence| seen.lock().unwrap().push(c.iterations);
+        let (iterative, convergence) = solve::conjugate_gradient(
+            &system,
+            &raw,
+            defaults.tolerance,
+            defaults.max_iterations,
+            &observe,
+        );
+        let seen = seen.into_inner().unwrap();
+        assert_eq!(seen, (1..=convergence.iterations).collect::<Vec<_>>());
         let (a, b) = (
             directions(&frames, &exact, &raw),
             directions(&frames, &iterative, &raw),

@@ -20,7 +20,13 @@ pub fn anchored(name: &str) -> PathBuf {
 pub fn import(name: &str, data: &[u8]) {
     let path = anchored(name);
     let policy = sketch_formats::ReadPolicy::default();
-    if let Ok(model) = sketch_bake::mesh::load_model_from(&path, data, &Default::default(), &policy)
+    if let Ok(model) = sketch_bake::mesh::load_model_from(
+        &path,
+        data,
+        &Default::default(),
+        &policy,
+        &sketch_bake::Meter::hidden(),
+    )
     {
         for mesh in &model.meshes {
             let welded = mesh.welded(1e-6);

@@ -5,6 +5,7 @@
 
 use crate::curvature::edges::NONE;
 use crate::curvature::EdgeGraph;
+use crate::mesh::BuildCellHasher;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -52,22 +53,23 @@ pub fn flat_regions(
     field: &[Vec3],
     (angle, min_area, policy): (f32, f32, FlatDirection),
 ) -> (Vec<Option<u32>>, Vec<FlatRegion>) {
-    let crosses: Vec<Vec3> = triangles
-        .iter()
+    use rayon::prelude::*;
+    let (areas, normals): (Vec<f32>, Vec<Vec3>) = triangles
+        .par_iter()
         .map(|t| {
             let p = t.map(|i| positions[i as usize]);
-            (p[1] - p[0]).cross(p[2] - p[0])
+            let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+            (0.5 * cross.length(), cross.normalize_or_zero())
         })
-        .collect();
-    let areas: Vec<f32> = crosses.iter().map(|c| 0.5 * c.length()).collect();
-    let normals: Vec<Vec3> = crosses.iter().map(|c| c.normalize_or_zero()).collect();
+        .unzip();
     let total: f32 = areas.iter().sum();
     let same_plane = angle.cos();
     let mut region_of = vec![None; triangles.len()];
     let mut grown = vec![false; triangles.len()];
     let mut regions = Vec::new();
+    let large_enough = could_be_large(&normals, &areas, shaded_flat, angle, min_area * total);
     for seed in 0..triangles.len() {
-        if grown[seed] || !shaded_flat[seed] || normals[seed] == Vec3::ZERO {
+        if grown[seed] || !shaded_flat[seed] || normals[seed] == Vec3::ZERO || !large_enough[seed] {
             continue;
         }
         let normal = normals[seed];
@@ -109,6 +111,115 @@ pub fn flat_regions(
         regions.push(FlatRegion { normal, direction });
     }
     (region_of, regions)
+}
+
+/// For each triangle, whether the shaded-flat triangles whose normals lie within `angle` of its
+/// own (anywhere on the surface) have an area of `min_area` or more: a region grown from it holds
+/// only such triangles, so from any other seed it would be too small to keep. Where no seed can
+/// grow a large region (a finely tessellated curved surface: its normals spread over the sphere)
+/// none is grown, which cost 3.7 s of a 10M-vertex torus's bake; on a CAD part each large plane's
+/// triangles share one normal and pass.
+fn could_be_large(
+    normals: &[Vec3],
+    areas: &[f32],
+    shaded_flat: &[bool],
+    angle: f32,
+    min_area: f32,
+) -> Vec<bool> {
+    use rayon::prelude::*;
+    // Unit normals within `angle` of n lie within the chord 2 sin(angle / 2) of it, so within
+    // the 27 cells of that size around n's cell.
+    let cell = (2.0 * (0.5 * angle).sin()).max(1e-4);
+    let cell_of = |n: Vec3| (n / cell).floor().as_ivec3();
+    type Cells = HashMap<u64, f32, BuildCellHasher>;
+    // Neighbouring triangles mostly share a cell, so runs of one cell are summed before the map
+    // is touched, and looked up once.
+    const CHUNK: usize = 1 << 14;
+    let area_in: Cells = (
+        normals.par_chunks(CHUNK),
+        areas.par_chunks(CHUNK),
+        shaded_flat.par_chunks(CHUNK),
+    )
+        .into_par_iter()
+        .fold(Cells::default, |mut cells, (normals, areas, flat)| {
+            let mut run: Option<(u64, f32)> = None;
+            for ((n, &a), &flat) in normals.iter().zip(areas).zip(flat) {
+                if !flat || *n == Vec3::ZERO {
+                    continue;
+                }
+                let key = cell_key(cell_of(*n));
+                run = match run {
+                    Some((k, sum)) if k == key => Some((k, sum + a)),
+                    other => {
+                        if let Some((k, sum)) = other {
+                            *cells.entry(k).or_default() += sum;
+                        }
+                        Some((key, a))
+                    }
+                };
+            }
+            if let Some((k, sum)) = run {
+                *cells.entry(k).or_default() += sum;
+            }
+            cells
+        })
+        .reduce(Cells::default, |mut all, part| {
+            for (c, a) in part {
+                *all.entry(c).or_default() += a;
+            }
+            all
+        });
+    let area_around = |c: glam::IVec3| {
+        let mut sum = 0.0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let key = cell_key(c + glam::IVec3::new(dx, dy, dz));
+                    sum += area_in.get(&key).unwrap_or(&0.0);
+                }
+            }
+        }
+        sum
+    };
+    // A little under `min_area`, so that summing in another order never drops a region that
+    // the area test keeps.
+    let large: HashMap<u64, bool, BuildCellHasher> = area_in
+        .keys()
+        .map(|&key| (key, area_around(cell_of_key(key)) >= 0.99 * min_area))
+        .collect();
+    let large = &large;
+    (normals.par_chunks(CHUNK), shaded_flat.par_chunks(CHUNK))
+        .into_par_iter()
+        .flat_map_iter(|(normals, flat)| {
+            let mut last: Option<(u64, bool)> = None;
+            normals.iter().zip(flat).map(move |(n, &flat)| {
+                if !flat {
+                    return false;
+                }
+                let key = cell_key(cell_of(*n));
+                match last {
+                    Some((k, large)) if k == key => large,
+                    _ => {
+                        let is = large.get(&key).copied().unwrap_or(false);
+                        last = Some((key, is));
+                        is
+                    }
+                }
+            })
+        })
+        .collect()
+}
+
+/// A cell of normal space (each coordinate in [-1/cell - 1, 1/cell], so within ±2^20 for any
+/// cell this module uses) as one key.
+fn cell_key(c: glam::IVec3) -> u64 {
+    let bits = |v: i32| (v + (1 << 20)) as u64 & 0x1f_ffff;
+    bits(c.x) | bits(c.y) << 21 | bits(c.z) << 42
+}
+
+fn cell_of_key(key: u64) -> glam::IVec3 {
+    let coordinate = |shift: u32| ((key >> shift) & 0x1f_ffff) as i32 - (1 << 20);
+    glam::IVec3::new(coordinate(0), coordinate(21), coordinate(42))
 }
 
 /// The faces on the edge between vertices `a` and `b` (the first two of a non-manifold edge;

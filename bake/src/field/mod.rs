@@ -308,6 +308,7 @@ pub fn global_smoothing(
     raw: &[C],
     weights: &[f32],
     params: &FieldParams,
+    observe: solve::Observer,
 ) -> Result<Vec<C>, String> {
     let system = global_system(
         graph,
@@ -321,8 +322,13 @@ pub fn global_smoothing(
     match params.solver {
         Solver::Cholesky => solve::cholesky(&system),
         Solver::ConjugateGradient => {
-            let (z, _) =
-                solve::conjugate_gradient(&system, raw, params.tolerance, params.max_iterations);
+            let (z, _) = solve::conjugate_gradient(
+                &system,
+                raw,
+                params.tolerance,
+                params.max_iterations,
+                observe,
+            );
             Ok(z)
         }
     }
@@ -427,7 +433,9 @@ pub fn singularities(indices: &[i32]) -> usize {
 }
 
 /// The field stage: smoothed unit stroke directions (tangent to `normals`) and the number of
-/// singular faces of the result.
+/// singular faces of the result. `observe` sees each iteration of the global smoothing's
+/// conjugate gradients.
+#[allow(clippy::too_many_arguments)]
 pub fn line_field(
     graph: &EdgeGraph,
     positions: &[Vec3],
@@ -436,15 +444,16 @@ pub fn line_field(
     principal: &[Principal],
     weights: &[f32],
     params: &FieldParams,
+    observe: solve::Observer,
 ) -> Result<(Vec<Vec3>, usize), String> {
     let frames = frames(graph, positions, normals);
     let raw = doubled_angles(&frames, principal);
     let field = match params.smoothing {
         Smoothing::None => raw.clone(),
         Smoothing::Thesis => thesis_smoothing(graph, &frames, &raw, weights, params.iterations),
-        Smoothing::Global => {
-            global_smoothing(graph, &frames, positions, triangles, &raw, weights, params)?
-        }
+        Smoothing::Global => global_smoothing(
+            graph, &frames, positions, triangles, &raw, weights, params, observe,
+        )?,
     };
     let singular = singularities(&face_indices(graph, &frames, positions, triangles, &field));
     let mut dirs = directions(&frames, &field, &raw);

@@ -79,12 +79,16 @@ fn dot(a: &[C], b: &[C]) -> f64 {
 }
 
 /// Preconditioned conjugate gradients from `start`, until the relative residual is below
-/// `tolerance` or after `max_iterations`.
+/// What an iterative solve reports after each iteration (for a progress display).
+pub type Observer<'a> = &'a (dyn Fn(Convergence) + Sync);
+
+/// `tolerance` or after `max_iterations`; `observe` sees where it stands after each iteration.
 pub fn conjugate_gradient(
     system: &System,
     start: &[C],
     tolerance: f64,
     max_iterations: u32,
+    observe: Observer,
 ) -> (Vec<C>, Convergence) {
     let n = system.len();
     // The Jacobi preconditioner M⁻¹ r is taken where it is used rather than stored (two
@@ -141,6 +145,10 @@ pub fn conjugate_gradient(
             .for_each(|((p, r), d)| *p = precondition(*r, *d) + p.scale(beta));
         iterations += 1;
         residual = dot(&r, &r).sqrt() / b_norm;
+        observe(Convergence {
+            iterations,
+            relative_residual: residual,
+        });
     }
     (
         x,

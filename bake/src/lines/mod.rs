@@ -118,7 +118,7 @@ mod tests {
             triangles.push([base, base + 2, base + 3]);
         }
         let welded = crate::mesh::weld_surface(&positions, &triangles, 1e-6);
-        (welded.positions, welded.triangles)
+        (welded.positions.into_owned(), welded.triangles.into_owned())
     }
 
     fn lines_of(positions: &[Vec3], triangles: &[[u32; 3]], parts: &[u32]) -> MeshLines {

@@ -1,9 +1,10 @@
 //! One [`SurfaceMesh`] per glTF mesh: the vertices of all its triangle primitives side by side,
 //! read with every index and value checked.
 
-use super::WeldedSurface;
+use super::{weld_surface, WeldedSurface};
 use glam::Vec3;
 use sketch_formats::{accessor, DataError, GltfDocument};
+use std::borrow::Cow;
 
 /// Where one primitive's vertices lie in [`SurfaceMesh::positions`].
 #[derive(Debug, Clone, PartialEq)]
@@ -31,21 +32,56 @@ pub struct SurfaceMesh {
     pub skipped_primitives: usize,
     /// The weld at a tolerance, when loading already made it (to compute the missing normals
     /// of an OBJ or PLY): see [`SurfaceMesh::welded`].
-    pub(crate) weld: Option<(f64, WeldedSurface)>,
+    pub(crate) weld: Option<(f64, KeptWeld)>,
+}
+
+/// The weld loading made.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum KeptWeld {
+    /// It merged nothing and its normals are the mesh's: the mesh is its own welded surface.
+    /// `distance` is the merge distance in model units ([`WeldedSurface::tolerance`]).
+    Itself {
+        distance: f32,
+    },
+    Surface(WeldedSurface<'static>),
 }
 
 impl SurfaceMesh {
     /// The weld stage for this surface at `tolerance` (relative to the bounding box), reusing
-    /// the one loading made when it used the same tolerance.
-    pub fn welded(&self, tolerance: f64) -> std::borrow::Cow<'_, WeldedSurface> {
+    /// the one loading made when it used the same tolerance. It borrows what it shares with the
+    /// mesh (all of it where nothing merges and the normals are the mesh's).
+    pub fn welded(&self, tolerance: f64) -> WeldedSurface<'_> {
         match &self.weld {
-            Some((t, welded)) if *t == tolerance => std::borrow::Cow::Borrowed(welded),
-            _ => std::borrow::Cow::Owned(super::weld_surface(
-                &self.positions,
-                &self.triangles,
-                tolerance,
-            )),
+            Some((t, KeptWeld::Surface(welded))) if *t == tolerance => welded.borrowed(),
+            Some((t, KeptWeld::Itself { distance })) if *t == tolerance => WeldedSurface {
+                positions: Cow::Borrowed(&self.positions),
+                triangles: Cow::Borrowed(&self.triangles),
+                normals: Cow::Borrowed(&self.normals),
+                remap: Cow::Owned((0..self.positions.len() as u32).collect()),
+                tolerance: *distance,
+            },
+            _ => {
+                let mut welded = weld_surface(&self.positions, &self.triangles, tolerance);
+                if welded.merged_nothing() && *welded.normals == *self.normals {
+                    welded.normals = Cow::Borrowed(&self.normals);
+                }
+                welded
+            }
         }
+    }
+
+    /// What to keep of `welded`, the weld loading made of this mesh's vertices and triangles.
+    pub(crate) fn keep_weld(&mut self, tolerance: f64, welded: WeldedSurface<'static>) {
+        let itself = welded.merged_nothing()
+            && *welded.positions == *self.positions
+            && *welded.normals == *self.normals;
+        let kept = match itself {
+            true => KeptWeld::Itself {
+                distance: welded.tolerance,
+            },
+            false => KeptWeld::Surface(welded),
+        };
+        self.weld = Some((tolerance, kept));
     }
 }
 

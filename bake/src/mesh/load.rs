@@ -1,12 +1,13 @@
 //! The load stage: any supported file in, a glTF document and its surfaces out.
 
 use super::{
-    crease_normals, parse_obj, parse_ply, surface_meshes, weld_surface, RawMesh, SurfaceMesh,
-    WeldedSurface,
+    crease_normals, parse_obj_metered, parse_ply, surface_meshes, weld_surface, PrimitiveRange,
+    RawMesh, SurfaceMesh,
 };
-use crate::{BakeError, WeldParams};
+use crate::{BakeError, Meter, WeldParams};
 use glam::Vec3;
 use sketch_formats::{GltfDocument, Located, ReadPolicy};
+use std::borrow::Cow;
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -47,11 +48,70 @@ pub struct SourceModel {
     pub format: SourceFormat,
     /// BLAKE3 of the file's bytes.
     pub hash: blake3::Hash,
-    /// The source as glTF (OBJ and PLY converted), to which the bake adds its data.
-    pub document: GltfDocument,
+    /// The source's glTF: see [`SourceModel::document`].
+    source: SourceDocument,
     pub meshes: Vec<SurfaceMesh>,
-    /// True when the normals in `document` were computed on import (an OBJ or PLY without them).
+    /// True when the normals in the document were computed on import (an OBJ or PLY without
+    /// them).
     pub normals_computed: bool,
+}
+
+/// Where the glTF that the bake adds its data to comes from.
+#[derive(Debug, Clone)]
+enum SourceDocument {
+    /// A GLB or glTF: the file's own.
+    File(GltfDocument),
+    /// An OBJ or PLY, whose one-mesh glTF holds the vertices of the one surface mesh: made from
+    /// the mesh when it is asked for, so that the bake does not hold a large mesh twice.
+    Converted {
+        name: String,
+        texcoords: Option<Vec<[f32; 2]>>,
+    },
+}
+
+impl SourceModel {
+    /// The source as glTF (an OBJ or PLY converted to one mesh of one primitive with positions,
+    /// normals, its texture coordinates and indices), to which the bake adds its data.
+    pub fn document(&self) -> Cow<'_, GltfDocument> {
+        match &self.source {
+            SourceDocument::File(document) => Cow::Borrowed(document),
+            SourceDocument::Converted { name, texcoords } => {
+                let mesh = &self.meshes[0];
+                let positions: Vec<[f32; 3]> =
+                    mesh.positions.iter().map(|p| p.to_array()).collect();
+                let normals: Vec<[f32; 3]> = mesh.normals.iter().map(|n| n.to_array()).collect();
+                let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+                Cow::Owned(GltfDocument::single_mesh(
+                    crate::GENERATOR,
+                    name,
+                    &positions,
+                    &normals,
+                    texcoords.as_deref(),
+                    &indices,
+                ))
+            }
+        }
+    }
+
+    /// The compression extensions the source used, which reading decoded.
+    pub fn compression(&self) -> &[String] {
+        match &self.source {
+            SourceDocument::File(document) => &document.compression,
+            SourceDocument::Converted { .. } => &[],
+        }
+    }
+
+    /// The mesh of each node of the source's scene graph (None for a node without one).
+    pub fn node_meshes(&self) -> Vec<Option<usize>> {
+        match &self.source {
+            SourceDocument::File(document) => {
+                let nodes = document.json.get("nodes").and_then(|n| n.as_array());
+                let mesh = |n: &serde_json::Value| n.get("mesh")?.as_u64().map(|m| m as usize);
+                nodes.into_iter().flatten().map(mesh).collect()
+            }
+            SourceDocument::Converted { .. } => vec![Some(0)],
+        }
+    }
 }
 
 /// Reads `path`: GLB / glTF kept whole, OBJ / PLY converted to a one-mesh glTF. Fails with the file
@@ -66,7 +126,7 @@ pub fn load_model(
 ) -> Result<SourceModel, BakeError> {
     SourceFormat::of(path)?;
     let bytes = read_source(path, policy)?;
-    load_model_from(path, &bytes, weld, policy)
+    load_model_from(path, &bytes, weld, policy, &Meter::hidden())
 }
 
 /// The bytes of the source file `path`: a regular file within the policy's size limit.
@@ -78,74 +138,84 @@ pub fn read_source(path: &Path, policy: &ReadPolicy) -> Result<Vec<u8>, BakeErro
 }
 
 /// [`load_model`] of `bytes` already read from `path` (which names the format and the file
-/// in errors; a glTF's other files are read beside it).
+/// in errors; a glTF's other files are read beside it), advancing `meter` by the bytes parsed.
 pub fn load_model_from(
     path: &Path,
     bytes: &[u8],
     weld: &WeldParams,
     policy: &ReadPolicy,
+    meter: &Meter,
 ) -> Result<SourceModel, BakeError> {
-    let weld_tolerance = weld.tolerance;
     let format = SourceFormat::of(path)?;
-    let (document, welded) = match format {
+    let (source, meshes, normals_computed) = match format {
         SourceFormat::Glb | SourceFormat::Gltf => {
-            (GltfDocument::parse_with(bytes, path, policy)?, None)
+            let document = GltfDocument::parse_with(bytes, path, policy)?;
+            meter.advance(bytes.len() as u64);
+            let meshes = surface_meshes(&document).at(path)?;
+            (SourceDocument::File(document), meshes, false)
         }
         SourceFormat::Obj => {
             let text = std::str::from_utf8(bytes)
                 .map_err(|_| BakeError::input(path, "OBJ file is not UTF-8 text"))?;
-            raw_to_document(path, parse_obj(text), weld)?
+            meter.note("parsing");
+            convert(path, parse_obj_metered(text, meter), weld, meter)?
         }
-        SourceFormat::Ply => raw_to_document(path, parse_ply(bytes, &policy.limits), weld)?,
+        SourceFormat::Ply => {
+            let raw = parse_ply(bytes, &policy.limits);
+            meter.advance(bytes.len() as u64);
+            convert(path, raw, weld, meter)?
+        }
     };
-    let normals_computed = welded.is_some();
-    let mut meshes = surface_meshes(&document).at(path)?;
     if meshes.is_empty() {
         return Err(BakeError::input(path, "contains no triangles"));
-    }
-    // The weld made for the normals is the bake's weld stage of the one mesh, if the mesh
-    // read back is the one welded: keep it.
-    if let (Some((welded, triangles)), [mesh]) = (welded, meshes.as_mut_slice()) {
-        if welded.remap.len() == mesh.positions.len() && triangles == mesh.triangles {
-            mesh.weld = Some((weld_tolerance, welded));
-        }
     }
     Ok(SourceModel {
         format,
         hash: blake3::hash(bytes),
-        document,
+        source,
         meshes,
         normals_computed,
     })
 }
 
-/// A welded surface and the triangles it was welded from.
-type WeldedFrom = (WeldedSurface, Vec<[u32; 3]>);
-
-/// Converts an OBJ / PLY mesh to glTF; when it has no normals, they are computed on the welded
-/// surface with creases kept (a vertex on a crease is written once per side), and the welded
-/// surface is returned too.
-fn raw_to_document(
+/// An OBJ / PLY mesh as the surface mesh of its one-mesh glTF; when it has no normals, they are
+/// computed on the welded surface with creases kept (a vertex on a crease is written once per
+/// side), and that weld is kept as the mesh's weld stage. Returns the document's source, the
+/// mesh, and whether the normals were computed.
+fn convert(
     path: &Path,
     raw: Result<RawMesh, String>,
     weld: &WeldParams,
-) -> Result<(GltfDocument, Option<WeldedFrom>), BakeError> {
+    meter: &Meter,
+) -> Result<(SourceDocument, Vec<SurfaceMesh>, bool), BakeError> {
     let mut raw = raw.map_err(|message| BakeError::input(path, message))?;
     if raw.triangles.is_empty() {
         return Err(BakeError::input(path, "contains no triangles"));
     }
+    let non_finite = raw
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()));
+    if let Some(i) = non_finite {
+        let message = format!(
+            "mesh 0 primitive 0: vertex {i} has a non-finite position {:?}",
+            raw.positions[i]
+        );
+        return Err(BakeError::input(path, message));
+    }
     let mut welded_surface = None;
-    let normals: Vec<[f32; 3]> = match raw.normals {
+    let normals: Vec<Vec3> = match raw.normals.take() {
         // glTF requires unit normals; files often store them unnormalised.
         Some(n) => n
             .into_iter()
-            .map(|v| Vec3::from(v).try_normalize().unwrap_or(Vec3::Z).to_array())
+            .map(|v| Vec3::from(v).try_normalize().unwrap_or(Vec3::Z))
             .collect(),
         None => {
             // Over the welded surface, so seams introduced by UV splits do not show, and split
             // where faces meet at a crease.
+            meter.note("welding and normals");
             let positions: Vec<Vec3> = raw.positions.iter().copied().map(Vec3::from).collect();
-            let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance);
+            let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance).into_owned();
             let crease_angle = weld.crease_angle.to_radians();
             let smooth = weld.crease_angle >= 180.0
                 || super::normals::smooth_everywhere(
@@ -156,10 +226,8 @@ fn raw_to_document(
                 );
             if smooth {
                 // Smooth across every edge: the welded surface's own normals.
-                let normals = welded.remap.iter();
-                let normals = normals
-                    .map(|&w| welded.normals[w as usize].to_array())
-                    .collect();
+                let normals = welded.remap.iter().map(|&w| welded.normals[w as usize]);
+                let normals = normals.collect();
                 welded_surface = Some(welded);
                 normals
             } else {
@@ -173,8 +241,9 @@ fn raw_to_document(
                 // The copies come after the source's vertices and coincide with them, so welding
                 // the split mesh again gives this surface, with the copies mapped as their sources.
                 let copies = &split.source[raw.positions.len()..];
+                let remap = welded.remap.to_mut();
                 for &s in copies {
-                    welded.remap.push(welded.remap[s as usize]);
+                    remap.push(remap[s as usize]);
                     raw.positions.push(raw.positions[s as usize]);
                 }
                 if let Some(texcoords) = raw.texcoords.as_mut() {
@@ -184,29 +253,45 @@ fn raw_to_document(
                 }
                 raw.triangles = split.triangles;
                 welded_surface = Some(welded);
-                split.normals.iter().map(|n| n.to_array()).collect()
+                split.normals
             }
         }
     };
-    let indices: Vec<u32> = raw.triangles.iter().flatten().copied().collect();
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let document = GltfDocument::single_mesh(
-        crate::GENERATOR,
-        &name,
-        &raw.positions,
-        &normals,
-        raw.texcoords.as_deref(),
-        &indices,
-    );
-    Ok((document, welded_surface.map(|w| (w, raw.triangles))))
+    let vertex_count = raw.positions.len();
+    let mut mesh = SurfaceMesh {
+        mesh: 0,
+        name: name.clone(),
+        positions: raw.positions.into_iter().map(Vec3::from).collect(),
+        normals,
+        triangles: raw.triangles,
+        primitives: vec![PrimitiveRange {
+            primitive: 0,
+            first_vertex: 0,
+            vertex_count,
+            has_normals: true,
+        }],
+        skipped_primitives: 0,
+        weld: None,
+    };
+    let normals_computed = welded_surface.is_some();
+    if let Some(welded) = welded_surface {
+        mesh.keep_weld(weld.tolerance, welded);
+    }
+    let source = SourceDocument::Converted {
+        name,
+        texcoords: raw.texcoords,
+    };
+    Ok((source, vec![mesh], normals_computed))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::gltf_meshes::KeptWeld;
     use std::borrow::Cow;
 
     #[test]
@@ -225,15 +310,78 @@ mod tests {
         let mesh = &model.meshes[0];
         let kept = mesh.welded(1e-4);
         assert!(
-            matches!(kept, Cow::Borrowed(_)),
+            matches!(kept.remap, Cow::Borrowed(_)),
             "reused at the same tolerance"
         );
         assert_eq!(
-            *kept,
+            kept,
             weld_surface(&mesh.positions, &mesh.triangles, 1e-4),
             "and it is what welding again gives"
         );
-        assert!(matches!(mesh.welded(1e-3), Cow::Owned(_)));
+        assert!(matches!(mesh.welded(1e-3).remap, Cow::Owned(_)));
+    }
+
+    /// An OBJ or PLY's document, made from its mesh, is what its mesh is read back from.
+    #[test]
+    fn a_converted_document_holds_its_mesh() {
+        let dir = tempfile::tempdir().unwrap();
+        let seams = dir.path().join("seams.obj");
+        let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 1 1 0\nv 0 1 0.5\n\
+                   vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 1\nvt 0 0.5\n\
+                   f 1/1 2/2 3/3\nf 1/1 5/5 6/6\n";
+        std::fs::write(&seams, obj).unwrap();
+        let cube = dir.path().join("cube.obj");
+        sketch_testkit::cube().write_obj(&cube);
+        let torus = dir.path().join("torus.ply");
+        sketch_testkit::torus(16, 8).write_ply(&torus);
+        for path in [seams, cube, torus] {
+            let model = load_model(&path, &WeldParams::default(), &ReadPolicy::default()).unwrap();
+            let document = model.document();
+            let back = surface_meshes(&document).unwrap();
+            let (mesh, back) = (&model.meshes[0], &back[0]);
+            assert_eq!(back.positions, mesh.positions, "{path:?}");
+            assert_eq!(back.triangles, mesh.triangles);
+            assert_eq!(back.primitives, mesh.primitives);
+            assert_eq!(back.name, mesh.name);
+            for (b, m) in back.normals.iter().zip(&mesh.normals) {
+                assert!(b.distance(*m) < 1e-6, "{b} {m}");
+            }
+            assert_eq!(model.node_meshes(), vec![Some(0)]);
+            assert!(model.compression().is_empty());
+        }
+    }
+
+    #[test]
+    fn a_mesh_that_welds_to_itself_is_not_held_twice() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("torus.obj");
+        sketch_testkit::torus(64, 32).write_obj(&path);
+        let weld = WeldParams::default();
+        let model = load_model(&path, &weld, &ReadPolicy::default()).unwrap();
+        let mesh = &model.meshes[0];
+        assert!(matches!(mesh.weld, Some((_, KeptWeld::Itself { .. }))));
+        let kept = mesh.welded(weld.tolerance);
+        for (what, borrowed, same) in [
+            ("positions", &kept.positions, &mesh.positions),
+            ("normals", &kept.normals, &mesh.normals),
+        ] {
+            assert!(
+                matches!(borrowed, Cow::Borrowed(b) if b.as_ptr() == same.as_ptr()),
+                "{what} are the mesh's own"
+            );
+        }
+        assert!(
+            matches!(kept.triangles, Cow::Borrowed(t) if t.as_ptr() == mesh.triangles.as_ptr())
+        );
+        assert_eq!(
+            kept,
+            weld_surface(&mesh.positions, &mesh.triangles, weld.tolerance),
+            "and it is what welding again gives"
+        );
+        // A weld made afresh shares what it can too.
+        let fresh = mesh.welded(weld.tolerance * 2.0);
+        assert!(matches!(fresh.positions, Cow::Borrowed(_)));
+        assert!(matches!(fresh.normals, Cow::Borrowed(_)));
     }
 
     #[test]
@@ -249,9 +397,12 @@ mod tests {
         let mesh = &model.meshes[0];
         assert_eq!(mesh.positions.len(), 24);
         let kept = mesh.welded(weld.tolerance);
-        assert!(matches!(kept, Cow::Borrowed(_)), "the load's weld is kept");
+        assert!(
+            matches!(kept.remap, Cow::Borrowed(_)),
+            "the load's weld is kept"
+        );
         let again = weld_surface(&mesh.positions, &mesh.triangles, weld.tolerance);
-        assert_eq!(*kept, again, "and it is what welding the split mesh gives");
+        assert_eq!(kept, again, "and it is what welding the split mesh gives");
         assert_eq!(again.positions.len(), 8);
     }
 }

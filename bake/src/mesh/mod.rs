@@ -15,10 +15,10 @@ mod weld;
 pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
 pub use load::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
 pub use normals::{crease_normals, vertex_normals, CreaseNormals};
-pub use obj::parse_obj;
+pub use obj::{parse_obj, parse_obj_metered};
 pub use ply::parse_ply;
 pub use topology::{topology, Topology};
-pub use weld::{weld, weld_surface, Welded, WeldedSurface};
+pub use weld::{weld, weld_surface, BuildCellHasher, CellHasher, Welded, WeldedSurface};
 
 /// Triangles as an OBJ or PLY file gives them, before conversion to glTF.
 #[derive(Debug, Clone, Default, PartialEq)]

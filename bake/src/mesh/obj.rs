@@ -2,11 +2,13 @@
 //! Other statements (groups, materials, lines) carry nothing the bake uses and are skipped.
 
 use super::RawMesh;
+use crate::Meter;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// Below this size a file is parsed in one piece (splitting would cost more than it saves).
 const PARALLEL_FROM_BYTES: usize = 1 << 20;
+const PIECE_BYTES: usize = 16 << 20;
 
 /// A polygon corner: position, texcoord and normal indices, 0-based; [`NONE`] where absent.
 type Corner = [u32; 3];
@@ -51,14 +53,27 @@ impl Default for Reach {
 /// Parses an OBJ file. A large file is parsed in pieces on every core (split at line ends) and
 /// joined; any problem is reported by parsing it again in one piece, which names the line.
 pub fn parse_obj(text: &str) -> Result<RawMesh, String> {
+    parse_obj_metered(text, &Meter::hidden())
+}
+
+/// [`parse_obj`], advancing `meter` by the bytes of each piece parsed.
+pub fn parse_obj_metered(text: &str, meter: &Meter) -> Result<RawMesh, String> {
     let whole = || Ok(build_mesh(vec![parse_piece(text, true)?]));
     if text.len() < PARALLEL_FROM_BYTES {
-        return whole();
+        let mesh = whole();
+        meter.advance(text.len() as u64);
+        return mesh;
     }
-    let pieces = split_at_line_ends(text, 4 * rayon::current_num_threads());
+    // Pieces of at most PIECE_BYTES, so that a progress bar moves along a large file.
+    let count = (4 * rayon::current_num_threads()).max(text.len().div_ceil(PIECE_BYTES));
+    let pieces = split_at_line_ends(text, count);
     let parsed: Result<Vec<Statements>, String> = pieces
         .par_iter()
-        .map(|piece| parse_piece(piece, false))
+        .map(|piece| {
+            let statements = parse_piece(piece, false);
+            meter.advance(piece.len() as u64);
+            statements
+        })
         .collect();
     match parsed {
         Ok(mut pieces) => match resolve_across(&mut pieces) {
@@ -436,10 +451,16 @@ mod tests {
             let pieces = split_at_line_ends(&text, 8);
             assert!(pieces.len() > 1 && pieces.concat() == text);
             let whole = build_mesh(vec![parse_piece(&text, true).unwrap()]);
-            let parsed = parse_obj(&text).unwrap();
+            let meter = Meter::counting();
+            let parsed = parse_obj_metered(&text, &meter).unwrap();
             assert_eq!(
                 parsed, whole,
                 "negative indices every {negative_every} faces"
+            );
+            assert_eq!(
+                meter.done(),
+                text.len() as u64,
+                "every piece's bytes counted"
             );
             assert_eq!(parsed.triangles.len(), 2 * (40_000 - 1));
         }

@@ -2,6 +2,7 @@
 //! pieces split at UV or normal seams.
 
 use glam::Vec3;
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +103,7 @@ fn cell_key(c: glam::IVec3) -> u64 {
 /// A multiplicative hash for the cell keys: the default SipHash costs more than the weld itself,
 /// and the keys are not attacker-chosen in a way that matters for an offline tool.
 #[derive(Default)]
-struct CellHasher(u64);
+pub struct CellHasher(u64);
 
 impl std::hash::Hasher for CellHasher {
     fn finish(&self) -> u64 {
@@ -120,38 +121,82 @@ impl std::hash::Hasher for CellHasher {
     }
 }
 
-type BuildCellHasher = std::hash::BuildHasherDefault<CellHasher>;
+pub type BuildCellHasher = std::hash::BuildHasherDefault<CellHasher>;
 
-/// A mesh after welding: the surface the curvature stage works on.
+/// A mesh after welding: the surface the curvature stage works on. Where the weld merged nothing
+/// (a scan, an OBJ without seams) it borrows the mesh's own positions and triangles, and its
+/// normals where they are the mesh's, rather than holding a second copy of a large mesh.
 #[derive(Debug, Clone, PartialEq)]
-pub struct WeldedSurface {
-    pub positions: Vec<Vec3>,
-    pub triangles: Vec<[u32; 3]>,
+pub struct WeldedSurface<'a> {
+    pub positions: Cow<'a, [Vec3]>,
+    pub triangles: Cow<'a, [[u32; 3]]>,
     /// Angle-weighted normals of the welded surface.
-    pub normals: Vec<Vec3>,
+    pub normals: Cow<'a, [Vec3]>,
     /// Original vertex → welded vertex.
-    pub remap: Vec<u32>,
+    pub remap: Cow<'a, [u32]>,
     /// The merge distance used, in model units.
     pub tolerance: f32,
 }
 
+impl WeldedSurface<'_> {
+    /// The same surface holding its own data.
+    pub fn into_owned(self) -> WeldedSurface<'static> {
+        WeldedSurface {
+            positions: Cow::Owned(self.positions.into_owned()),
+            triangles: Cow::Owned(self.triangles.into_owned()),
+            normals: Cow::Owned(self.normals.into_owned()),
+            remap: Cow::Owned(self.remap.into_owned()),
+            tolerance: self.tolerance,
+        }
+    }
+
+    /// A view of this surface that borrows all of it.
+    pub fn borrowed(&self) -> WeldedSurface<'_> {
+        WeldedSurface {
+            positions: Cow::Borrowed(&self.positions),
+            triangles: Cow::Borrowed(&self.triangles),
+            normals: Cow::Borrowed(&self.normals),
+            remap: Cow::Borrowed(&self.remap),
+            tolerance: self.tolerance,
+        }
+    }
+
+    /// Whether the weld merged no vertex (each vertex is its own welded vertex).
+    pub fn merged_nothing(&self) -> bool {
+        is_identity(&self.remap)
+    }
+}
+
+/// Whether `remap` sends each vertex to itself.
+fn is_identity(remap: &[u32]) -> bool {
+    remap.iter().enumerate().all(|(i, &w)| w as usize == i)
+}
+
 /// The weld stage: welds `positions`, re-indexes `triangles` and computes the surface's normals.
-pub fn weld_surface(
-    positions: &[Vec3],
-    triangles: &[[u32; 3]],
+/// Where nothing merges, the result borrows `positions` and `triangles`.
+pub fn weld_surface<'a>(
+    positions: &'a [Vec3],
+    triangles: &'a [[u32; 3]],
     relative_tolerance: f64,
-) -> WeldedSurface {
+) -> WeldedSurface<'a> {
     let welded = weld(positions, relative_tolerance);
-    let triangles: Vec<[u32; 3]> = triangles
-        .iter()
-        .map(|t| t.map(|i| welded.remap[i as usize]))
-        .collect();
-    let normals = super::vertex_normals(&welded.positions, &triangles);
+    let merged_nothing = is_identity(&welded.remap);
+    let (positions, triangles): (Cow<[Vec3]>, Cow<[[u32; 3]]>) = match merged_nothing {
+        true => (Cow::Borrowed(positions), Cow::Borrowed(triangles)),
+        false => (
+            Cow::Owned(welded.positions),
+            triangles
+                .iter()
+                .map(|t| t.map(|i| welded.remap[i as usize]))
+                .collect(),
+        ),
+    };
+    let normals = super::vertex_normals(&positions, &triangles);
     WeldedSurface {
-        positions: welded.positions,
+        positions,
         triangles,
-        normals,
-        remap: welded.remap,
+        normals: Cow::Owned(normals),
+        remap: Cow::Owned(welded.remap),
         tolerance: welded.tolerance,
     }
 }
