@@ -131,28 +131,39 @@ pub struct Frames {
 }
 
 pub fn frames(graph: &EdgeGraph, positions: &[Vec3], normals: &[Vec3]) -> Frames {
-    let (t1, t2): (Vec<Vec3>, Vec<Vec3>) = normals.iter().map(|n| n.any_orthonormal_pair()).unzip();
+    let (t1, t2): (Vec<Vec3>, Vec<Vec3>) =
+        normals.par_iter().map(|n| n.any_orthonormal_pair()).unzip();
     let transport = graph
         .ends
         .par_iter()
         .map(|&[a, b]| {
             let e = positions[b as usize] - positions[a as usize];
-            let angle_in =
-                |v: u32| (e.dot(t2[v as usize]) as f64).atan2(e.dot(t1[v as usize]) as f64);
-            C::polar(2.0 * (angle_in(a) - angle_in(b)))
+            let doubled_in =
+                |v: u32| doubled(e.dot(t1[v as usize]) as f64, e.dot(t2[v as usize]) as f64);
+            doubled_in(a) * doubled_in(b).conj()
         })
         .collect();
     Frames { t1, t2, transport }
 }
 
+/// e^{2iθ} for the angle θ of the tangent vector with coordinates (x, y), without trigonometry:
+/// (x + iy)² / (x² + y²); 1 (θ = 0) for the zero vector. Four arc tangents, sines and cosines an
+/// edge were most of the field's set-up at 4M vertices.
+fn doubled(x: f64, y: f64) -> C {
+    let r2 = x * x + y * y;
+    if r2 > 0.0 {
+        C((x * x - y * y) / r2, 2.0 * x * y / r2)
+    } else {
+        C(1.0, 0.0)
+    }
+}
+
 /// The doubled angle of each vertex's maximum-curvature direction.
 pub fn doubled_angles(frames: &Frames, principal: &[Principal]) -> Vec<C> {
     principal
-        .iter()
+        .par_iter()
         .enumerate()
-        .map(|(v, p)| {
-            C::polar(2.0 * (p.d1.dot(frames.t2[v]) as f64).atan2(p.d1.dot(frames.t1[v]) as f64))
-        })
+        .map(|(v, p)| doubled(p.d1.dot(frames.t1[v]) as f64, p.d1.dot(frames.t2[v]) as f64))
         .collect()
 }
 
@@ -261,34 +272,38 @@ pub fn global_system(
     let area = crate::curvature::normal_cycle::vertex_areas(positions, triangles);
     let h = crate::curvature::mean_edge_length(graph, positions) as f64;
     let lambda = alignment / (h * h).max(1e-30);
-    let mut diagonal = Vec::with_capacity(n);
-    let mut rhs = Vec::with_capacity(n);
+    // Row v holds, for each edge e = (a, b) at v, −w r at column b if v is a, and the conjugate
+    // at column a if v is b; rows are filled on every core, in order.
+    let cot = &cot;
+    let (columns, values): (Vec<u32>, Vec<C>) = (0..n as u32)
+        .into_par_iter()
+        .flat_map_iter(|v| {
+            graph.edges_of(v).iter().map(move |&e| {
+                let [a, b] = graph.ends[e as usize];
+                let t = frames.transport[e as usize];
+                let (column, r) = if a == v { (b, t) } else { (a, t.conj()) };
+                (column, r.scale(-cot[e as usize]))
+            })
+        })
+        .unzip();
     let mut offsets = Vec::with_capacity(n + 1);
-    let mut columns = Vec::with_capacity(graph.vertex_edges.len());
-    let mut values = Vec::with_capacity(graph.vertex_edges.len());
     offsets.push(0u32);
-    for v in 0..n {
-        let mut laplacian = 0.0;
-        for &e in graph.edges_of(v as u32) {
-            let [a, b] = graph.ends[e as usize];
-            let w = cot[e as usize];
-            laplacian += w;
-            // Row a holds −w r at column b; row b holds its conjugate at column a.
-            let t = frames.transport[e as usize];
-            let (column, r) = if a as usize == v {
-                (b, t)
-            } else {
-                (a, t.conj())
-            };
-            columns.push(column);
-            values.push(r.scale(-w));
-        }
-        offsets.push(columns.len() as u32);
-        let data = lambda * area[v] as f64 * weights[v] as f64;
-        // A small mass term keeps the system definite where no vertex is confident.
-        diagonal.push(laplacian + data + 1e-8 * lambda * area[v] as f64 + 1e-12);
-        rhs.push(raw[v].scale(data));
+    for v in 0..n as u32 {
+        offsets.push(offsets[v as usize] + graph.edges_of(v).len() as u32);
     }
+    let (diagonal, rhs): (Vec<f64>, Vec<C>) = (0..n)
+        .into_par_iter()
+        .map(|v| {
+            let laplacian: f64 = graph
+                .edges_of(v as u32)
+                .iter()
+                .fold(0.0, |sum, &e| sum + cot[e as usize]);
+            let data = lambda * area[v] as f64 * weights[v] as f64;
+            // A small mass term keeps the system definite where no vertex is confident.
+            let diagonal = laplacian + data + 1e-8 * lambda * area[v] as f64 + 1e-12;
+            (diagonal, raw[v].scale(data))
+        })
+        .unzip();
     System {
         diagonal,
         offsets,
@@ -359,6 +374,9 @@ pub fn face_indices(
         x - two_pi * ((x + std::f64::consts::PI) / two_pi).floor()
     };
     let curvature_share = face_curvature(graph, positions, triangles);
+    // Each vertex's and each edge's angle once, not once a face it is on.
+    let field_angle: Vec<f64> = field.par_iter().map(|z| z.arg()).collect();
+    let transport_angle: Vec<f64> = frames.transport.par_iter().map(|r| r.arg()).collect();
     triangles
         .par_iter()
         .zip(&curvature_share)
@@ -367,14 +385,12 @@ pub fn face_indices(
             for i in 0..3 {
                 let (x, y) = (t[i], t[(i + 1) % 3]);
                 let Some(e) = edge_of(x, y) else { return 0 };
-                // Transport from y into x's frame.
-                let r = frames.transport[e];
-                let r = if graph.ends[e][0] == x {
-                    r
-                } else {
-                    C(r.0, -r.1)
+                // Transport from y into x's frame (the conjugate of the edge's the other way).
+                let r = match graph.ends[e][0] == x {
+                    true => transport_angle[e],
+                    false => -transport_angle[e],
                 };
-                turning += wrap(field[y as usize].arg() + r.arg() - field[x as usize].arg());
+                turning += wrap(field_angle[y as usize] + r - field_angle[x as usize]);
             }
             ((turning + 2.0 * k) / std::f64::consts::TAU).round() as i32
         })
