@@ -26,8 +26,7 @@ pub fn import(name: &str, data: &[u8]) {
         &Default::default(),
         &policy,
         &sketch_bake::Meter::hidden(),
-    )
-    {
+    ) {
         for mesh in &model.meshes {
             let welded = mesh.welded(1e-6);
             let _ = sketch_bake::mesh::topology(&welded.positions, &welded.triangles);
