@@ -16,7 +16,7 @@
 //! A build farm's remote cache ([`RemoteCache`]) is the last tier: asked after memory and the
 //! directory, written with them, and what it returns is kept locally too.
 
-use crate::mesh::{load_model_from, read_source, SourceFormat, SourceModel};
+use crate::mesh::{load_model_from, load_model_metered, read_source, SourceFormat, SourceModel};
 use crate::remote::{RemoteCache, RemoteStats};
 use crate::BakeError;
 use serde::de::DeserializeOwned;
@@ -192,11 +192,7 @@ impl Cache {
         policy: &ReadPolicy,
         meter: &crate::Meter,
     ) -> Result<Arc<SourceModel>, BakeError> {
-        let load = || {
-            SourceFormat::of(path)?;
-            let bytes = read_source(path, policy)?;
-            load_model_from(path, &bytes, weld, policy, meter).map(Arc::new)
-        };
+        let load = || load_model_metered(path, weld, policy, meter).map(Arc::new);
         let Some(sources) = &self.sources else {
             return load();
         };

@@ -48,10 +48,7 @@ impl Progress {
     pub fn stage_reading<T>(&self, label: &str, bytes: u64, work: impl FnOnce(&Meter) -> T) -> T {
         let start = Instant::now();
         let bar = self.bar(label, bytes);
-        let result = work(&Meter {
-            bar: Some(bar.clone()),
-            label: label.to_owned(),
-        });
+        let result = work(&Meter::on(&bar, label));
         let seconds = start.elapsed().as_secs_f64();
         let rate = bytes as f64 / seconds.max(1e-9) / 1e6;
         self.finish(bar, format!("{label} ({seconds:.2} s, {rate:.0} MB/s)"));
@@ -64,10 +61,7 @@ impl Progress {
         let start = Instant::now();
         let bar = self.spinner(label);
         let parts = Parts {
-            meter: Meter {
-                bar: Some(bar.clone()),
-                label: label.to_owned(),
-            },
+            meter: Meter::on(&bar, label),
             ..Parts::default()
         };
         let result = work(&parts);
@@ -135,6 +129,14 @@ pub struct Meter {
 }
 
 impl Meter {
+    /// The meter of the stage labelled `label`, shown on `bar`.
+    fn on(bar: &ProgressBar, label: &str) -> Self {
+        Meter {
+            bar: Some(bar.clone()),
+            label: label.to_owned(),
+        }
+    }
+
     /// A meter that shows nothing.
     pub fn hidden() -> Self {
         Meter::default()

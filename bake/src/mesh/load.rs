@@ -124,9 +124,19 @@ pub fn load_model(
     weld: &WeldParams,
     policy: &ReadPolicy,
 ) -> Result<SourceModel, BakeError> {
+    load_model_metered(path, weld, policy, &Meter::hidden())
+}
+
+/// [`load_model`], advancing `meter` by the bytes parsed.
+pub fn load_model_metered(
+    path: &Path,
+    weld: &WeldParams,
+    policy: &ReadPolicy,
+    meter: &Meter,
+) -> Result<SourceModel, BakeError> {
     SourceFormat::of(path)?;
     let bytes = read_source(path, policy)?;
-    load_model_from(path, &bytes, weld, policy, &Meter::hidden())
+    load_model_from(path, &bytes, weld, policy, meter)
 }
 
 /// The bytes of the source file `path`: a regular file within the policy's size limit.
@@ -203,6 +213,11 @@ fn convert(
         );
         return Err(BakeError::input(path, message));
     }
+    // The mesh's positions, converted once (the weld reads them, crease copies join them).
+    let mut positions: Vec<Vec3> = std::mem::take(&mut raw.positions)
+        .into_iter()
+        .map(Vec3::from)
+        .collect();
     let mut welded_surface = None;
     let normals: Vec<Vec3> = match raw.normals.take() {
         // glTF requires unit normals; files often store them unnormalised.
@@ -214,7 +229,6 @@ fn convert(
             // Over the welded surface, so seams introduced by UV splits do not show, and split
             // where faces meet at a crease.
             meter.note("welding and normals");
-            let positions: Vec<Vec3> = raw.positions.iter().copied().map(Vec3::from).collect();
             let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance).into_owned();
             let crease_angle = weld.crease_angle.to_radians();
             let smooth = weld.crease_angle >= 180.0
@@ -240,11 +254,11 @@ fn convert(
                 );
                 // The copies come after the source's vertices and coincide with them, so welding
                 // the split mesh again gives this surface, with the copies mapped as their sources.
-                let copies = &split.source[raw.positions.len()..];
+                let copies = &split.source[positions.len()..];
                 let remap = welded.remap.to_mut();
                 for &s in copies {
                     remap.push(remap[s as usize]);
-                    raw.positions.push(raw.positions[s as usize]);
+                    positions.push(positions[s as usize]);
                 }
                 if let Some(texcoords) = raw.texcoords.as_mut() {
                     for &s in copies {
@@ -261,11 +275,11 @@ fn convert(
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let vertex_count = raw.positions.len();
+    let vertex_count = positions.len();
     let mut mesh = SurfaceMesh {
         mesh: 0,
         name: name.clone(),
-        positions: raw.positions.into_iter().map(Vec3::from).collect(),
+        positions,
         normals,
         triangles: raw.triangles,
         primitives: vec![PrimitiveRange {

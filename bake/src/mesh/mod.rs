@@ -13,7 +13,9 @@ mod topology;
 mod weld;
 
 pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
-pub use load::{load_model, load_model_from, read_source, SourceFormat, SourceModel};
+pub use load::{
+    load_model, load_model_from, load_model_metered, read_source, SourceFormat, SourceModel,
+};
 pub use normals::{crease_normals, vertex_normals, CreaseNormals};
 pub use obj::{parse_obj, parse_obj_metered};
 pub use ply::parse_ply;
