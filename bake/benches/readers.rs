@@ -1,6 +1,6 @@
 //! Benchmark of the OBJ and PLY readers (issue #21): a torus written as OBJ (`v` and `f` lines,
-//! as a scan exporter writes them) and as binary PLY (float positions, uchar + uint triangle
-//! lists), read from disk and parsed, the file read alone beside it; and the weld of the mesh.
+//! as a scan exporter writes them), as ASCII PLY and as binary PLY (float positions, uchar +
+//! uint triangle lists), read from disk and parsed, the file read alone beside it; and the weld of the mesh.
 //! `cargo bench -p sketch-bake --bench readers` (add `-- 4000000` for other sizes).
 
 use std::time::Instant;
@@ -23,16 +23,17 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("sketch-obj-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     println!(
-        "{:>6} {:>10} {:>9} {:>10} {:>10} {:>11} {:>11} {:>9}",
+        "{:>9} {:>10} {:>9} {:>10} {:>10} {:>11} {:>11} {:>9}",
         "format", "vertices", "MB", "read s", "parse s", "read MB/s", "parse MB/s", "weld s"
     );
     for &n in &sizes {
         let nv = ((n as f64 / 4.0).sqrt().round() as usize).max(3);
         let torus = sketch_testkit::torus(4 * nv, nv);
-        for format in ["obj", "ply"] {
-            let path = dir.join(format!("torus-{n}.{format}"));
+        for format in ["obj", "ply-ascii", "ply"] {
+            let path = dir.join(format!("torus-{n}-{format}"));
             match format {
                 "obj" => torus.write_obj(&path),
+                "ply-ascii" => torus.write_ply_ascii(&path),
                 _ => torus.write_ply(&path),
             }
             let mb = std::fs::metadata(&path).unwrap().len() as f64 / 1e6;
@@ -57,7 +58,7 @@ fn main() {
             }
             let (read, parse, weld) = (median(reads), median(parses), median(welds));
             println!(
-                "{format:>6} {:>10} {mb:>9.1} {read:>10.3} {parse:>10.3} {:>11.0} {:>11.0} {weld:>9.3}",
+                "{format:>9} {:>10} {mb:>9.1} {read:>10.3} {parse:>10.3} {:>11.0} {:>11.0} {weld:>9.3}",
                 4 * nv * nv,
                 mb / read,
                 mb / parse

@@ -118,6 +118,25 @@ impl Mesh {
         out.flush().unwrap();
     }
 
+    /// As an ASCII PLY file (positions and triangle lists, one row a line).
+    pub fn write_ply_ascii(&self, path: &Path) {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path).expect("a PLY file"));
+        write!(
+            out,
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+            self.positions.len(),
+            self.triangles.len()
+        )
+        .unwrap();
+        for p in &self.positions {
+            writeln!(out, "{} {} {}", p.x, p.y, p.z).unwrap();
+        }
+        for t in &self.triangles {
+            writeln!(out, "3 {} {} {}", t[0], t[1], t[2]).unwrap();
+        }
+        out.flush().unwrap();
+    }
+
     /// As a binary little-endian PLY file (float positions, uint triangle lists).
     pub fn write_ply(&self, path: &Path) {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path).expect("a PLY file"));

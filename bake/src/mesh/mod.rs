@@ -1,10 +1,12 @@
 //! The import stages: read a source file, turn each glTF mesh into one triangle surface, weld it,
 //! and describe its topology.
 //!
-//! Every source becomes a [`GltfDocument`](sketch_formats::GltfDocument) (OBJ and PLY are converted on reading), so that the
-//! rest of the bake and the output writer see one kind of input.
+//! Every source becomes surface meshes, so that the rest of the bake sees one kind of input; an
+//! OBJ or PLY becomes a one-mesh [`GltfDocument`](sketch_formats::GltfDocument) only when the
+//! writer asks for it ([`SourceModel::document`]).
 
 mod gltf_meshes;
+mod lines;
 mod load;
 mod normals;
 mod obj;

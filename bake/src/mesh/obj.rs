@@ -1,6 +1,7 @@
 //! Wavefront OBJ: `v`, `vt`, `vn` and `f` (any polygon, fan-triangulated; negative indices allowed).
 //! Other statements (groups, materials, lines) carry nothing the bake uses and are skipped.
 
+use super::lines::pieces_at_line_ends;
 use super::RawMesh;
 use crate::Meter;
 use rayon::prelude::*;
@@ -66,10 +67,13 @@ pub fn parse_obj_metered(text: &str, meter: &Meter) -> Result<RawMesh, String> {
     }
     // Pieces of at most PIECE_BYTES, so that a progress bar moves along a large file.
     let count = (4 * rayon::current_num_threads()).max(text.len().div_ceil(PIECE_BYTES));
-    let pieces = split_at_line_ends(text, count);
+    // A line ending in a backslash continues on the next one.
+    let pieces = pieces_at_line_ends(text.as_bytes(), count, |line| line.ends_with(b"\\"));
     let parsed: Result<Vec<Statements>, String> = pieces
-        .par_iter()
-        .map(|piece| {
+        .into_par_iter()
+        .map(|range| {
+            // Pieces end after a '\n', so each is whole UTF-8.
+            let piece = &text[range];
             let statements = parse_piece(piece, false);
             meter.advance(piece.len() as u64);
             statements
@@ -82,38 +86,6 @@ pub fn parse_obj_metered(text: &str, meter: &Meter) -> Result<RawMesh, String> {
         },
         Err(_) => whole(),
     }
-}
-
-/// `text` cut into about `count` pieces, each ending at a line end (not inside a statement that
-/// a trailing backslash continues).
-fn split_at_line_ends(text: &str, count: usize) -> Vec<&str> {
-    let bytes = text.as_bytes();
-    let mut pieces = Vec::with_capacity(count);
-    let mut start = 0;
-    for k in 1..count {
-        let mut end = (text.len() * k / count).max(start);
-        loop {
-            match bytes[end..].iter().position(|&b| b == b'\n') {
-                None => {
-                    end = text.len();
-                    break;
-                }
-                Some(i) => end += i + 1,
-            }
-            let line = &bytes[..end - 1];
-            let line = line.strip_suffix(b"\r").unwrap_or(line);
-            if !line.ends_with(b"\\") {
-                break;
-            }
-        }
-        pieces.push(&text[start..end]);
-        start = end;
-        if start == text.len() {
-            break;
-        }
-    }
-    pieces.push(&text[start..]);
-    pieces
 }
 
 /// Makes the pieces' indices global (a negative index counts back from where it stands, so it
@@ -448,8 +420,8 @@ mod tests {
         for negative_every in [1, 3, 1000] {
             let text = large_obj(negative_every);
             assert!(text.len() > PARALLEL_FROM_BYTES);
-            let pieces = split_at_line_ends(&text, 8);
-            assert!(pieces.len() > 1 && pieces.concat() == text);
+            let pieces = pieces_at_line_ends(text.as_bytes(), 8, |_| false);
+            assert!(pieces.len() > 1 && pieces.last().unwrap().end == text.len());
             let whole = build_mesh(vec![parse_piece(&text, true).unwrap()]);
             let meter = Meter::counting();
             let parsed = parse_obj_metered(&text, &meter).unwrap();

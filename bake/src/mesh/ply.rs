@@ -184,11 +184,12 @@ pub fn parse_ply(bytes: &[u8], limits: &Limits) -> Result<RawMesh, String> {
         )
         .map_err(|e| e.0)?;
     }
-    if encoding != Encoding::Ascii {
-        if let Some(mesh) = binary_fast(&bytes[body..], encoding == Encoding::BigEndian, &elements)
-        {
-            return Ok(mesh);
-        }
+    let fast = match encoding {
+        Encoding::Ascii => ascii_fast(&bytes[body..], &elements),
+        _ => binary_fast(&bytes[body..], encoding == Encoding::BigEndian, &elements),
+    };
+    if let Some(mesh) = fast {
+        return Ok(mesh);
     }
     let mut values = Values {
         encoding,
@@ -352,6 +353,163 @@ fn binary_fast(body: &[u8], big_endian: bool, elements: &[Element]) -> Option<Ra
         texcoords: None,
         triangles,
     })
+}
+
+/// Below this size an ASCII body is read by the general reader (splitting costs more than it saves).
+const ASCII_PARALLEL_FROM_BYTES: usize = 1 << 20;
+
+/// The common ASCII layout, one row a line as exporters write it, read in pieces on every core: a
+/// `vertex` element of scalar properties with `x y z` (and `nx ny nz`), then a `face` element
+/// whose one property is its index list. `None` for anything else, and for any row that is not
+/// one line of valid values (rows that span lines, a bad number, an index out of range, a short
+/// file), which the general reader then reads or reports. Values are read as the general reader
+/// reads them (doubles, then rounded to floats), so both give the same mesh.
+fn ascii_fast(body: &[u8], elements: &[Element]) -> Option<RawMesh> {
+    let [vertex, face] = elements else {
+        return None;
+    };
+    let layout = AsciiLayout::of(vertex, face)?;
+    if body.len() < ASCII_PARALLEL_FROM_BYTES {
+        return None;
+    }
+    let count = 4 * rayon::current_num_threads();
+    let pieces = super::lines::pieces_at_line_ends(body, count, |_| false);
+    // Each piece's first row: the lines of the pieces before it.
+    let lines: Vec<usize> = pieces
+        .par_iter()
+        .map(|range| line_count(&body[range.clone()]))
+        .collect();
+    let firsts = lines.iter().scan(0, |sum, &n| {
+        let first = *sum;
+        *sum += n;
+        Some(first)
+    });
+    let jobs: Vec<_> = pieces.into_iter().zip(firsts).collect();
+    let rows: Vec<AsciiRows> = jobs
+        .into_par_iter()
+        .map(|(range, first)| layout.read(&body[range], first))
+        .collect::<Option<_>>()?;
+    if rows.iter().map(|r| r.positions.len()).sum::<usize>() != vertex.count
+        || rows.iter().map(|r| r.faces).sum::<usize>() != face.count
+    {
+        return None; // the file ends before every row
+    }
+    let mut mesh = RawMesh {
+        normals: layout.normals.map(|_| Vec::with_capacity(vertex.count)),
+        ..RawMesh::default()
+    };
+    mesh.positions.reserve_exact(vertex.count);
+    mesh.triangles
+        .reserve(rows.iter().map(|r| r.triangles.len()).sum());
+    for piece in rows {
+        mesh.positions.extend_from_slice(&piece.positions);
+        if let Some(normals) = mesh.normals.as_mut() {
+            normals.extend_from_slice(&piece.normals);
+        }
+        mesh.triangles.extend_from_slice(&piece.triangles);
+    }
+    Some(mesh)
+}
+
+/// Lines in `text`, a last one without a line end counted.
+fn line_count(text: &[u8]) -> usize {
+    let ends = text.iter().filter(|&&b| b == b'\n').count();
+    ends + usize::from(text.last().is_some_and(|&b| b != b'\n'))
+}
+
+/// Where the ASCII fast path finds its values in a row.
+struct AsciiLayout {
+    vertices: usize,
+    faces: usize,
+    /// Values in a vertex row.
+    row_len: usize,
+    xyz: [usize; 3],
+    normals: Option<[usize; 3]>,
+}
+
+/// The rows of one piece of an ASCII body.
+#[derive(Default)]
+struct AsciiRows {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    triangles: Vec<[u32; 3]>,
+    faces: usize,
+}
+
+impl AsciiLayout {
+    fn of(vertex: &Element, face: &Element) -> Option<Self> {
+        if vertex.name != "vertex" || face.name != "face" {
+            return None;
+        }
+        let mut names = Vec::with_capacity(vertex.properties.len());
+        for property in &vertex.properties {
+            let Property::Scalar(name, _) = property else {
+                return None;
+            };
+            names.push(name.as_str());
+        }
+        let [Property::List(name, _, _)] = face.properties.as_slice() else {
+            return None;
+        };
+        if name != "vertex_indices" && name != "vertex_index" {
+            return None;
+        }
+        let find = |wanted: &str| names.iter().position(|&n| n == wanted);
+        let normals = match [find("nx"), find("ny"), find("nz")] {
+            [Some(x), Some(y), Some(z)] => Some([x, y, z]),
+            _ => None,
+        };
+        Some(AsciiLayout {
+            vertices: vertex.count,
+            faces: face.count,
+            row_len: names.len(),
+            xyz: [find("x")?, find("y")?, find("z")?],
+            normals,
+        })
+    }
+
+    /// The rows of `text`, whose first line is row `first` of the body (vertices, then faces;
+    /// lines past the faces are ignored, as the general reader ignores them).
+    fn read(&self, text: &[u8], first: usize) -> Option<AsciiRows> {
+        let text = std::str::from_utf8(text).ok()?;
+        let mut out = AsciiRows::default();
+        let mut values = vec![0.0f64; self.row_len];
+        let mut indices: Vec<u32> = Vec::new();
+        for (row, line) in (first..).zip(text.lines()) {
+            let mut words = line.split_ascii_whitespace();
+            if row < self.vertices {
+                for value in values.iter_mut() {
+                    *value = words.next()?.parse().ok()?;
+                }
+                let p = self.xyz.map(|s| values[s] as f32);
+                if words.next().is_some() || p.iter().any(|c| !c.is_finite()) {
+                    return None;
+                }
+                out.positions.push(p);
+                if let Some(n) = self.normals {
+                    out.normals.push(n.map(|s| values[s] as f32));
+                }
+            } else if row < self.vertices + self.faces {
+                let count: usize = words.next()?.parse().ok()?;
+                indices.clear();
+                for _ in 0..count {
+                    let index: u32 = words.next()?.parse().ok()?;
+                    if index as usize >= self.vertices {
+                        return None;
+                    }
+                    indices.push(index);
+                }
+                if words.next().is_some() {
+                    return None;
+                }
+                super::obj::fan(&indices, &mut out.triangles);
+                out.faces += 1;
+            } else {
+                break;
+            }
+        }
+        Some(out)
+    }
 }
 
 /// A face element of `uchar` counts of 3 and (u)int indices below `vertex_count`, as triangles.
@@ -519,6 +677,78 @@ mod tests {
         assert!(parse_ply(short, &Limits::default())
             .unwrap_err()
             .contains("truncated"));
+    }
+
+    /// A torus as an ASCII PLY of over a MiB, with normals and a colour on each vertex row and
+    /// the given line end.
+    fn ascii_torus(line_end: &str) -> String {
+        let (n, m) = (200usize, 100usize);
+        let mut text = format!("ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty uchar red\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n", n * m, n * m);
+        for i in 0..n {
+            for j in 0..m {
+                let (u, v) = (i as f64 * 0.0314, j as f64 * 0.0628);
+                let (c, s) = (v.cos(), v.sin());
+                text += &format!(
+                    "{:.7} {:.7} {:.7} {:.5} {:.5} {:.5} 200{line_end}",
+                    (2.0 + c) * u.cos(),
+                    (2.0 + c) * u.sin(),
+                    s,
+                    c * u.cos(),
+                    c * u.sin(),
+                    s
+                );
+            }
+        }
+        for i in 0..n {
+            for j in 0..m {
+                let at = |i: usize, j: usize| (i % n) * m + j % m;
+                // Quads, fanned into two triangles.
+                let quad = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+                text += &format!(
+                    "4 {} {} {} {}{line_end}",
+                    quad[0], quad[1], quad[2], quad[3]
+                );
+            }
+        }
+        text
+    }
+
+    #[test]
+    fn the_ascii_fast_path_reads_what_the_general_reader_reads() {
+        for line_end in ["\n", "\r\n"] {
+            let text = ascii_torus(line_end);
+            assert!(text.len() > ASCII_PARALLEL_FROM_BYTES);
+            let (_, elements, body) = parse_header(text.as_bytes()).unwrap();
+            let fast = ascii_fast(&text.as_bytes()[body..], &elements).expect("the fast layout");
+            let general = general(text.as_bytes()).unwrap();
+            assert_eq!(fast, general);
+            assert_eq!(fast.triangles.len(), 2 * 200 * 100);
+            assert_eq!(fast.normals.as_ref().map(Vec::len), Some(200 * 100));
+        }
+        let text = ascii_torus("\n");
+        let (_, elements, body) = parse_header(text.as_bytes()).unwrap();
+        let fast = |text: &str| ascii_fast(&text.as_bytes()[body..], &elements);
+        // A row across two lines is valid PLY: the fast path declines it, the general reader
+        // reads it.
+        let split = text.replacen(" 200\n", "\n200\n", 1);
+        assert!(fast(&split).is_none());
+        assert_eq!(
+            parse_ply(split.as_bytes(), &Limits::default()).unwrap(),
+            general(text.as_bytes()).unwrap()
+        );
+        // A bad index, a non-finite position, a file cut short: declined, and reported.
+        for (damaged, message) in [
+            (text.replacen("4 0 100 ", "4 0 20000 ", 1), "out of range"),
+            (
+                text.replacen(" 200\n", " 200\n1 inf 0 0 0 0 200\n", 1),
+                "non-finite",
+            ),
+            (text[..text.len() - 20].to_owned(), "truncated"),
+        ] {
+            assert!(fast(&damaged).is_none(), "{message}");
+            let err = parse_ply(damaged.as_bytes(), &Limits::default()).unwrap_err();
+            assert!(err.contains(message), "{err}");
+        }
     }
 
     #[test]
