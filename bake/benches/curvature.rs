@@ -47,6 +47,7 @@ fn main() {
             &welded.normals,
             &welded.triangles,
             &params.curvature,
+            &|_| {},
         );
         let jet_time = seconds(t);
         let t = Instant::now();

@@ -65,5 +65,30 @@ fn main() {
             );
         }
     }
+    println!("{:>10} {:>12} {:>9}", "soup of", "vertices", "weld s");
+    for &n in &sizes {
+        let nv = ((n as f64 / 4.0).sqrt().round() as usize).max(3);
+        let torus = sketch_testkit::torus(4 * nv, nv);
+        let soup: Vec<glam::Vec3> = torus
+            .triangles
+            .iter()
+            .flat_map(|t| t.map(|i| torus.positions[i as usize]))
+            .collect();
+        let welds: Vec<f64> = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                let welded = sketch_bake::mesh::weld(&soup, 1e-6);
+                let seconds = t.elapsed().as_secs_f64();
+                assert_eq!(welded.positions.len(), torus.positions.len());
+                seconds
+            })
+            .collect();
+        println!(
+            "{:>10} {:>12} {:>9.3}",
+            torus.positions.len(),
+            soup.len(),
+            median(welds)
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

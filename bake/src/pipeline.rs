@@ -4,6 +4,7 @@ use crate::cache::{self, Cache, Key, Reuse, Stage};
 use crate::curvature::Curvature;
 use crate::mesh::SurfaceMesh;
 use crate::params::{OutputParams, Placement};
+use crate::progress::Counter;
 use crate::{curvature, field, lines, tam, BakeError, Params, Progress, GENERATOR};
 use sketch_formats::asset::PrimitiveKey;
 use sketch_formats::extension::SourceInfo;
@@ -228,6 +229,7 @@ fn bake_mesh(
         |c: &Curvature| c.principal.len() == n && c.weights.len() == n,
         || {
             let graph = graph();
+            let vertices = Counter::new(parts.meter(), "curvature", "vertices", n);
             Ok::<_, BakeError>(parts.time("curvature", || {
                 curvature::estimate(
                     graph,
@@ -235,6 +237,7 @@ fn bake_mesh(
                     &welded.normals,
                     &welded.triangles,
                     &params.curvature,
+                    &|done| vertices.add(done),
                 )
             }))
         },

@@ -2,8 +2,9 @@
 //! and with `--timings` one plain line per stage with its duration (and its parts), for logs and
 //! benchmarks.
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{HumanCount, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -170,6 +171,48 @@ impl Meter {
     }
 }
 
+/// Items of a known total done so far, shown on a meter with the rate since the count began:
+/// "curvature: 412,288 of 1,000,000 vertices (1,204,511 vertices/s)".
+pub struct Counter<'a> {
+    meter: &'a Meter,
+    doing: &'a str,
+    unit: &'a str,
+    total: usize,
+    done: AtomicUsize,
+    start: Instant,
+}
+
+impl<'a> Counter<'a> {
+    pub fn new(meter: &'a Meter, doing: &'a str, unit: &'a str, total: usize) -> Self {
+        Counter {
+            meter,
+            doing,
+            unit,
+            total,
+            done: AtomicUsize::new(0),
+            start: Instant::now(),
+        }
+    }
+
+    /// Counts `amount` more items done (from any thread), advancing the meter by as many.
+    pub fn add(&self, amount: usize) {
+        let done = self.done.fetch_add(amount, Ordering::Relaxed) + amount;
+        self.meter.advance(amount as u64);
+        if self.meter.bar.is_none() {
+            return;
+        }
+        let rate = done as f64 / self.start.elapsed().as_secs_f64().max(1e-6);
+        let unit = self.unit;
+        self.meter.note(&format!(
+            "{}: {} of {} {unit} ({} {unit}/s)",
+            self.doing,
+            HumanCount(done as u64),
+            HumanCount(self.total as u64),
+            HumanCount(rate as u64)
+        ));
+    }
+}
+
 /// The durations of a stage's named parts, added up as they finish (from any thread).
 #[derive(Default)]
 pub struct Parts {
@@ -214,6 +257,21 @@ impl Parts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_counter_counts_from_every_thread_and_says_the_rate() {
+        use rayon::prelude::*;
+        let meter = Meter::counting();
+        let counter = Counter::new(&meter, "curvature", "vertices", 40_000);
+        (0..10).into_par_iter().for_each(|_| counter.add(4_000));
+        assert_eq!(meter.done(), 40_000);
+        let message = meter.bar.as_ref().unwrap().message();
+        assert!(
+            message.starts_with(": curvature: 40,000 of 40,000 vertices (")
+                && message.ends_with(" vertices/s)"),
+            "{message}"
+        );
+    }
 
     #[test]
     fn parts_add_up_by_name_in_the_order_first_seen() {

@@ -19,13 +19,16 @@ fn estimate(s: &Analytic, method: &str) -> Vec<Principal> {
     let graph = edge_graph(&welded.positions, &welded.triangles);
     let h = mean_edge_length(&graph, &welded.positions);
     let result = match method {
-        "sphere" => normal_cycle::sphere(&graph, &welded.positions, &welded.normals, 2.0 * h),
+        "sphere" => {
+            normal_cycle::sphere(&graph, &welded.positions, &welded.normals, 2.0 * h, &|_| {})
+        }
         "jet" => sketch_bake::curvature::jet::jet(
             &graph,
             &welded.positions,
             &welded.normals,
             &welded.triangles,
             2,
+            &|_| {},
         ),
         _ => normal_cycle::rings(
             &graph,
@@ -33,6 +36,7 @@ fn estimate(s: &Analytic, method: &str) -> Vec<Principal> {
             &welded.normals,
             &welded.triangles,
             2,
+            &|_| {},
         ),
     };
     result.into_iter().map(|(p, _)| p).collect()
@@ -185,7 +189,15 @@ fn real_meshes_give_unit_tangent_finite_deterministic_directions() {
             let w = sketch_bake::mesh::weld_surface(&mesh.positions, &mesh.triangles, 1e-6);
             let graph = edge_graph(&w.positions, &w.triangles);
             let run = || {
-                sketch_bake::curvature::jet::jet(&graph, &w.positions, &w.normals, &w.triangles, 2)
+                let positions = &w.positions;
+                sketch_bake::curvature::jet::jet(
+                    &graph,
+                    positions,
+                    &w.normals,
+                    &w.triangles,
+                    2,
+                    &|_| {},
+                )
             };
             let (first, second) = (run(), run());
             assert!(first == second, "{name}: not deterministic");
@@ -223,6 +235,7 @@ fn the_confidence_weight_does_not_depend_on_the_resolution() {
             &welded.normals,
             &welded.triangles,
             &Default::default(),
+            &|_| {},
         );
         median_p90(c.weights).0
     };

@@ -23,6 +23,7 @@ fn prepare(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Prepared {
         &welded.normals,
         &welded.triangles,
         2,
+        &|_| {},
     );
     let (min, max) = sketch_bake::mesh::bounds(&welded.positions);
     let reference_radius = 0.25 * (max - min).length();

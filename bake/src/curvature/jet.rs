@@ -11,7 +11,6 @@
 use super::edges::EdgeGraph;
 use super::principal::{from_shape_operator, Principal};
 use glam::{DVec3, Vec3};
-use rayon::prelude::*;
 
 /// Monomials of the cubic jet without the constant term (the surface passes through the vertex).
 const TERMS: usize = 9;
@@ -156,48 +155,46 @@ pub fn jet(
     normals: &[Vec3],
     triangles: &[[u32; 3]],
     rings: u32,
+    done: super::VerticesDone,
 ) -> Vec<(Principal, f32)> {
     let vertex_area = super::normal_cycle::vertex_areas(positions, triangles);
-    (0..positions.len() as u32)
-        .into_par_iter()
-        .map_init(Neighbourhood::default, |buffers, v| {
-            let Neighbourhood {
-                ring,
-                points,
-                areas,
-            } = buffers;
-            let normal = normals[v as usize];
-            let edges = graph.edges_of(v);
-            let (beta_sum, length_sum) = edges.iter().fold((0.0f32, 0.0f32), |(b, l), &e| {
-                let [p, q] = graph.ends[e as usize];
-                (
-                    b + graph.dihedral[e as usize].abs(),
-                    l + positions[p as usize].distance(positions[q as usize]),
-                )
-            });
-            let bending = beta_sum / length_sum.max(1e-30);
-            neighbourhood(graph, v, rings, 2 * TERMS, ring);
-            points.clear();
-            points.extend(ring.iter().map(|&i| positions[i as usize].as_dvec3()));
-            areas.clear();
-            areas.extend(
-                ring.iter()
-                    .map(|&i| vertex_area[i as usize].max(1e-30) as f64),
-            );
-            let centre = positions[v as usize].as_dvec3();
-            let Some(([a, b, c], t1, t2)) = fit(points, areas, centre, normal.as_dvec3()) else {
-                return (Principal::undefined(normal), 0.0);
-            };
-            // t1, t2 span the vertex's tangent plane, so the directions are tangent to its normal.
-            let frame = from_shape_operator(
-                a as f32,
-                b as f32,
-                c as f32,
-                t1.as_vec3(),
-                t2.as_vec3(),
-                normal,
-            );
-            (frame, bending)
-        })
-        .collect()
+    super::each_vertex(positions.len(), done, |buffers: &mut Neighbourhood, v| {
+        let Neighbourhood {
+            ring,
+            points,
+            areas,
+        } = buffers;
+        let normal = normals[v as usize];
+        let edges = graph.edges_of(v);
+        let (beta_sum, length_sum) = edges.iter().fold((0.0f32, 0.0f32), |(b, l), &e| {
+            let [p, q] = graph.ends[e as usize];
+            (
+                b + graph.dihedral[e as usize].abs(),
+                l + positions[p as usize].distance(positions[q as usize]),
+            )
+        });
+        let bending = beta_sum / length_sum.max(1e-30);
+        neighbourhood(graph, v, rings, 2 * TERMS, ring);
+        points.clear();
+        points.extend(ring.iter().map(|&i| positions[i as usize].as_dvec3()));
+        areas.clear();
+        areas.extend(
+            ring.iter()
+                .map(|&i| vertex_area[i as usize].max(1e-30) as f64),
+        );
+        let centre = positions[v as usize].as_dvec3();
+        let Some(([a, b, c], t1, t2)) = fit(points, areas, centre, normal.as_dvec3()) else {
+            return (Principal::undefined(normal), 0.0);
+        };
+        // t1, t2 span the vertex's tangent plane, so the directions are tangent to its normal.
+        let frame = from_shape_operator(
+            a as f32,
+            b as f32,
+            c as f32,
+            t1.as_vec3(),
+            t2.as_vec3(),
+            normal,
+        );
+        (frame, bending)
+    })
 }

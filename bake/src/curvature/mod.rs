@@ -19,6 +19,7 @@ pub use edges::{edge_graph, EdgeGraph};
 pub use principal::Principal;
 
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -87,14 +88,17 @@ pub fn estimate(
     normals: &[Vec3],
     triangles: &[[u32; 3]],
     params: &CurvatureParams,
+    done: VerticesDone,
 ) -> Curvature {
     let frames = match params.estimator {
-        Estimator::Jet => jet::jet(graph, positions, normals, triangles, params.jet_rings),
+        Estimator::Jet => jet::jet(graph, positions, normals, triangles, params.jet_rings, done),
         Estimator::Sphere => {
             let radius = params.sphere_radius * mean_edge_length(graph, positions);
-            normal_cycle::sphere(graph, positions, normals, radius)
+            normal_cycle::sphere(graph, positions, normals, radius, done)
         }
-        Estimator::Rings => normal_cycle::rings(graph, positions, normals, triangles, params.rings),
+        Estimator::Rings => {
+            normal_cycle::rings(graph, positions, normals, triangles, params.rings, done)
+        }
     };
     let (min, max) = crate::mesh::bounds(positions);
     let reference_radius = params.flat_radius * (max - min).length();
@@ -106,6 +110,32 @@ pub fn estimate(
         principal: frames.into_iter().map(|(p, _)| p).collect(),
         weights,
     }
+}
+
+/// Told, from any thread, how many more vertices an estimator has done (a block at a time), so
+/// that a progress display can show the count and the rate.
+pub type VerticesDone<'a> = &'a (dyn Fn(usize) + Sync);
+
+/// `per_vertex` of every vertex `0..count`, in order, on every core; `S` is scratch space reused
+/// within a block of vertices, and `done` is told of each block finished.
+fn each_vertex<T: Send, S: Default>(
+    count: usize,
+    done: VerticesDone,
+    per_vertex: impl Fn(&mut S, u32) -> T + Sync,
+) -> Vec<T> {
+    const BLOCK: usize = 4096;
+    (0..count.div_ceil(BLOCK))
+        .into_par_iter()
+        .flat_map_iter(|block| {
+            let mut scratch = S::default();
+            let vertices = block * BLOCK..((block + 1) * BLOCK).min(count);
+            let out: Vec<T> = vertices
+                .map(|v| per_vertex(&mut scratch, v as u32))
+                .collect();
+            done(out.len());
+            out
+        })
+        .collect()
 }
 
 /// Mean length of the mesh's edges (the unit of relative radii).
@@ -152,6 +182,27 @@ pub fn confidence(principal: &Principal, bending: f32, reference_radius: f32) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_vertex_keeps_the_order_and_reports_every_vertex() {
+        let reported = std::sync::atomic::AtomicUsize::new(0);
+        let count = 10_000; // blocks of 4,096: two whole, one part
+        let out = each_vertex(
+            count,
+            &|n| {
+                reported.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+            },
+            |calls: &mut u32, v| {
+                *calls += 1;
+                (v, *calls)
+            },
+        );
+        assert_eq!(reported.into_inner(), count);
+        assert!(out.iter().enumerate().all(|(i, &(v, _))| v as usize == i));
+        // The scratch space lives for one block.
+        assert_eq!(out[4096].1, 1);
+        assert_eq!(out[4095].1, 4096);
+    }
 
     #[test]
     fn confidence_is_zero_on_planes_and_umbilics_and_high_on_cylinders() {

@@ -14,7 +14,6 @@
 use super::edges::EdgeGraph;
 use super::principal::{from_normal_cycle, Principal};
 use glam::{Mat3, Vec3};
-use rayon::prelude::*;
 
 /// Tensor and the bending Σ|β| / Σ|e| of the edges that built it (radians per unit length).
 pub struct Gathered {
@@ -165,14 +164,12 @@ pub fn sphere(
     positions: &[Vec3],
     normals: &[Vec3],
     radius: f32,
+    done: super::VerticesDone,
 ) -> Vec<(Principal, f32)> {
-    (0..positions.len() as u32)
-        .into_par_iter()
-        .map_init(Vec::new, |seen, v| {
-            let g = sphere_tensor(graph, positions, v, radius, seen);
-            (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
-        })
-        .collect()
+    super::each_vertex(positions.len(), done, |seen: &mut Vec<_>, v| {
+        let g = sphere_tensor(graph, positions, v, radius, seen);
+        (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
+    })
 }
 
 /// The `rings` estimator for every vertex.
@@ -182,15 +179,13 @@ pub fn rings(
     normals: &[Vec3],
     triangles: &[[u32; 3]],
     steps: u32,
+    done: super::VerticesDone,
 ) -> Vec<(Principal, f32)> {
     let areas = vertex_areas(positions, triangles);
-    (0..positions.len() as u32)
-        .into_par_iter()
-        .map(|v| {
-            let g = rings_tensor(graph, positions, &areas, v, steps);
-            (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
-        })
-        .collect()
+    super::each_vertex(positions.len(), done, |_: &mut (), v| {
+        let g = rings_tensor(graph, positions, &areas, v, steps);
+        (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
+    })
 }
 
 #[cfg(test)]

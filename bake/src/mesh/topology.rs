@@ -1,6 +1,7 @@
 //! What the welded surface looks like as a graph: the facts curvature estimation depends on.
 
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
@@ -52,7 +53,7 @@ pub fn topology(positions: &[Vec3], triangles: &[[u32; 3]]) -> Topology {
             used[v as usize] = true;
         }
     }
-    edges.sort_unstable();
+    edges.par_sort_unstable();
     for run in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
         match run.len() {
             1 => report.boundary_edges += 1,

@@ -2,6 +2,7 @@
 //! pieces split at UV or normal seams.
 
 use glam::Vec3;
+use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::HashMap;
 
@@ -16,83 +17,212 @@ pub struct Welded {
 
 /// Merges vertices closer than `relative_tolerance` × the bounding-box diagonal.
 ///
-/// A uniform grid of cell size = tolerance finds candidates in the 27 cells around each vertex.
-/// Vertices are visited in order and each joins the first earlier representative within reach,
-/// so the result depends only on the input order (deterministic across runs and threads).
+/// The rule: vertices are taken in order, and each joins the earliest representative within
+/// reach or becomes one, so the result depends only on the input order (deterministic across
+/// runs and threads). Computed in two passes: on every core, each vertex finds the earliest
+/// vertex within its reach (most find none; a copy finds the first copy); then one pass in
+/// vertex order settles who represents whom, from those alone wherever the earliest vertex
+/// within reach is a representative (always, unless merges chain), else from all of them.
 pub fn weld(positions: &[Vec3], relative_tolerance: f64) -> Welded {
     let (min, max) = super::bounds(positions);
     let diagonal = (max - min).length();
     let tolerance = (diagonal as f64 * relative_tolerance) as f32;
+    if tolerance <= 0.0 || !tolerance.is_finite() {
+        return exact_copies(positions, tolerance);
+    }
+    let grid = SortedGrid::new(positions, min, tolerance);
+    // Each vertex's representative by original index; after vertex i is settled, remap[i] == i
+    // exactly when it is a representative. Before, it holds the earliest vertex within reach.
+    let mut remap: Vec<u32> = (0..positions.len() as u32).collect();
+    for (vertex, earliest) in grid.earliest_within_reach() {
+        remap[vertex as usize] = earliest;
+    }
+    let mut within_reach = Vec::new();
+    for i in 0..remap.len() {
+        let earliest = remap[i] as usize;
+        if earliest == i || remap[earliest] as usize == earliest {
+            continue; // a representative, or joins the earliest vertex within reach
+        }
+        // That vertex joined another: the earliest representative within reach, if any.
+        within_reach.clear();
+        grid.within_reach(i as u32, positions[i], &mut [0; 27], |j| {
+            within_reach.push(j)
+        });
+        within_reach.sort_unstable();
+        remap[i] = within_reach
+            .iter()
+            .copied()
+            .find(|&j| j < i as u32 && remap[j as usize] == j)
+            .unwrap_or(i as u32);
+    }
+    // Representatives numbered in order; the others take their representative's number.
+    let mut welded = Vec::with_capacity(positions.len());
+    for i in 0..remap.len() {
+        remap[i] = match remap[i] as usize {
+            r if r == i => {
+                welded.push(positions[i]);
+                (welded.len() - 1) as u32
+            }
+            r => remap[r],
+        };
+    }
+    Welded {
+        positions: welded,
+        remap,
+        tolerance,
+    }
+}
+
+/// The weld at zero tolerance: exact copies merge (hashing the bit patterns).
+fn exact_copies(positions: &[Vec3], tolerance: f32) -> Welded {
     let mut out = Welded {
         positions: Vec::new(),
         remap: Vec::with_capacity(positions.len()),
         tolerance,
     };
-    if tolerance <= 0.0 || !tolerance.is_finite() {
-        // Exact matches only: hash the bit patterns.
-        let mut seen: HashMap<[u32; 3], u32> = HashMap::new();
-        for p in positions {
-            let key = p.to_array().map(|c| (c + 0.0).to_bits()); // +0.0 folds -0 into 0
-            let id = *seen.entry(key).or_insert_with(|| {
-                out.positions.push(*p);
-                (out.positions.len() - 1) as u32
-            });
-            out.remap.push(id);
-        }
-        return out;
-    }
-    // Cells four times the tolerance wide: a point is within reach of at most one neighbouring
-    // cell per axis, and of none along an axis where it lies in the middle half of its cell, so
-    // 1 to 8 cells are searched, 3.4 on average, where cells twice the tolerance wide needed 8
-    // (the lookups' cache misses were most of the weld at 4M vertices).
-    let cell_size = 4.0 * tolerance;
-    let cell_of = |p: Vec3| ((p - min) / cell_size).floor().as_ivec3();
-    // Representatives per cell as chains: `heads` maps a cell to its latest representative,
-    // `next` links each representative to the previous one in the same cell.
-    let mut heads: HashMap<u64, u32, BuildCellHasher> = HashMap::default();
-    let mut next: Vec<u32> = Vec::new();
-    let tolerance_sq = tolerance * tolerance;
+    let mut seen: HashMap<[u32; 3], u32> = HashMap::new();
     for p in positions {
-        let cell = cell_of(*p);
-        let offset = (*p - min) / cell_size - cell.as_vec3();
-        // The cells along one axis within reach: its own, and the neighbour on its side when
-        // the point lies within a quarter cell (the tolerance) of that side.
-        let side = |f: f32| -> &'static [i32] {
-            if f < 0.25 {
-                &[0, -1]
-            } else if f > 0.75 {
-                &[0, 1]
-            } else {
-                &[0]
-            }
-        };
-        let mut found: Option<u32> = None;
-        for &dz in side(offset.z) {
-            for &dy in side(offset.y) {
-                for &dx in side(offset.x) {
-                    let key = cell_key(cell + glam::IVec3::new(dx, dy, dz));
-                    let mut r = heads.get(&key).copied().unwrap_or(NONE);
-                    while r != NONE {
-                        if out.positions[r as usize].distance_squared(*p) <= tolerance_sq {
-                            found = Some(found.map_or(r, |f| f.min(r)));
-                        }
-                        r = next[r as usize];
-                    }
-                }
-            }
-        }
-        let id = found.unwrap_or_else(|| {
+        let key = p.to_array().map(|c| (c + 0.0).to_bits()); // +0.0 folds -0 into 0
+        let id = *seen.entry(key).or_insert_with(|| {
             out.positions.push(*p);
-            let id = (out.positions.len() - 1) as u32;
-            next.push(heads.insert(cell_key(cell), id).unwrap_or(NONE));
-            id
+            (out.positions.len() - 1) as u32
         });
         out.remap.push(id);
     }
     out
 }
 
-const NONE: u32 = u32::MAX;
+/// Vertices per task of the search (small in tests, so that they cross tasks).
+const CHUNK: usize = if cfg!(test) { 64 } else { 1 << 14 };
+
+/// The vertices sorted by the cell of a uniform grid, for finding those within reach of each.
+///
+/// Cells are four times the tolerance wide: a vertex is within reach of at most one neighbouring
+/// cell per axis, and of none along an axis where it lies in the middle half of its cell, so 1 to
+/// 8 cells are searched, 3.4 on average. Searching them in the cells' sorted order keeps the
+/// lookups near each other in memory (a hash grid's lookups missed the cache on every vertex).
+struct SortedGrid {
+    /// (cell key, vertex), sorted.
+    sorted: Vec<(u64, u32)>,
+    /// The positions of `sorted`'s vertices, in its order: a cell's vertices side by side (the
+    /// copies of a vertex lie far apart in a triangle soup's order).
+    sorted_positions: Vec<Vec3>,
+    min: Vec3,
+    cell_size: f32,
+    tolerance_sq: f32,
+}
+
+impl SortedGrid {
+    fn new(positions: &[Vec3], min: Vec3, tolerance: f32) -> Self {
+        let mut grid = SortedGrid {
+            sorted: Vec::new(),
+            sorted_positions: Vec::new(),
+            min,
+            cell_size: 4.0 * tolerance,
+            tolerance_sq: tolerance * tolerance,
+        };
+        grid.sorted = positions
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (cell_key(grid.cell_of(*p)), i as u32))
+            .collect();
+        grid.sorted.par_sort_unstable();
+        grid.sorted_positions = grid
+            .sorted
+            .par_iter()
+            .map(|&(_, i)| positions[i as usize])
+            .collect();
+        grid
+    }
+
+    fn cell_of(&self, p: Vec3) -> glam::IVec3 {
+        ((p - self.min) / self.cell_size).floor().as_ivec3()
+    }
+
+    /// (vertex, the earliest vertex within its reach) for every vertex that has one.
+    fn earliest_within_reach(&self) -> Vec<(u32, u32)> {
+        self.sorted
+            .par_chunks(CHUNK)
+            .zip(self.sorted_positions.par_chunks(CHUNK))
+            .flat_map_iter(|(chunk, positions)| {
+                let mut found = Vec::new();
+                let mut hints = [0usize; 27];
+                for (&(_, vertex), &p) in chunk.iter().zip(positions) {
+                    let mut earliest = vertex;
+                    self.within_reach(vertex, p, &mut hints, |j| earliest = earliest.min(j));
+                    if earliest < vertex {
+                        found.push((vertex, earliest));
+                    }
+                }
+                found
+            })
+            .collect()
+    }
+
+    /// Calls `found` with every other vertex within reach of `vertex`, at `p` (in no particular
+    /// order).
+    /// `hints` holds where the last search of each of the 27 neighbour offsets ended: for the
+    /// next vertex in sorted order, that neighbour is usually at or just after it.
+    fn within_reach(
+        &self,
+        vertex: u32,
+        p: Vec3,
+        hints: &mut [usize; 27],
+        mut found: impl FnMut(u32),
+    ) {
+        let cell = self.cell_of(p);
+        let offset = (p - self.min) / self.cell_size - cell.as_vec3();
+        for dz in sides(offset.z) {
+            for dy in sides(offset.y) {
+                for dx in sides(offset.x) {
+                    let key = cell_key(cell + glam::IVec3::new(*dx, *dy, *dz));
+                    let hint = &mut hints[(9 * (dz + 1) + 3 * (dy + 1) + dx + 1) as usize];
+                    *hint = first_at_or_after(&self.sorted, key, *hint);
+                    let run = self.sorted[*hint..].iter().take_while(|e| e.0 == key);
+                    for (&(_, other), q) in run.zip(&self.sorted_positions[*hint..]) {
+                        if other != vertex && q.distance_squared(p) <= self.tolerance_sq {
+                            found(other);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The first entry of `sorted` whose key is not below `key`: `hint` itself when it is that entry
+/// (the next vertex of the same cell asks again), searched from `hint` onwards by doubling steps
+/// when the hint lies before it (as it does for the next cell's neighbours), else over everything.
+fn first_at_or_after(sorted: &[(u64, u32)], key: u64, hint: usize) -> usize {
+    let below = |i: usize| sorted[i].0 < key;
+    if hint >= sorted.len() || !below(hint) {
+        return match hint.checked_sub(1) {
+            Some(before) if hint < sorted.len() && below(before) => hint,
+            None if !sorted.is_empty() => 0,
+            _ => sorted.partition_point(|e| e.0 < key),
+        };
+    }
+    // sorted[lo] is below the key; find an end that is not (or the slice's end).
+    let (mut lo, mut step) = (hint, 1);
+    while lo + step < sorted.len() && below(lo + step) {
+        lo += step;
+        step *= 2;
+    }
+    let end = (lo + step).min(sorted.len());
+    lo + 1 + sorted[lo + 1..end].partition_point(|e| e.0 < key)
+}
+
+/// The cells along one axis within reach of a point at `f` (0..1) across its cell: its own, and
+/// the neighbour on its side when it lies within a quarter cell (the tolerance) of that side.
+fn sides(f: f32) -> &'static [i32] {
+    if f < 0.25 {
+        &[0, -1]
+    } else if f > 0.75 {
+        &[0, 1]
+    } else {
+        &[0]
+    }
+}
 
 /// Packs a cell's coordinates (21 bits each, ample for 1e-6 of the diagonal) into one key.
 fn cell_key(c: glam::IVec3) -> u64 {
@@ -263,6 +393,21 @@ mod tests {
             *welded.remap.iter().max().unwrap() as usize + 1
         );
         assert!(welded.positions.len() < points.len() && welded.positions.len() > 600);
+    }
+
+    #[test]
+    fn a_chain_of_near_points_splits_where_the_rule_says() {
+        // Points 0.8 tolerances apart along x: the second joins the first; the third is within
+        // reach of the second only, which is no representative, so it becomes one; the fourth
+        // joins the third. The last point sets the diagonal.
+        let tolerance = 1e-6 * 3f32.sqrt();
+        let mut points: Vec<Vec3> = (0..4)
+            .map(|k| Vec3::new(0.5 + 0.8 * tolerance * k as f32, 0.5, 0.5))
+            .collect();
+        points.extend([Vec3::ZERO, Vec3::ONE]);
+        let welded = weld(&points, 1e-6);
+        assert_eq!(welded.remap, vec![0, 0, 1, 1, 2, 3]);
+        assert_eq!(welded.remap, reference(&points, welded.tolerance));
     }
 
     #[test]
