@@ -2,6 +2,14 @@
 
 use std::ops::Range;
 
+/// The most bytes in one piece, so that a progress bar moves along a large file.
+pub(super) const PIECE_BYTES: usize = 16 << 20;
+
+/// How many pieces to cut `len` bytes into: four a thread, more for a large file.
+pub(super) fn piece_count(len: usize) -> usize {
+    (4 * rayon::current_num_threads()).max(len.div_ceil(PIECE_BYTES))
+}
+
 /// `bytes` cut into at most `count` consecutive pieces, as byte ranges, each but the last ending
 /// at a line end. A line for which `continues` holds (its text, without the line end) is joined to
 /// the next one: no piece ends after it.

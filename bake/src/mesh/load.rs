@@ -1,8 +1,8 @@
 //! The load stage: any supported file in, a glTF document and its surfaces out.
 
 use super::{
-    crease_normals, parse_obj_metered, parse_ply, surface_meshes, weld_surface, PrimitiveRange,
-    RawMesh, SurfaceMesh,
+    crease_normals, parse_obj_metered, parse_ply_metered, surface_meshes, weld_surface,
+    PrimitiveRange, RawMesh, SurfaceMesh,
 };
 use crate::{BakeError, Meter, WeldParams};
 use glam::Vec3;
@@ -171,9 +171,13 @@ pub fn load_model_from(
             convert(path, parse_obj_metered(text, meter), weld, meter)?
         }
         SourceFormat::Ply => {
-            let raw = parse_ply(bytes, &policy.limits);
-            meter.advance(bytes.len() as u64);
-            convert(path, raw, weld, meter)?
+            meter.note("parsing");
+            convert(
+                path,
+                parse_ply_metered(bytes, &policy.limits, meter),
+                weld,
+                meter,
+            )?
         }
     };
     if meshes.is_empty() {

@@ -20,7 +20,7 @@ pub use load::{
 };
 pub use normals::{crease_normals, vertex_normals, CreaseNormals};
 pub use obj::{parse_obj, parse_obj_metered};
-pub use ply::parse_ply;
+pub use ply::{parse_ply, parse_ply_metered};
 pub use topology::{topology, Topology};
 pub use weld::{weld, weld_surface, BuildCellHasher, CellHasher, Welded, WeldedSurface};
 

@@ -1,7 +1,7 @@
 //! Wavefront OBJ: `v`, `vt`, `vn` and `f` (any polygon, fan-triangulated; negative indices allowed).
 //! Other statements (groups, materials, lines) carry nothing the bake uses and are skipped.
 
-use super::lines::pieces_at_line_ends;
+use super::lines::{piece_count, pieces_at_line_ends};
 use super::RawMesh;
 use crate::Meter;
 use rayon::prelude::*;
@@ -9,7 +9,6 @@ use std::collections::HashMap;
 
 /// Below this size a file is parsed in one piece (splitting would cost more than it saves).
 const PARALLEL_FROM_BYTES: usize = 1 << 20;
-const PIECE_BYTES: usize = 16 << 20;
 
 /// A polygon corner: position, texcoord and normal indices, 0-based; [`NONE`] where absent.
 type Corner = [u32; 3];
@@ -65,8 +64,7 @@ pub fn parse_obj_metered(text: &str, meter: &Meter) -> Result<RawMesh, String> {
         meter.advance(text.len() as u64);
         return mesh;
     }
-    // Pieces of at most PIECE_BYTES, so that a progress bar moves along a large file.
-    let count = (4 * rayon::current_num_threads()).max(text.len().div_ceil(PIECE_BYTES));
+    let count = piece_count(text.len());
     // A line ending in a backslash continues on the next one.
     let pieces = pieces_at_line_ends(text.as_bytes(), count, |line| line.ends_with(b"\\"));
     let parsed: Result<Vec<Statements>, String> = pieces

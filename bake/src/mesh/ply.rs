@@ -2,6 +2,7 @@
 //! index lists (fan-triangulated). Other elements and properties are read past and ignored.
 
 use super::RawMesh;
+use crate::Meter;
 use rayon::prelude::*;
 use sketch_formats::Limits;
 
@@ -174,6 +175,27 @@ fn parse_header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, usize), String>
 
 /// Parses a PLY file; element counts over `limits.max_elements` are refused before reading.
 pub fn parse_ply(bytes: &[u8], limits: &Limits) -> Result<RawMesh, String> {
+    parse_ply_metered(bytes, limits, &Meter::hidden())
+}
+
+/// [`parse_ply`], advancing `meter` by the bytes parsed (an ASCII body piece by piece).
+pub fn parse_ply_metered(bytes: &[u8], limits: &Limits, meter: &Meter) -> Result<RawMesh, String> {
+    let counted = std::sync::atomic::AtomicU64::new(0);
+    let advance = |amount: usize| {
+        counted.fetch_add(amount as u64, std::sync::atomic::Ordering::Relaxed);
+        meter.advance(amount as u64);
+    };
+    let mesh = parse_ply_counting(bytes, limits, &advance);
+    // What the pieces did not count (the header, a binary body, the general reader's reading).
+    meter.advance((bytes.len() as u64).saturating_sub(counted.into_inner()));
+    mesh
+}
+
+fn parse_ply_counting(
+    bytes: &[u8],
+    limits: &Limits,
+    advance: &(dyn Fn(usize) + Sync),
+) -> Result<RawMesh, String> {
     let (encoding, elements, body) = parse_header(bytes)?;
     for element in &elements {
         Limits::check(
@@ -185,7 +207,7 @@ pub fn parse_ply(bytes: &[u8], limits: &Limits) -> Result<RawMesh, String> {
         .map_err(|e| e.0)?;
     }
     let fast = match encoding {
-        Encoding::Ascii => ascii_fast(&bytes[body..], &elements),
+        Encoding::Ascii => ascii_fast(&bytes[body..], &elements, advance),
         _ => binary_fast(&bytes[body..], encoding == Encoding::BigEndian, &elements),
     };
     if let Some(mesh) = fast {
@@ -363,8 +385,13 @@ const ASCII_PARALLEL_FROM_BYTES: usize = 1 << 20;
 /// whose one property is its index list. `None` for anything else, and for any row that is not
 /// one line of valid values (rows that span lines, a bad number, an index out of range, a short
 /// file), which the general reader then reads or reports. Values are read as the general reader
-/// reads them (doubles, then rounded to floats), so both give the same mesh.
-fn ascii_fast(body: &[u8], elements: &[Element]) -> Option<RawMesh> {
+/// reads them (doubles, then rounded to floats), so both give the same mesh. `advance` is told
+/// the bytes of each piece read.
+fn ascii_fast(
+    body: &[u8],
+    elements: &[Element],
+    advance: &(dyn Fn(usize) + Sync),
+) -> Option<RawMesh> {
     let [vertex, face] = elements else {
         return None;
     };
@@ -372,7 +399,7 @@ fn ascii_fast(body: &[u8], elements: &[Element]) -> Option<RawMesh> {
     if body.len() < ASCII_PARALLEL_FROM_BYTES {
         return None;
     }
-    let count = 4 * rayon::current_num_threads();
+    let count = super::lines::piece_count(body.len());
     let pieces = super::lines::pieces_at_line_ends(body, count, |_| false);
     // Each piece's first row: the lines of the pieces before it.
     let lines: Vec<usize> = pieces
@@ -387,7 +414,11 @@ fn ascii_fast(body: &[u8], elements: &[Element]) -> Option<RawMesh> {
     let jobs: Vec<_> = pieces.into_iter().zip(firsts).collect();
     let rows: Vec<AsciiRows> = jobs
         .into_par_iter()
-        .map(|(range, first)| layout.read(&body[range], first))
+        .map(|(range, first)| {
+            let rows = layout.read(&body[range.clone()], first);
+            advance(range.len());
+            rows
+        })
         .collect::<Option<_>>()?;
     if rows.iter().map(|r| r.positions.len()).sum::<usize>() != vertex.count
         || rows.iter().map(|r| r.faces).sum::<usize>() != face.count
@@ -719,7 +750,8 @@ mod tests {
             let text = ascii_torus(line_end);
             assert!(text.len() > ASCII_PARALLEL_FROM_BYTES);
             let (_, elements, body) = parse_header(text.as_bytes()).unwrap();
-            let fast = ascii_fast(&text.as_bytes()[body..], &elements).expect("the fast layout");
+            let fast =
+                ascii_fast(&text.as_bytes()[body..], &elements, &|_| {}).expect("the fast layout");
             let general = general(text.as_bytes()).unwrap();
             assert_eq!(fast, general);
             assert_eq!(fast.triangles.len(), 2 * 200 * 100);
@@ -727,7 +759,7 @@ mod tests {
         }
         let text = ascii_torus("\n");
         let (_, elements, body) = parse_header(text.as_bytes()).unwrap();
-        let fast = |text: &str| ascii_fast(&text.as_bytes()[body..], &elements);
+        let fast = |text: &str| ascii_fast(&text.as_bytes()[body..], &elements, &|_| {});
         // A row across two lines is valid PLY: the fast path declines it, the general reader
         // reads it.
         let split = text.replacen(" 200\n", "\n200\n", 1);
@@ -736,6 +768,12 @@ mod tests {
             parse_ply(split.as_bytes(), &Limits::default()).unwrap(),
             general(text.as_bytes()).unwrap()
         );
+        // The bytes parsed are counted once, whichever reader read them.
+        for bytes in [text.as_bytes(), split.as_bytes()] {
+            let meter = Meter::counting();
+            parse_ply_metered(bytes, &Limits::default(), &meter).unwrap();
+            assert_eq!(meter.done(), bytes.len() as u64);
+        }
         // A bad index, a non-finite position, a file cut short: declined, and reported.
         for (damaged, message) in [
             (text.replacen("4 0 100 ", "4 0 20000 ", 1), "out of range"),
