@@ -22,9 +22,11 @@ use rayon::prelude::*;
 pub use solve::{Convergence, System};
 
 mod flat;
+mod index;
 pub mod solve;
 
 pub use flat::{flat_regions, FlatDirection, FlatRegion};
+pub use index::{face_indices, singularities};
 use serde::{Deserialize, Serialize};
 
 /// Minimal complex numbers (two f64), enough for the field.
@@ -170,7 +172,7 @@ pub fn doubled_angles(frames: &Frames, principal: &[Principal]) -> Vec<C> {
 /// Unit direction of each vertex from its doubled angle; where the field vanishes, `fallback`.
 pub fn directions(frames: &Frames, field: &[C], fallback: &[C]) -> Vec<Vec3> {
     field
-        .iter()
+        .par_iter()
         .zip(fallback)
         .enumerate()
         .map(|(v, (z, f))| {
@@ -347,105 +349,6 @@ pub fn global_smoothing(
             Ok(z)
         }
     }
-}
-
-/// Index of the field around each face, in half-turns (a line field's singularities are ±1/2,
-/// i.e. ±1 here); 0 for faces of a smooth field. The turning of the field relative to the
-/// transport around the face, plus twice the face's share of Gaussian curvature (the angle
-/// defects of its interior vertices, shared among their faces), is a whole number of turns;
-/// over a closed surface the indices add up to 2χ (Poincaré–Hopf).
-pub fn face_indices(
-    graph: &EdgeGraph,
-    frames: &Frames,
-    positions: &[Vec3],
-    triangles: &[[u32; 3]],
-    field: &[C],
-) -> Vec<i32> {
-    let edge_of = |a: u32, b: u32| -> Option<usize> {
-        let (lo, hi) = (a.min(b), a.max(b));
-        graph
-            .edges_of(lo)
-            .iter()
-            .map(|&e| e as usize)
-            .find(|&e| graph.ends[e] == [lo, hi])
-    };
-    let wrap = |x: f64| {
-        let two_pi = std::f64::consts::TAU;
-        x - two_pi * ((x + std::f64::consts::PI) / two_pi).floor()
-    };
-    let curvature_share = face_curvature(graph, positions, triangles);
-    // Each vertex's and each edge's angle once, not once a face it is on.
-    let field_angle: Vec<f64> = field.par_iter().map(|z| z.arg()).collect();
-    let transport_angle: Vec<f64> = frames.transport.par_iter().map(|r| r.arg()).collect();
-    triangles
-        .par_iter()
-        .zip(&curvature_share)
-        .map(|(t, k)| {
-            let mut turning = 0.0;
-            for i in 0..3 {
-                let (x, y) = (t[i], t[(i + 1) % 3]);
-                let Some(e) = edge_of(x, y) else { return 0 };
-                // Transport from y into x's frame (the conjugate of the edge's the other way).
-                let r = match graph.ends[e][0] == x {
-                    true => transport_angle[e],
-                    false => -transport_angle[e],
-                };
-                turning += wrap(field_angle[y as usize] + r - field_angle[x as usize]);
-            }
-            ((turning + 2.0 * k) / std::f64::consts::TAU).round() as i32
-        })
-        .collect()
-}
-
-/// Each face's share of the Gaussian curvature: every interior vertex's angle defect
-/// 2π − Σ angles, split among its faces in proportion to their angle there. Boundary vertices
-/// give none.
-fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
-    let angle = |t: &[u32; 3], k: usize| {
-        let p = t.map(|i| positions[i as usize]);
-        let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-        (a.normalize_or_zero().dot(b.normalize_or_zero()) as f64)
-            .clamp(-1.0, 1.0)
-            .acos()
-    };
-    // The angles on every core (three arc cosines a face were most of this at 4M vertices),
-    // summed per vertex in face order as before.
-    let angles: Vec<[f64; 3]> = triangles
-        .par_iter()
-        .map(|t| [0, 1, 2].map(|k| angle(t, k)))
-        .collect();
-    let mut total = vec![0.0f64; positions.len()];
-    for (t, a) in triangles.iter().zip(&angles) {
-        for k in 0..3 {
-            total[t[k] as usize] += a[k];
-        }
-    }
-    let mut boundary = vec![false; positions.len()];
-    for (e, faces) in graph.faces.iter().enumerate() {
-        if faces[1] == crate::curvature::edges::NONE {
-            let [a, b] = graph.ends[e];
-            boundary[a as usize] = true;
-            boundary[b as usize] = true;
-        }
-    }
-    triangles
-        .par_iter()
-        .zip(&angles)
-        .map(|(t, a)| {
-            (0..3)
-                .filter(|&k| !boundary[t[k] as usize] && total[t[k] as usize] > 0.0)
-                .map(|k| {
-                    let v = t[k] as usize;
-                    (std::f64::consts::TAU - total[v]) * a[k] / total[v]
-                })
-                .sum()
-        })
-        .collect()
-}
-
-/// Number of faces with a nonzero index.
-pub fn singularities(indices: &[i32]) -> usize {
-    indices.iter().filter(|&&i| i != 0).count()
 }
 
 /// The field stage: smoothed unit stroke directions (tangent to `normals`) and the number of

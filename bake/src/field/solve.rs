@@ -50,17 +50,45 @@ impl System {
             .zip(self.values[range].iter().copied())
     }
 
+    /// (A x)_v, the row product of vertex v.
+    fn row_times(&self, v: usize, x: &[C]) -> C {
+        let mut sum = x[v].scale(self.diagonal[v]);
+        for (column, value) in self.row(v) {
+            sum = sum + value * x[column as usize];
+        }
+        sum
+    }
+
     /// out = A x, in parallel over rows.
     fn multiply(&self, x: &[C], out: &mut [C]) {
-        out.par_iter_mut().enumerate().for_each(|(v, o)| {
-            let mut sum = x[v].scale(self.diagonal[v]);
-            for (column, value) in self.row(v) {
-                sum = sum + value * x[column as usize];
-            }
-            *o = sum;
-        });
+        out.par_iter_mut()
+            .enumerate()
+            .for_each(|(v, o)| *o = self.row_times(v, x));
+    }
+
+    /// out = A x, and ⟨x, A x⟩ summed as [`dot`] sums it (one pass over the matrix and both
+    /// vectors instead of two).
+    fn multiply_and_dot(&self, x: &[C], out: &mut [C]) -> f64 {
+        let partial: Vec<f64> = out
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(chunk, out)| {
+                let first = chunk * CHUNK;
+                let mut sum = -0.0;
+                for (i, o) in out.iter_mut().enumerate() {
+                    let (xv, ax) = (x[first + i], self.row_times(first + i, x));
+                    *o = ax;
+                    sum += xv.0 * ax.0 + xv.1 * ax.1;
+                }
+                sum
+            })
+            .collect();
+        partial.iter().sum()
     }
 }
+
+/// The length of the pieces a parallel sum is cut into (see [`dot`]).
+const CHUNK: usize = 4096;
 
 /// Real part of the Hermitian inner product ⟨a, b⟩ (the imaginary part vanishes for the
 /// quantities CG needs, since A and the preconditioner are Hermitian).
@@ -69,7 +97,6 @@ impl System {
 /// threads happen to steal work would round differently from run to run and from one thread
 /// count to another, and the bake must be byte-deterministic.
 fn dot(a: &[C], b: &[C]) -> f64 {
-    const CHUNK: usize = 4096;
     let partial: Vec<f64> = a
         .par_chunks(CHUNK)
         .zip(b.par_chunks(CHUNK))
@@ -78,10 +105,10 @@ fn dot(a: &[C], b: &[C]) -> f64 {
     partial.iter().sum()
 }
 
-/// Preconditioned conjugate gradients from `start`, until the relative residual is below
 /// What an iterative solve reports after each iteration (for a progress display).
 pub type Observer<'a> = &'a (dyn Fn(Convergence) + Sync);
 
+/// Preconditioned conjugate gradients from `start`, until the relative residual is below
 /// `tolerance` or after `max_iterations`; `observe` sees where it stands after each iteration.
 pub fn conjugate_gradient(
     system: &System,
@@ -95,7 +122,6 @@ pub fn conjugate_gradient(
     // vectors fewer at the bake's peak memory; the same values, computed the same way).
     let precondition = |r: C, d: f64| r.scale(1.0 / d);
     let preconditioned_dot = |r: &[C]| {
-        const CHUNK: usize = 4096;
         let partial: Vec<f64> = r
             .par_chunks(CHUNK)
             .zip(system.diagonal.par_chunks(CHUNK))
@@ -128,15 +154,29 @@ pub fn conjugate_gradient(
     let mut iterations = 0;
     let mut residual = dot(&r, &r).sqrt() / b_norm;
     while residual > tolerance && iterations < max_iterations {
-        system.multiply(&p, &mut ap);
-        let alpha = rz / dot(&p, &ap).max(1e-300);
-        x.par_iter_mut()
-            .zip(&p)
-            .for_each(|(x, p)| *x = *x + p.scale(alpha));
-        r.par_iter_mut()
-            .zip(&ap)
-            .for_each(|(r, ap)| *r = *r + ap.scale(-alpha));
-        let rz_next = preconditioned_dot(&r);
+        let alpha = rz / system.multiply_and_dot(&p, &mut ap).max(1e-300);
+        // x and r step together, and the two sums the next step needs are taken on the way
+        // (chunk by chunk, as [`dot`] sums): one pass over the vectors instead of four.
+        let partial: Vec<(f64, f64)> = x
+            .par_chunks_mut(CHUNK)
+            .zip(r.par_chunks_mut(CHUNK))
+            .zip(p.par_chunks(CHUNK))
+            .zip(ap.par_chunks(CHUNK))
+            .zip(system.diagonal.par_chunks(CHUNK))
+            .map(|((((x, r), p), ap), d)| {
+                let (mut rz, mut rr) = (-0.0, -0.0);
+                for ((((x, r), p), ap), d) in x.iter_mut().zip(r).zip(p).zip(ap).zip(d) {
+                    *x = *x + p.scale(alpha);
+                    *r = *r + ap.scale(-alpha);
+                    let z = precondition(*r, *d);
+                    rz += r.0 * z.0 + r.1 * z.1;
+                    rr += r.0 * r.0 + r.1 * r.1;
+                }
+                (rz, rr)
+            })
+            .collect();
+        let rz_next: f64 = partial.iter().map(|(rz, _)| rz).sum();
+        let rr: f64 = partial.iter().map(|(_, rr)| rr).sum();
         let beta = rz_next / rz.max(1e-300);
         rz = rz_next;
         p.par_iter_mut()
@@ -144,7 +184,7 @@ pub fn conjugate_gradient(
             .zip(&system.diagonal)
             .for_each(|((p, r), d)| *p = precondition(*r, *d) + p.scale(beta));
         iterations += 1;
-        residual = dot(&r, &r).sqrt() / b_norm;
+        residual = rr.sqrt() / b_norm;
         observe(Convergence {
             iterations,
             relative_residual: residual,
