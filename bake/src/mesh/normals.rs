@@ -3,18 +3,29 @@ use glam::Vec3;
 /// Angle-weighted vertex normals (Thürmer & Wüthrich), which do not depend on how a face is
 /// split into triangles. Vertices on no triangle get +Z so every normal stays unit length.
 pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    use rayon::prelude::*;
+    // Each face's unit normal and corner angles on every core, a block of faces at a time; then
+    // added to its corners' sums in face order, so each sum rounds as it would on one core.
+    const FACES_PER_BLOCK: usize = 1 << 16;
     let mut sums = vec![Vec3::ZERO; positions.len()];
-    for t in triangles {
-        let p = t.map(|i| positions[i as usize]);
-        let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
-        if face == Vec3::ZERO {
-            continue;
-        }
-        for k in 0..3 {
-            sums[t[k] as usize] += face * corner_angle(&p, k);
+    let mut weighted: Vec<Option<(Vec3, [f32; 3])>> = Vec::new();
+    for block in triangles.chunks(FACES_PER_BLOCK) {
+        block
+            .par_iter()
+            .map(|t| {
+                let p = t.map(|i| positions[i as usize]);
+                let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+                (face != Vec3::ZERO).then(|| (face, [0, 1, 2].map(|k| corner_angle(&p, k))))
+            })
+            .collect_into_vec(&mut weighted);
+        for (t, w) in block.iter().zip(&weighted) {
+            let Some((face, angles)) = w else { continue };
+            for k in 0..3 {
+                sums[t[k] as usize] += *face * angles[k];
+            }
         }
     }
-    sums.into_iter()
+    sums.into_par_iter()
         .map(|n| n.try_normalize().unwrap_or(Vec3::Z))
         .collect()
 }
