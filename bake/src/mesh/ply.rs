@@ -302,26 +302,59 @@ fn parse_ply_counting(
     Ok(mesh)
 }
 
-/// The common binary layout read whole slices at a time, on every core: a `vertex` element of
-/// scalar properties only (fixed-size rows) with float or double `x y z` (and `nx ny nz`), then
-/// a `face` element whose one property is its index list, every row valid. `None` for anything
-/// else (other elements, other layouts, a short file, a bad value), which the general reader then
-/// reads or reports.
-fn binary_fast(body: &[u8], big_endian: bool, elements: &[Element]) -> Option<RawMesh> {
+/// The layout both fast readers take, as exporters write it: a `vertex` element of scalar
+/// properties only, then a `face` element whose one property is its index list.
+struct CommonLayout<'a> {
+    vertex: &'a Element,
+    /// The vertex properties in row order.
+    vertex_scalars: Vec<(&'a str, Scalar)>,
+    face: &'a Element,
+    /// The face list's count and index types.
+    list: (Scalar, Scalar),
+}
+
+fn common_layout(elements: &[Element]) -> Option<CommonLayout<'_>> {
     let [vertex, face] = elements else {
         return None;
     };
     if vertex.name != "vertex" || face.name != "face" {
         return None;
     }
+    let vertex_scalars = vertex
+        .properties
+        .iter()
+        .map(|property| match property {
+            Property::Scalar(name, kind) => Some((name.as_str(), *kind)),
+            Property::List(..) => None,
+        })
+        .collect::<Option<_>>()?;
+    let [Property::List(name, count, index)] = face.properties.as_slice() else {
+        return None;
+    };
+    if name != "vertex_indices" && name != "vertex_index" {
+        return None;
+    }
+    Some(CommonLayout {
+        vertex,
+        vertex_scalars,
+        face,
+        list: (*count, *index),
+    })
+}
+
+/// The common binary layout read whole slices at a time, on every core: a `vertex` element of
+/// scalar properties only (fixed-size rows) with float or double `x y z` (and `nx ny nz`), then
+/// a `face` element whose one property is its index list, every row valid. `None` for anything
+/// else (other elements, other layouts, a short file, a bad value), which the general reader then
+/// reads or reports.
+fn binary_fast(body: &[u8], big_endian: bool, elements: &[Element]) -> Option<RawMesh> {
+    let layout = common_layout(elements)?;
+    let (vertex, face) = (layout.vertex, layout.face);
     // Each vertex property's offset in its row, and the row's size.
-    let mut offsets = Vec::with_capacity(vertex.properties.len());
+    let mut offsets = Vec::with_capacity(layout.vertex_scalars.len());
     let mut stride = 0;
-    for property in &vertex.properties {
-        let Property::Scalar(name, kind) = property else {
-            return None;
-        };
-        offsets.push((name.as_str(), *kind, stride));
+    for &(name, kind) in &layout.vertex_scalars {
+        offsets.push((name, kind, stride));
         stride += kind.size();
     }
     let field = |wanted: &str| {
@@ -368,7 +401,8 @@ fn binary_fast(body: &[u8], big_endian: bool, elements: &[Element]) -> Option<Ra
         ),
         _ => None,
     };
-    let triangles = triangle_rows(&body[vertices.len()..], big_endian, face, positions.len())?;
+    let rows = &body[vertices.len()..];
+    let triangles = triangle_rows(rows, big_endian, face.count, layout.list, positions.len())?;
     Some(RawMesh {
         positions,
         normals,
@@ -392,10 +426,9 @@ fn ascii_fast(
     elements: &[Element],
     advance: &(dyn Fn(usize) + Sync),
 ) -> Option<RawMesh> {
-    let [vertex, face] = elements else {
-        return None;
-    };
-    let layout = AsciiLayout::of(vertex, face)?;
+    let common = common_layout(elements)?;
+    let (vertex, face) = (common.vertex, common.face);
+    let layout = AsciiLayout::of(&common)?;
     if body.len() < ASCII_PARALLEL_FROM_BYTES {
         return None;
     }
@@ -468,31 +501,16 @@ struct AsciiRows {
 }
 
 impl AsciiLayout {
-    fn of(vertex: &Element, face: &Element) -> Option<Self> {
-        if vertex.name != "vertex" || face.name != "face" {
-            return None;
-        }
-        let mut names = Vec::with_capacity(vertex.properties.len());
-        for property in &vertex.properties {
-            let Property::Scalar(name, _) = property else {
-                return None;
-            };
-            names.push(name.as_str());
-        }
-        let [Property::List(name, _, _)] = face.properties.as_slice() else {
-            return None;
-        };
-        if name != "vertex_indices" && name != "vertex_index" {
-            return None;
-        }
-        let find = |wanted: &str| names.iter().position(|&n| n == wanted);
+    fn of(common: &CommonLayout) -> Option<Self> {
+        let names = &common.vertex_scalars;
+        let find = |wanted: &str| names.iter().position(|&(name, _)| name == wanted);
         let normals = match [find("nx"), find("ny"), find("nz")] {
             [Some(x), Some(y), Some(z)] => Some([x, y, z]),
             _ => None,
         };
         Some(AsciiLayout {
-            vertices: vertex.count,
-            faces: face.count,
+            vertices: common.vertex.count,
+            faces: common.face.count,
             row_len: names.len(),
             xyz: [find("x")?, find("y")?, find("z")?],
             normals,
@@ -547,19 +565,15 @@ impl AsciiLayout {
 fn triangle_rows(
     bytes: &[u8],
     big_endian: bool,
-    face: &Element,
+    face_count: usize,
+    list: (Scalar, Scalar),
     vertex_count: usize,
 ) -> Option<Vec<[u32; 3]>> {
-    let [Property::List(name, Scalar::U8, index @ (Scalar::I32 | Scalar::U32))] =
-        face.properties.as_slice()
-    else {
+    let (Scalar::U8, index @ (Scalar::I32 | Scalar::U32)) = list else {
         return None;
     };
-    if name != "vertex_indices" && name != "vertex_index" {
-        return None;
-    }
     let row = 1 + 3 * index.size();
-    let rows = bytes.get(..face.count.checked_mul(row)?)?;
+    let rows = bytes.get(..face_count.checked_mul(row)?)?;
     let word = |b: &[u8]| {
         let b = [b[0], b[1], b[2], b[3]];
         match big_endian {
