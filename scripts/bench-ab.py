@@ -18,6 +18,10 @@ runs = int(sys.argv[4]) if len(sys.argv) > 4 else 3
 out_dir = tempfile.mkdtemp(prefix="bench-ab-")
 builds = {"before": old, "now": new}
 stages = {name: {} for name in builds}
+# Read the mesh once first, so that the first build's first run does not pay for the disk.
+with open(mesh, "rb") as source:
+    while source.read(1 << 24):
+        pass
 for _ in range(runs):
     for name, binary in builds.items():
         output = os.path.join(out_dir, f"{name}.glb")
