@@ -236,7 +236,7 @@ fn convert(
             let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance).into_owned();
             let crease_angle = weld.crease_angle.to_radians();
             let smooth = weld.crease_angle >= 180.0
-                || super::normals::smooth_everywhere(
+                || super::creases::smooth_everywhere(
                     &welded.positions,
                     &welded.triangles,
                     &welded.normals,

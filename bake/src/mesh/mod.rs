@@ -5,6 +5,7 @@
 //! OBJ or PLY becomes a one-mesh [`GltfDocument`](sketch_formats::GltfDocument) only when the
 //! writer asks for it ([`SourceModel::document`]).
 
+mod creases;
 mod gltf_meshes;
 mod lines;
 mod load;
@@ -14,11 +15,12 @@ mod ply;
 mod topology;
 mod weld;
 
+pub use creases::{crease_normals, CreaseNormals};
 pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
 pub use load::{
     load_model, load_model_from, load_model_metered, read_source, SourceFormat, SourceModel,
 };
-pub use normals::{crease_normals, vertex_normals, CreaseNormals};
+pub use normals::vertex_normals;
 pub use obj::{parse_obj, parse_obj_metered};
 pub use ply::{parse_ply, parse_ply_metered};
 pub use topology::{topology, Topology};
