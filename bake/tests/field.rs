@@ -158,7 +158,8 @@ fn singularities_of_the_real_meshes() {
 
 #[test]
 fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
-    // The default iterative solver must give the field the Cholesky factorisation gives: the same
+    // The default iterative solver (Jacobi, then the multigrid where Jacobi is slow: all of these
+    // but the 38k bunny) must give the field the Cholesky factorisation gives: the same
     // directions where the data holds them, and no more singularities anywhere.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
     for name in [
@@ -192,7 +193,7 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
         // The observer (a progress display) sees every iteration, the last as the result says.
         let seen = std::sync::Mutex::new(Vec::new());
         let observe = |c: solve::Convergence| seen.lock().unwrap().push(c.iterations);
-        let (iterative, convergence) = solve::conjugate_gradient(
+        let (iterative, convergence) = solve::iterative(
             &system,
             &raw,
             defaults.tolerance,
@@ -232,4 +233,95 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
             "{name}: {singular_iterative} singular faces against {singular_exact}"
         );
     }
+}
+
+#[test]
+fn multigrid_keeps_the_iterations_flat_where_jacobi_grows() {
+    // A torus held only on a band about its outer equator (weight 1, its principal directions),
+    // free elsewhere and started from directions scattered at random there: the solve must carry
+    // the band's field around the tube, which Jacobi's conjugate gradients do one edge an
+    // iteration. The multigrid's iterations must not grow with the resolution, and both must
+    // reach the exact solution.
+    let mut counts = Vec::new();
+    for (nu, nv) in [(48, 24), (192, 96)] {
+        let mesh = sketch_testkit::torus(nu, nv);
+        let p = prepare(&mesh.positions, &mesh.triangles);
+        let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
+        let band: Vec<f32> = p
+            .welded
+            .positions
+            .iter()
+            .map(
+                |q| match glam::Vec2::new(q.x, q.y).length() > 1.2 && q.z.abs() < 0.1 {
+                    true => 1.0,
+                    false => 0.0,
+                },
+            )
+            .collect();
+        let mut raw = doubled_angles(&frames, &p.principal);
+        let mut seed = 12345u64;
+        for (z, &w) in raw.iter_mut().zip(&band) {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            if w == 0.0 {
+                *z = Complex::polar(
+                    (seed >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU,
+                );
+            }
+        }
+        let system = global_system(
+            &p.graph,
+            &frames,
+            &p.welded.positions,
+            &p.welded.triangles,
+            &raw,
+            &band,
+            1.0,
+        );
+        let exact = directions(&frames, &solve::cholesky(&system).unwrap(), &raw);
+        let tolerance = FieldParams::default().tolerance;
+        let (jacobi, by_jacobi) =
+            solve::conjugate_gradient(&system, &raw, tolerance, 5000, &|_| {});
+        let (multigrid, by_multigrid) =
+            solve::multigrid(&system, raw.clone(), tolerance, 5000, &|_| {}).unwrap();
+        for (name, field, c) in [
+            ("Jacobi", &jacobi, by_jacobi),
+            ("multigrid", &multigrid, by_multigrid),
+        ] {
+            assert!(c.relative_residual <= tolerance, "{name} did not converge");
+            let errors: Vec<f32> = directions(&frames, field, &raw)
+                .iter()
+                .zip(&exact)
+                .map(|(a, b)| line_angle_degrees(*a, *b))
+                .collect();
+            let (median, p90) = median_p90(errors);
+            assert!(
+                median < 0.05 && p90 < 0.5,
+                "{name}: median {median}°, p90 {p90}°"
+            );
+        }
+        println!(
+            "torus {nu}x{nv} ({} vertices): Jacobi {} iterations, multigrid {}",
+            raw.len(),
+            by_jacobi.iterations,
+            by_multigrid.iterations
+        );
+        counts.push((by_jacobi.iterations, by_multigrid.iterations));
+    }
+    let [(jacobi_coarse, coarse), (jacobi_fine, fine)] = counts[..] else {
+        unreachable!()
+    };
+    assert!(
+        jacobi_fine > 2 * jacobi_coarse,
+        "Jacobi grows: {jacobi_coarse} -> {jacobi_fine}"
+    );
+    assert!(
+        fine <= coarse + coarse / 2 + 2,
+        "multigrid: {coarse} -> {fine}"
+    );
+    assert!(
+        3 * fine < jacobi_fine,
+        "multigrid {fine} against Jacobi {jacobi_fine}"
+    );
 }

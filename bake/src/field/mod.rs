@@ -23,6 +23,7 @@ pub use solve::{Convergence, System};
 
 mod flat;
 mod index;
+mod multigrid;
 pub mod solve;
 
 pub use flat::{flat_regions, FlatDirection, FlatRegion};
@@ -339,7 +340,7 @@ pub fn global_smoothing(
     match params.solver {
         Solver::Cholesky => solve::cholesky(&system),
         Solver::ConjugateGradient => {
-            let (z, _) = solve::conjugate_gradient(
+            let (z, _) = solve::iterative(
                 &system,
                 raw,
                 params.tolerance,

@@ -4,13 +4,16 @@
 //! per-edge transport as off-diagonal phase) plus a diagonal data term. It is stored per vertex,
 //! as rows, so a matrix-vector product is one parallel pass over the vertices.
 //!
-//! - [`conjugate_gradient`] (default): Jacobi-preconditioned conjugate gradients started from the
-//!   principal directions. Where the weights are high the system is diagonally dominant and a
-//!   few dozen iterations converge; measured on a 1M-vertex torus (2-core VM) 0.4 s against
-//!   5.5 s for the factorisation below, with the same singularity counts on the real meshes.
+//! - [`iterative`] (default): conjugate gradients started from the principal directions, with
+//!   Jacobi's preconditioner ([`conjugate_gradient`]) and, where that has not converged after a
+//!   few dozen iterations, one multigrid W-cycle ([`multigrid`]). Where the weights are high the
+//!   system is diagonally dominant and Jacobi alone converges: measured on a 1M-vertex torus
+//!   (2-core VM) 0.4 s against 5.5 s for the factorisation below, with the same singularity
+//!   counts on the real meshes.
 //! - [`cholesky`]: faer's sparse Cholesky, exact; its fill grows faster than linearly, which is
 //!   what the iterative solver avoids at a million vertices.
 
+use super::multigrid::Multigrid;
 use super::C;
 use faer::prelude::*;
 use faer::sparse::{SparseColMat, Triplet};
@@ -38,11 +41,11 @@ pub struct Convergence {
 }
 
 impl System {
-    fn len(&self) -> usize {
+    pub(super) fn len(&self) -> usize {
         self.diagonal.len()
     }
 
-    fn row(&self, v: usize) -> impl Iterator<Item = (u32, C)> + '_ {
+    pub(super) fn row(&self, v: usize) -> impl Iterator<Item = (u32, C)> + '_ {
         let range = self.offsets[v] as usize..self.offsets[v + 1] as usize;
         self.columns[range.clone()]
             .iter()
@@ -60,7 +63,7 @@ impl System {
     }
 
     /// out = A x, in parallel over rows.
-    fn multiply(&self, x: &[C], out: &mut [C]) {
+    pub(super) fn multiply(&self, x: &[C], out: &mut [C]) {
         out.par_iter_mut()
             .enumerate()
             .for_each(|(v, o)| *o = self.row_times(v, x));
@@ -185,6 +188,126 @@ pub fn conjugate_gradient(
             .for_each(|((p, r), d)| *p = precondition(*r, *d) + p.scale(beta));
         iterations += 1;
         residual = rr.sqrt() / b_norm;
+        observe(Convergence {
+            iterations,
+            relative_residual: residual,
+        });
+    }
+    (
+        x,
+        Convergence {
+            iterations,
+            relative_residual: residual,
+        },
+    )
+}
+
+/// Iterations of Jacobi-preconditioned conjugate gradients before the multigrid takes over.
+const JACOBI_ITERATIONS: u32 = 30;
+
+/// The default iterative solve. Jacobi's preconditioner first: on a surface whose principal
+/// directions are already smooth (the benchmark tori) it converges in about 20 iterations at any
+/// size, at the cost of one matrix product each. Where it has not converged after
+/// [`JACOBI_ITERATIONS`] (a scan's noisy low-confidence parts: 416 iterations on the
+/// 435k-vertex dragon), the multigrid takes over from where it is (15 more there). `observe`
+/// sees the iterations of both, counted on.
+pub fn iterative(
+    system: &System,
+    start: &[C],
+    tolerance: f64,
+    max_iterations: u32,
+    observe: Observer,
+) -> (Vec<C>, Convergence) {
+    let jacobi = max_iterations.min(JACOBI_ITERATIONS);
+    let (x, done) = conjugate_gradient(system, start, tolerance, jacobi, observe);
+    let left = max_iterations - done.iterations;
+    if done.relative_residual <= tolerance || left == 0 {
+        return (x, done);
+    }
+    let counted = |c: Convergence| {
+        observe(Convergence {
+            iterations: done.iterations + c.iterations,
+            ..c
+        })
+    };
+    let (x, more) = match multigrid(system, x, tolerance, left, &counted) {
+        Ok(solved) => solved,
+        // No hierarchy: Jacobi goes on.
+        Err(x) => conjugate_gradient(system, &x, tolerance, left, &counted),
+    };
+    let total = Convergence {
+        iterations: done.iterations + more.iterations,
+        ..more
+    };
+    (x, total)
+}
+
+/// Conjugate gradients preconditioned by one W-cycle of [`Multigrid`] from `start`; `Err(start)`
+/// where the hierarchy cannot be built.
+pub fn multigrid(
+    system: &System,
+    start: Vec<C>,
+    tolerance: f64,
+    max_iterations: u32,
+    observe: Observer,
+) -> Result<(Vec<C>, Convergence), Vec<C>> {
+    let Some(hierarchy) = Multigrid::new(system) else {
+        return Err(start);
+    };
+    let precondition = |r: &[C], out: &mut [C]| hierarchy.apply(r, out);
+    Ok(preconditioned_cg(
+        system,
+        start,
+        &precondition,
+        tolerance,
+        max_iterations,
+        observe,
+    ))
+}
+
+/// Conjugate gradients preconditioned by `precondition` (out = B r, B Hermitian positive
+/// definite), from `start`, until the relative residual is below `tolerance` or after
+/// `max_iterations`.
+fn preconditioned_cg(
+    system: &System,
+    start: Vec<C>,
+    precondition: &(dyn Fn(&[C], &mut [C]) + Sync),
+    tolerance: f64,
+    max_iterations: u32,
+    observe: Observer,
+) -> (Vec<C>, Convergence) {
+    let n = system.len();
+    let mut x = start;
+    let mut r = vec![C::default(); n];
+    system.multiply(&x, &mut r);
+    r.par_iter_mut()
+        .zip(&system.rhs)
+        .for_each(|(r, b)| *r = *b + r.scale(-1.0));
+    let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
+    let mut z = vec![C::default(); n];
+    precondition(&r, &mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut ap = vec![C::default(); n];
+    let mut iterations = 0;
+    let mut residual = dot(&r, &r).sqrt() / b_norm;
+    while residual > tolerance && iterations < max_iterations {
+        let alpha = rz / system.multiply_and_dot(&p, &mut ap).max(1e-300);
+        x.par_iter_mut()
+            .zip(&p)
+            .for_each(|(x, p)| *x = *x + p.scale(alpha));
+        r.par_iter_mut()
+            .zip(&ap)
+            .for_each(|(r, ap)| *r = *r + ap.scale(-alpha));
+        precondition(&r, &mut z);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz.max(1e-300);
+        rz = rz_next;
+        p.par_iter_mut()
+            .zip(&z)
+            .for_each(|(p, z)| *p = *z + p.scale(beta));
+        iterations += 1;
+        residual = dot(&r, &r).sqrt() / b_norm;
         observe(Convergence {
             iterations,
             relative_residual: residual,
