@@ -92,18 +92,18 @@ impl<'a> Multigrid<'a> {
             .zip(&a.diagonal)
             .map(|(r, d)| r.scale(OMEGA / d))
             .collect();
-        let left = residual(a, r, &x);
+        let left = a.residual(r, &x);
         let mut restricted = vec![C::default(); t.coarse_count];
         for ((res, &c), ph) in left.iter().zip(&t.aggregate).zip(&t.phase) {
             restricted[c as usize] = restricted[c as usize] + ph.conj() * *res;
         }
         let mut correction = self.cycle(level + 1, &restricted);
-        // Above the bottom, a second cycle on what the first left (a W-cycle): with one
-        // cycle the iterations still grew with the levels (14 -> 31 on the banded torus of the
-        // tests from 1,152 to 18,432 vertices; 14 -> 20 with two). Still O(n): each level is
-        // about a sixth of the one above.
+        // Unless the next level is the bottom (solved exactly), a second cycle on what the first
+        // left (a W-cycle): with one cycle the iterations still grew with the levels (14 -> 31
+        // on the banded torus of the tests from 1,152 to 18,432 vertices; 14 -> 20 with two).
+        // Still O(n): each level is about a sixth of the one above.
         if level + 1 < self.transfers.len() {
-            let left = residual(&self.coarse[level], &restricted, &correction);
+            let left = self.matrix(level + 1).residual(&restricted, &correction);
             let more = self.cycle(level + 1, &left);
             for (c, m) in correction.iter_mut().zip(&more) {
                 *c = *c + *m;
@@ -113,23 +113,13 @@ impl<'a> Multigrid<'a> {
             .zip(&t.aggregate)
             .zip(&t.phase)
             .for_each(|((x, &c), ph)| *x = *x + *ph * correction[c as usize]);
-        let left = residual(a, r, &x);
+        let left = a.residual(r, &x);
         x.par_iter_mut()
             .zip(&left)
             .zip(&a.diagonal)
             .for_each(|((x, res), d)| *x = *x + res.scale(OMEGA / d));
         x
     }
-}
-
-/// r − A x.
-fn residual(a: &System, r: &[C], x: &[C]) -> Vec<C> {
-    let mut ax = vec![C::default(); r.len()];
-    a.multiply(x, &mut ax);
-    ax.par_iter_mut()
-        .zip(r)
-        .for_each(|(ax, r)| *ax = *r + ax.scale(-1.0));
-    ax
 }
 
 /// The phase that carries a neighbour's value into v's frame along the entry `a` of row v: a

@@ -69,6 +69,16 @@ impl System {
             .for_each(|(v, o)| *o = self.row_times(v, x));
     }
 
+    /// b − A x.
+    pub(super) fn residual(&self, b: &[C], x: &[C]) -> Vec<C> {
+        let mut r = vec![C::default(); b.len()];
+        self.multiply(x, &mut r);
+        r.par_iter_mut()
+            .zip(b)
+            .for_each(|(r, b)| *r = *b + r.scale(-1.0));
+        r
+    }
+
     /// out = A x, and ⟨x, A x⟩ summed as [`dot`] sums it (one pass over the matrix and both
     /// vectors instead of two).
     fn multiply_and_dot(&self, x: &[C], out: &mut [C]) -> f64 {
@@ -141,11 +151,7 @@ pub fn conjugate_gradient(
         partial.iter().sum::<f64>()
     };
     let mut x = start.to_vec();
-    let mut r = vec![C::default(); n];
-    system.multiply(&x, &mut r);
-    r.par_iter_mut()
-        .zip(&system.rhs)
-        .for_each(|(r, b)| *r = *b + r.scale(-1.0));
+    let mut r = system.residual(&system.rhs, &x);
     let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
     let mut p: Vec<C> = r
         .par_iter()
@@ -278,11 +284,7 @@ fn preconditioned_cg(
 ) -> (Vec<C>, Convergence) {
     let n = system.len();
     let mut x = start;
-    let mut r = vec![C::default(); n];
-    system.multiply(&x, &mut r);
-    r.par_iter_mut()
-        .zip(&system.rhs)
-        .for_each(|(r, b)| *r = *b + r.scale(-1.0));
+    let mut r = system.residual(&system.rhs, &x);
     let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
     let mut z = vec![C::default(); n];
     precondition(&r, &mut z);
