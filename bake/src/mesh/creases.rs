@@ -279,18 +279,16 @@ fn smooth_groups(fans: &Fans) -> SmoothGroups {
         first: Vec::with_capacity(count + 1),
         normals: Vec::new(),
     };
+    let mut next = 0u32;
     for (of_entry, group_counts, normals) in blocks {
         groups.of_entry.extend(of_entry);
         for n in group_counts {
-            groups.first.push(groups.normals.len() as u32);
-            groups
-                .normals
-                .extend(std::iter::repeat_n(Vec3::ZERO, n as usize));
+            groups.first.push(next);
+            next += n;
         }
-        let filled = groups.normals.len() - normals.len();
-        groups.normals[filled..].copy_from_slice(&normals);
+        groups.normals.extend(normals);
     }
-    groups.first.push(groups.normals.len() as u32);
+    groups.first.push(next);
     groups
 }
 
