@@ -30,6 +30,44 @@ struct Transfer {
     aggregate: Vec<u32>,
     phase: Vec<C>,
     coarse_count: usize,
+    /// The members of aggregate c, in vertex order: `members[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    members: Vec<u32>,
+}
+
+impl Transfer {
+    fn members_of(&self, c: usize) -> &[u32] {
+        &self.members[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    /// coarse = Pᴴ fine: each aggregate sums its members carried into its frame, in vertex
+    /// order.
+    fn restrict(&self, fine: &[C], coarse: &mut [C]) {
+        coarse.par_iter_mut().enumerate().for_each(|(c, out)| {
+            *out = self.members_of(c).iter().fold(C::default(), |sum, &v| {
+                sum + self.phase[v as usize].conj() * fine[v as usize]
+            });
+        });
+    }
+
+    /// fine += P coarse.
+    fn prolong_add(&self, coarse: &[C], fine: &mut [C]) {
+        fine.par_iter_mut()
+            .zip(&self.aggregate)
+            .zip(&self.phase)
+            .for_each(|((x, &c), ph)| *x = *x + *ph * coarse[c as usize]);
+    }
+}
+
+/// The vectors one level's cycle needs, made once: `left` at this level's size, the others at
+/// the next one's. (Made afresh on every cycle they cost a page fault a page: this process
+/// returns large freed blocks to the system, see main.rs.)
+struct Work {
+    left: Vec<C>,
+    restricted: Vec<C>,
+    correction: Vec<C>,
+    coarse_left: Vec<C>,
+    more: Vec<C>,
 }
 
 pub struct Multigrid<'a> {
@@ -38,6 +76,8 @@ pub struct Multigrid<'a> {
     transfers: Vec<Transfer>,
     coarse: Vec<System>,
     bottom: DenseCholesky,
+    /// `work[l]` for the cycle at level l.
+    work: Vec<Work>,
 }
 
 impl<'a> Multigrid<'a> {
@@ -60,65 +100,96 @@ impl<'a> Multigrid<'a> {
             transfers.push(transfer);
         }
         let bottom = DenseCholesky::new(coarse.last().unwrap_or(fine))?;
+        let zeros = |n: usize| vec![C::default(); n];
+        let work = transfers
+            .iter()
+            .enumerate()
+            .map(|(l, t)| Work {
+                left: zeros(t.aggregate.len()),
+                restricted: zeros(t.coarse_count),
+                correction: zeros(t.coarse_count),
+                // The second cycle of a W runs only above the level before the bottom.
+                coarse_left: zeros(if l + 1 < transfers.len() {
+                    t.coarse_count
+                } else {
+                    0
+                }),
+                more: zeros(if l + 1 < transfers.len() {
+                    t.coarse_count
+                } else {
+                    0
+                }),
+            })
+            .collect();
         Some(Multigrid {
             fine,
             transfers,
             coarse,
             bottom,
+            work,
         })
     }
 
-    fn matrix(&self, level: usize) -> &System {
-        match level {
-            0 => self.fine,
-            l => &self.coarse[l - 1],
-        }
-    }
-
     /// out = B r, B the cycle from level 0 (a fixed Hermitian positive definite operator).
-    pub fn apply(&self, r: &[C], out: &mut [C]) {
-        out.copy_from_slice(&self.cycle(0, r));
+    pub fn apply(&mut self, r: &[C], out: &mut [C]) {
+        let matrices: Vec<&System> = std::iter::once(self.fine).chain(&self.coarse).collect();
+        let levels = Levels {
+            matrices: &matrices,
+            transfers: &self.transfers,
+            bottom: &self.bottom,
+        };
+        levels.cycle(0, r, out, &mut self.work);
     }
+}
 
-    fn cycle(&self, level: usize, r: &[C]) -> Vec<C> {
+/// The hierarchy as one cycle reads it.
+struct Levels<'h> {
+    matrices: &'h [&'h System],
+    transfers: &'h [Transfer],
+    bottom: &'h DenseCholesky,
+}
+
+impl Levels<'_> {
+    /// x = one cycle at `level` applied to r; `work` holds the work of this level and below.
+    fn cycle(&self, level: usize, r: &[C], x: &mut [C], work: &mut [Work]) {
         if level == self.transfers.len() {
-            return self.bottom.solve(r);
+            self.bottom.solve(r, x);
+            return;
         }
-        let a = self.matrix(level);
+        let a = self.matrices[level];
         let t = &self.transfers[level];
+        let (here, below) = work.split_first_mut().expect("one Work a level");
         // Pre-smoothing from zero, the coarse correction of what is left, post-smoothing.
-        let mut x: Vec<C> = r
-            .par_iter()
+        x.par_iter_mut()
+            .zip(r)
             .zip(&a.diagonal)
-            .map(|(r, d)| r.scale(OMEGA / d))
-            .collect();
-        let left = a.residual(r, &x);
-        let mut restricted = vec![C::default(); t.coarse_count];
-        for ((res, &c), ph) in left.iter().zip(&t.aggregate).zip(&t.phase) {
-            restricted[c as usize] = restricted[c as usize] + ph.conj() * *res;
-        }
-        let mut correction = self.cycle(level + 1, &restricted);
+            .for_each(|((x, r), d)| *x = r.scale(OMEGA / d));
+        a.residual_into(r, x, &mut here.left);
+        t.restrict(&here.left, &mut here.restricted);
+        self.cycle(level + 1, &here.restricted, &mut here.correction, below);
         // Unless the next level is the bottom (solved exactly), a second cycle on what the first
         // left (a W-cycle): with one cycle the iterations still grew with the levels (14 -> 31
         // on the banded torus of the tests from 1,152 to 18,432 vertices; 14 -> 20 with two).
-        // Still O(n): each level is about a sixth of the one above.
+        // Still O(n): on the 435k-vertex dragon the first coarse level is about half the fine one
+        // and each one below it about a sixth of the one above.
         if level + 1 < self.transfers.len() {
-            let left = self.matrix(level + 1).residual(&restricted, &correction);
-            let more = self.cycle(level + 1, &left);
-            for (c, m) in correction.iter_mut().zip(&more) {
-                *c = *c + *m;
-            }
+            self.matrices[level + 1].residual_into(
+                &here.restricted,
+                &here.correction,
+                &mut here.coarse_left,
+            );
+            self.cycle(level + 1, &here.coarse_left, &mut here.more, below);
+            here.correction
+                .par_iter_mut()
+                .zip(&here.more)
+                .for_each(|(c, m)| *c = *c + *m);
         }
+        t.prolong_add(&here.correction, x);
+        a.residual_into(r, x, &mut here.left);
         x.par_iter_mut()
-            .zip(&t.aggregate)
-            .zip(&t.phase)
-            .for_each(|((x, &c), ph)| *x = *x + *ph * correction[c as usize]);
-        let left = a.residual(r, &x);
-        x.par_iter_mut()
-            .zip(&left)
+            .zip(&here.left)
             .zip(&a.diagonal)
             .for_each(|((x, res), d)| *x = *x + res.scale(OMEGA / d));
-        x
     }
 }
 
@@ -180,37 +251,44 @@ fn aggregate(a: &System, level: usize) -> Transfer {
             }
         }
     }
+    let (start, members) = members(&aggregate, count as usize);
     Transfer {
         aggregate,
         phase,
         coarse_count: count as usize,
+        start,
+        members,
     }
+}
+
+/// Each aggregate's members in vertex order, by a counting sort: (start, members).
+fn members(aggregate: &[u32], count: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; count + 1];
+    for &c in aggregate {
+        start[c as usize + 1] += 1;
+    }
+    for c in 0..count {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut members = vec![0u32; aggregate.len()];
+    for (v, &c) in aggregate.iter().enumerate() {
+        members[fill[c as usize] as usize] = v as u32;
+        fill[c as usize] += 1;
+    }
+    (start, members)
 }
 
 /// The coarse matrix PᴴAP, row by row on every core: each aggregate's members' rows, carried
 /// into the aggregate's frame and summed by coarse column.
 fn galerkin(a: &System, t: &Transfer) -> System {
     let n = t.coarse_count;
-    // The members of each aggregate, in vertex order.
-    let mut start = vec![0u32; n + 1];
-    for &c in &t.aggregate {
-        start[c as usize + 1] += 1;
-    }
-    for c in 0..n {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; t.aggregate.len()];
-    for (v, &c) in t.aggregate.iter().enumerate() {
-        members[fill[c as usize] as usize] = v as u32;
-        fill[c as usize] += 1;
-    }
     let rows: Vec<(f64, Vec<(u32, C)>)> = (0..n)
         .into_par_iter()
         .map(|c| {
             let mut diagonal = 0.0;
             let mut entries: Vec<(u32, C)> = Vec::new();
-            for &v in &members[start[c] as usize..start[c + 1] as usize] {
+            for &v in t.members_of(c) {
                 let v = v as usize;
                 diagonal += a.diagonal[v];
                 let pv = t.phase[v].conj();
@@ -289,24 +367,23 @@ impl DenseCholesky {
         Some(DenseCholesky { n, l })
     }
 
-    /// x with A x = r: L y = r, then Lᴴ x = y.
-    fn solve(&self, r: &[C]) -> Vec<C> {
+    /// x with A x = r: L y = r, then Lᴴ x = y (y kept in x).
+    fn solve(&self, r: &[C], x: &mut [C]) {
         let (n, l) = (self.n, &self.l);
-        let mut y = r.to_vec();
+        x.copy_from_slice(r);
         for i in 0..n {
-            let mut s = y[i];
+            let mut s = x[i];
             for k in 0..i {
-                s = s + (l[i * n + k] * y[k]).scale(-1.0);
+                s = s + (l[i * n + k] * x[k]).scale(-1.0);
             }
-            y[i] = s.scale(1.0 / l[i * n + i].0);
+            x[i] = s.scale(1.0 / l[i * n + i].0);
         }
         for i in (0..n).rev() {
-            let mut s = y[i];
+            let mut s = x[i];
             for k in i + 1..n {
-                s = s + (l[k * n + i].conj() * y[k]).scale(-1.0);
+                s = s + (l[k * n + i].conj() * x[k]).scale(-1.0);
             }
-            y[i] = s.scale(1.0 / l[i * n + i].0);
+            x[i] = s.scale(1.0 / l[i * n + i].0);
         }
-        y
     }
 }

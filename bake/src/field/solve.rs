@@ -5,7 +5,7 @@
 //! as rows, so a matrix-vector product is one parallel pass over the vertices.
 //!
 //! - [`iterative`] (default): conjugate gradients started from the principal directions, with
-//!   Jacobi's preconditioner ([`conjugate_gradient`]) and, where that has not converged after a
+//!   Jacobi's preconditioner ([`conjugate_gradient`]) and, where that would take more than a
 //!   few dozen iterations, one multigrid W-cycle ([`multigrid`]). Where the weights are high the
 //!   system is diagonally dominant and Jacobi alone converges: measured on a 1M-vertex torus
 //!   (2-core VM) 0.4 s against 5.5 s for the factorisation below, with the same singularity
@@ -62,21 +62,19 @@ impl System {
         sum
     }
 
-    /// out = A x, in parallel over rows.
-    pub(super) fn multiply(&self, x: &[C], out: &mut [C]) {
-        out.par_iter_mut()
-            .enumerate()
-            .for_each(|(v, o)| *o = self.row_times(v, x));
-    }
-
     /// b − A x.
     pub(super) fn residual(&self, b: &[C], x: &[C]) -> Vec<C> {
         let mut r = vec![C::default(); b.len()];
-        self.multiply(x, &mut r);
-        r.par_iter_mut()
-            .zip(b)
-            .for_each(|(r, b)| *r = *b + r.scale(-1.0));
+        self.residual_into(b, x, &mut r);
         r
+    }
+
+    /// out = b − A x, in one pass over the rows.
+    pub(super) fn residual_into(&self, b: &[C], x: &[C], out: &mut [C]) {
+        out.par_iter_mut()
+            .zip(b)
+            .enumerate()
+            .for_each(|(v, (o, b))| *o = *b + self.row_times(v, x).scale(-1.0));
     }
 
     /// out = A x, and ⟨x, A x⟩ summed as [`dot`] sums it (one pass over the matrix and both
@@ -130,6 +128,26 @@ pub fn conjugate_gradient(
     max_iterations: u32,
     observe: Observer,
 ) -> (Vec<C>, Convergence) {
+    jacobi_cg(
+        system,
+        start,
+        tolerance,
+        max_iterations,
+        &|_| false,
+        observe,
+    )
+}
+
+/// [`conjugate_gradient`], which also stops once `give_up` says so of the relative residuals so
+/// far (the start's first).
+fn jacobi_cg(
+    system: &System,
+    start: &[C],
+    tolerance: f64,
+    max_iterations: u32,
+    give_up: &dyn Fn(&[f64]) -> bool,
+    observe: Observer,
+) -> (Vec<C>, Convergence) {
     let n = system.len();
     // The Jacobi preconditioner M⁻¹ r is taken where it is used rather than stored (two
     // vectors fewer at the bake's peak memory; the same values, computed the same way).
@@ -162,7 +180,8 @@ pub fn conjugate_gradient(
     let mut ap = vec![C::default(); n];
     let mut iterations = 0;
     let mut residual = dot(&r, &r).sqrt() / b_norm;
-    while residual > tolerance && iterations < max_iterations {
+    let mut history = vec![residual];
+    while residual > tolerance && iterations < max_iterations && !give_up(&history) {
         let alpha = rz / system.multiply_and_dot(&p, &mut ap).max(1e-300);
         // x and r step together, and the two sums the next step needs are taken on the way
         // (chunk by chunk, as [`dot`] sums): one pass over the vectors instead of four.
@@ -194,6 +213,7 @@ pub fn conjugate_gradient(
             .for_each(|((p, r), d)| *p = precondition(*r, *d) + p.scale(beta));
         iterations += 1;
         residual = rr.sqrt() / b_norm;
+        history.push(residual);
         observe(Convergence {
             iterations,
             relative_residual: residual,
@@ -208,15 +228,39 @@ pub fn conjugate_gradient(
     )
 }
 
-/// Iterations of Jacobi-preconditioned conjugate gradients before the multigrid takes over.
+/// Iterations of Jacobi-preconditioned conjugate gradients at most before the multigrid takes
+/// over.
 const JACOBI_ITERATIONS: u32 = 30;
+/// Iterations before Jacobi's pace is judged (see [`too_slow`]), and how many of the last ones
+/// it is measured over.
+const PACE_FROM: usize = 10;
+const PACE_OVER: usize = 5;
+
+/// Whether Jacobi, at the pace of its last [`PACE_OVER`] iterations, would still be short of
+/// `tolerance` after [`JACOBI_ITERATIONS`]. Conjugate gradients fall fastest at first, so the
+/// pace is taken after [`PACE_FROM`]: on the 1M-vertex torus it foretells 19.4 iterations at
+/// the 10th (19 are needed), on the 435k-vertex dragon 100 (Jacobi alone needed 416).
+fn too_slow(residuals: &[f64], tolerance: f64) -> bool {
+    let done = residuals.len() - 1;
+    if done < PACE_FROM {
+        return false;
+    }
+    let (then, now) = (residuals[done - PACE_OVER], residuals[done]);
+    let pace = (now / then).ln() / PACE_OVER as f64;
+    if pace.is_nan() || pace >= 0.0 {
+        return true;
+    }
+    let to_go = (tolerance / now).ln() / pace;
+    done as f64 + to_go > JACOBI_ITERATIONS as f64
+}
 
 /// The default iterative solve. Jacobi's preconditioner first: on a surface whose principal
 /// directions are already smooth (the benchmark tori) it converges in about 20 iterations at any
-/// size, at the cost of one matrix product each. Where it has not converged after
+/// size, at the cost of one matrix product each. Where it would need more than
 /// [`JACOBI_ITERATIONS`] (a scan's noisy low-confidence parts: 416 iterations on the
-/// 435k-vertex dragon), the multigrid takes over from where it is (15 more there). `observe`
-/// sees the iterations of both, counted on.
+/// 435k-vertex dragon), the multigrid takes over from where it is, as soon as Jacobi's pace
+/// shows it ([`too_slow`]; 12 more on the dragon after 10). `observe` sees the iterations of
+/// both, counted on.
 pub fn iterative(
     system: &System,
     start: &[C],
@@ -225,7 +269,8 @@ pub fn iterative(
     observe: Observer,
 ) -> (Vec<C>, Convergence) {
     let jacobi = max_iterations.min(JACOBI_ITERATIONS);
-    let (x, done) = conjugate_gradient(system, start, tolerance, jacobi, observe);
+    let slow = |residuals: &[f64]| too_slow(residuals, tolerance);
+    let (x, done) = jacobi_cg(system, start, tolerance, jacobi, &slow, observe);
     let left = max_iterations - done.iterations;
     if done.relative_residual <= tolerance || left == 0 {
         return (x, done);
@@ -257,14 +302,14 @@ pub fn multigrid(
     max_iterations: u32,
     observe: Observer,
 ) -> Result<(Vec<C>, Convergence), Vec<C>> {
-    let Some(hierarchy) = Multigrid::new(system) else {
+    let Some(mut hierarchy) = Multigrid::new(system) else {
         return Err(start);
     };
-    let precondition = |r: &[C], out: &mut [C]| hierarchy.apply(r, out);
+    let mut precondition = |r: &[C], out: &mut [C]| hierarchy.apply(r, out);
     Ok(preconditioned_cg(
         system,
         start,
-        &precondition,
+        &mut precondition,
         tolerance,
         max_iterations,
         observe,
@@ -277,7 +322,7 @@ pub fn multigrid(
 fn preconditioned_cg(
     system: &System,
     start: Vec<C>,
-    precondition: &(dyn Fn(&[C], &mut [C]) + Sync),
+    precondition: &mut dyn FnMut(&[C], &mut [C]),
     tolerance: f64,
     max_iterations: u32,
     observe: Observer,
@@ -343,4 +388,36 @@ pub fn cholesky(system: &System) -> Result<Vec<C>, String> {
     let mut rhs = Mat::<c64>::from_fn(n, 1, |v, _| c64::new(system.rhs[v].0, system.rhs[v].1));
     llt.solve_in_place(rhs.as_mut());
     Ok((0..n).map(|v| C(rhs[(v, 0)].re, rhs[(v, 0)].im)).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Relative residuals of Jacobi's conjugate gradients (tolerance 1e-6), iterations 0..=10, as
+    // the bake printed them.
+    const TORUS_1M: [f64; 11] = [
+        2.787e-2, 7.071e-3, 2.431e-3, 9.866e-4, 4.475e-4, 2.227e-4, 1.292e-4, 8.472e-5, 5.961e-5,
+        4.650e-5, 3.376e-5,
+    ];
+    const DRAGON: [f64; 11] = [
+        3.522e1, 7.967, 3.810, 2.585, 1.534, 1.234, 1.096, 8.778e-1, 8.095e-1, 6.333e-1, 5.920e-1,
+    ];
+
+    #[test]
+    fn jacobi_gives_way_only_where_its_pace_falls_short() {
+        // The torus converged in 19 Jacobi iterations: it keeps them (and its bytes).
+        assert!(!too_slow(&TORUS_1M, 1e-6));
+        // The dragon needed 416: it hands over at the 10th.
+        assert!(too_slow(&DRAGON, 1e-6));
+        // Not judged before the 10th iteration, however slow.
+        assert!(!too_slow(&DRAGON[..10], 1e-6));
+        // A residual that stalls or grows hands over.
+        let mut stalled = TORUS_1M;
+        stalled[10] = stalled[5];
+        assert!(too_slow(&stalled, 1e-6));
+        // A looser tolerance is within the torus's reach sooner, and the dragon's still not.
+        assert!(!too_slow(&TORUS_1M, 1e-4));
+        assert!(too_slow(&DRAGON, 1e-2));
+    }
 }
