@@ -104,21 +104,19 @@ impl<'a> Multigrid<'a> {
         let work = transfers
             .iter()
             .enumerate()
-            .map(|(l, t)| Work {
-                left: zeros(t.aggregate.len()),
-                restricted: zeros(t.coarse_count),
-                correction: zeros(t.coarse_count),
+            .map(|(l, t)| {
                 // The second cycle of a W runs only above the level before the bottom.
-                coarse_left: zeros(if l + 1 < transfers.len() {
-                    t.coarse_count
-                } else {
-                    0
-                }),
-                more: zeros(if l + 1 < transfers.len() {
-                    t.coarse_count
-                } else {
-                    0
-                }),
+                let second = match l + 1 < transfers.len() {
+                    true => t.coarse_count,
+                    false => 0,
+                };
+                Work {
+                    left: zeros(t.aggregate.len()),
+                    restricted: zeros(t.coarse_count),
+                    correction: zeros(t.coarse_count),
+                    coarse_left: zeros(second),
+                    more: zeros(second),
+                }
             })
             .collect();
         Some(Multigrid {
