@@ -12,21 +12,31 @@ use super::edges::EdgeGraph;
 use super::principal::{from_shape_operator, Principal};
 use glam::{DVec3, Vec3};
 
-/// Monomials of the cubic jet without the constant term (the surface passes through the vertex).
+/// Monomials of the cubic jet without the constant term (the surface passes through the vertex),
+/// as exponents (of x, of y): x, y, x², xy, y², x³, x²y, xy², y³.
 const TERMS: usize = 9;
+const EXPONENTS: [(usize, usize); TERMS] = [
+    (1, 0),
+    (0, 1),
+    (2, 0),
+    (1, 1),
+    (0, 2),
+    (3, 0),
+    (2, 1),
+    (1, 2),
+    (0, 3),
+];
 
-fn monomials(x: f64, y: f64) -> [f64; TERMS] {
-    [
-        x,
-        y,
-        x * x,
-        x * y,
-        y * y,
-        x * x * x,
-        x * x * y,
-        x * y * y,
-        y * y * y,
-    ]
+/// The highest degree of a product of two monomials: the normal matrix's entries are the
+/// points' weighted moments of x^a y^b with a + b up to this.
+const MOMENT_DEGREE: usize = 6;
+/// The number of moments x^a y^b with a + b ≤ 6, kept in the order a = 0, 1, …, then b = 0, 1, ….
+const MOMENTS: usize = (MOMENT_DEGREE + 1) * (MOMENT_DEGREE + 2) / 2;
+
+/// The index of the moment of x^a y^b among the [`MOMENTS`].
+const fn moment_index(a: usize, b: usize) -> usize {
+    // Rows a' < a hold 7 - a' moments each.
+    a * (2 * MOMENT_DEGREE + 3 - a) / 2 + b
 }
 
 /// The vertex and its neighbours within `rings` edge steps (more if that gives too few points).
@@ -59,28 +69,39 @@ fn neighbourhood(
     }
 }
 
-/// Least-squares solve of the normal equations with Gaussian elimination (partial pivoting).
-fn solve(mut a: [[f64; TERMS]; TERMS], mut b: [f64; TERMS]) -> Option<[f64; TERMS]> {
-    for col in 0..TERMS {
-        let pivot = (col..TERMS).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[pivot][col].abs() < 1e-12 {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        let pivot_row = a[col];
-        for row in col + 1..TERMS {
-            let f = a[row][col] / pivot_row[col];
-            for (value, above) in a[row][col..].iter_mut().zip(&pivot_row[col..]) {
-                *value -= f * above;
+/// Solves the normal equations a x = b by Cholesky's factorisation (a is symmetric, and
+/// positive definite unless the points do not determine a cubic: then None).
+fn solve(a: &[[f64; TERMS]; TERMS], b: &[f64; TERMS]) -> Option<[f64; TERMS]> {
+    // The lower factor L (a = L Lᵀ), row by row, with the reciprocals of its diagonal.
+    let mut l = [[0.0; TERMS]; TERMS];
+    let mut inverse_diagonal = [0.0; TERMS];
+    for i in 0..TERMS {
+        for j in 0..=i {
+            let sum = (l[i][..j].iter().zip(&l[j][..j])).fold(a[i][j], |s, (p, q)| s - p * q);
+            if i == j {
+                // Relative to the entry itself: a pivot lost to cancellation means the points
+                // lie on a curve of degree 3 or less, which does not fix the cubic.
+                if sum.is_nan() || sum <= 1e-12 * a[i][i] {
+                    return None;
+                }
+                let root = sum.sqrt();
+                l[i][i] = root;
+                inverse_diagonal[i] = 1.0 / root;
+            } else {
+                l[i][j] = sum * inverse_diagonal[j];
             }
-            b[row] -= f * b[col];
         }
     }
+    // L y = b, then Lᵀ x = y.
+    let mut y = [0.0; TERMS];
+    for i in 0..TERMS {
+        let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
+        y[i] = (b[i] - s) * inverse_diagonal[i];
+    }
     let mut x = [0.0; TERMS];
-    for row in (0..TERMS).rev() {
-        let s: f64 = (row + 1..TERMS).map(|k| a[row][k] * x[k]).sum();
-        x[row] = (b[row] - s) / a[row][row];
+    for i in (0..TERMS).rev() {
+        let s: f64 = (i + 1..TERMS).map(|k| l[k][i] * x[k]).sum();
+        x[i] = (y[i] - s) * inverse_diagonal[i];
     }
     Some(x)
 }
@@ -99,31 +120,42 @@ fn fit(
         .map(|p| (*p - centre).length())
         .fold(0.0, f64::max)
         .max(1e-30);
-    let mut ata = [[0.0; TERMS]; TERMS];
+    let inverse_scale = 1.0 / scale;
+    // Entry (i, j) of the normal matrix is the weighted moment of x^(aᵢ + aⱼ) y^(bᵢ + bⱼ), so a
+    // point adds to 28 moments rather than to the matrix's 45 distinct entries.
+    let mut moments = [0.0; MOMENTS];
     let mut atb = [0.0; TERMS];
     for (p, area) in points.iter().zip(areas) {
-        let d = (*p - centre) / scale;
+        let d = (*p - centre) * inverse_scale;
         let (x, y, z) = (d.dot(t1), d.dot(t2), d.dot(normal));
         // Each point stands for its share of the surface (so a densely meshed side does not
         // outvote a coarse one), and nearer points count more: the jet is a local approximation.
         let w = area / (1.0 + (x * x + y * y) * 4.0);
-        let m = monomials(x, y);
-        // The normal matrix is symmetric: its upper triangle is accumulated, then mirrored.
-        for i in 0..TERMS {
-            let wm = w * m[i];
-            for j in i..TERMS {
-                ata[i][j] += wm * m[j];
+        let mut x_powers = [w; MOMENT_DEGREE + 1];
+        let mut y_powers = [1.0; MOMENT_DEGREE + 1];
+        for k in 1..=MOMENT_DEGREE {
+            x_powers[k] = x_powers[k - 1] * x;
+            y_powers[k] = y_powers[k - 1] * y;
+        }
+        // In moment_index's order; constant bounds, so the compiler unrolls both loops.
+        let mut at = 0;
+        for (a, x_power) in x_powers.iter().enumerate() {
+            for y_power in &y_powers[..=MOMENT_DEGREE - a] {
+                moments[at] += x_power * y_power;
+                at += 1;
             }
-            atb[i] += wm * z;
+        }
+        for (rhs, &(a, b)) in atb.iter_mut().zip(&EXPONENTS) {
+            *rhs += x_powers[a] * y_powers[b] * z;
         }
     }
-    let upper = ata;
-    for (i, row) in ata.iter_mut().enumerate() {
-        for (j, value) in row.iter_mut().enumerate().take(i) {
-            *value = upper[j][i];
-        }
-    }
-    let c = solve(ata, atb)?;
+    let ata: [[f64; TERMS]; TERMS] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let ((ai, bi), (aj, bj)) = (EXPONENTS[i], EXPONENTS[j]);
+            moments[moment_index(ai + aj, bi + bj)]
+        })
+    });
+    let c = solve(&ata, &atb)?;
     // z = c0 x + c1 y + c2 x² + c3 xy + c4 y² + …, in units of `scale`.
     let (fx, fy) = (c[0], c[1]);
     let (fxx, fxy, fyy) = (2.0 * c[2] / scale, c[3] / scale, 2.0 * c[4] / scale);
@@ -197,4 +229,73 @@ pub fn jet(
         );
         (frame, bending)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moment_indices_follow_the_order_of_accumulation() {
+        // The order in which `fit` adds a point's moments: a outer, b inner, a + b ≤ 6.
+        let mut at = 0;
+        for a in 0..=MOMENT_DEGREE {
+            for b in 0..=MOMENT_DEGREE - a {
+                assert_eq!(moment_index(a, b), at, "x^{a} y^{b}");
+                at += 1;
+            }
+        }
+        assert_eq!(at, MOMENTS);
+    }
+
+    #[test]
+    fn the_normal_equations_are_solved_and_a_rank_deficient_set_is_refused() {
+        // a = Mᵀ M + I for a fixed M is symmetric positive definite; b = a x for a known x.
+        let m: [[f64; TERMS]; TERMS] =
+            std::array::from_fn(|i| std::array::from_fn(|j| ((i * 7 + j * 3) % 5) as f64 - 2.0));
+        let a: [[f64; TERMS]; TERMS] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                (0..TERMS).map(|k| m[k][i] * m[k][j]).sum::<f64>() + f64::from(i == j)
+            })
+        });
+        let x: [f64; TERMS] = std::array::from_fn(|i| i as f64 - 4.0);
+        let b: [f64; TERMS] = std::array::from_fn(|i| (0..TERMS).map(|j| a[i][j] * x[j]).sum());
+        let solved = solve(&a, &b).expect("positive definite");
+        for (s, e) in solved.iter().zip(&x) {
+            assert!((s - e).abs() < 1e-9, "{solved:?}");
+        }
+        // Points on a line (y = 0) leave every monomial in y undetermined.
+        let line: Vec<DVec3> = (0..20)
+            .map(|i| DVec3::new(i as f64 * 0.1 - 1.0, 0.0, 0.3))
+            .collect();
+        let areas = vec![1.0; line.len()];
+        assert!(fit(&line, &areas, DVec3::new(0.0, 0.0, 0.3), DVec3::Z).is_none());
+    }
+
+    #[test]
+    fn a_cubic_height_field_gives_back_its_shape_operator() {
+        // z = -(k1 x² + k2 y²) / 2 + a cubic term: convex towards +z with curvatures k1, k2.
+        let (k1, k2) = (2.0, 0.5);
+        let mut points = vec![DVec3::ZERO];
+        for i in -3..=3 {
+            for j in -3..=3 {
+                let (x, y) = (i as f64 * 0.01, j as f64 * 0.013);
+                let z = -(k1 * x * x + k2 * y * y) / 2.0 + 0.3 * x * x * y;
+                points.push(DVec3::new(x, y, z));
+            }
+        }
+        let areas = vec![1.0; points.len()];
+        let ([s11, s12, s22], t1, t2) = fit(&points, &areas, DVec3::ZERO, DVec3::Z).unwrap();
+        // The shape operator in (t1, t2), turned back into (x, y).
+        let to_xy = |u: DVec3, v: DVec3| {
+            let (ux, uy, vx, vy) = (u.x, u.y, v.x, v.y);
+            [
+                ux * ux * s11 + 2.0 * ux * vx * s12 + vx * vx * s22,
+                ux * uy * s11 + (ux * vy + uy * vx) * s12 + vx * vy * s22,
+                uy * uy * s11 + 2.0 * uy * vy * s12 + vy * vy * s22,
+            ]
+        };
+        let [sxx, sxy, syy] = to_xy(t1, t2);
+        assert!((sxx - k1).abs() < 1e-6 && sxy.abs() < 1e-6 && (syy - k2).abs() < 1e-6);
+    }
 }
