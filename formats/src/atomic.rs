@@ -21,17 +21,22 @@ pub fn hold_writes() -> RwLockWriteGuard<'static, ()> {
 /// Writes `bytes` to a temporary file beside `path`, flushes it, then renames it over `path`.
 /// On failure the temporary file is removed and `path` is left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
-    replace(path, bytes, true)
+    replace(path, &[bytes], true)
+}
+
+/// As [`write_atomic`], of the file that `pieces` make one after the other.
+pub(crate) fn write_atomic_pieces(path: &Path, pieces: &[&[u8]]) -> Result<(), FormatError> {
+    replace(path, pieces, true)
 }
 
 /// As [`write_atomic`] without waiting for the data to reach the disk: a reader never sees half
 /// a file, but after a crash the file may hold garbage. For caches whose readers check what
 /// they read.
 pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
-    replace(path, bytes, false)
+    replace(path, &[bytes], false)
 }
 
-fn replace(path: &Path, bytes: &[u8], durable: bool) -> Result<(), FormatError> {
+fn replace(path: &Path, pieces: &[&[u8]], durable: bool) -> Result<(), FormatError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -49,7 +54,9 @@ fn replace(path: &Path, bytes: &[u8], durable: bool) -> Result<(), FormatError> 
         .unwrap_or_else(|poisoned| poisoned.into_inner());
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
+        for piece in pieces {
+            file.write_all(piece)?;
+        }
         if durable {
             file.sync_all()?;
         }

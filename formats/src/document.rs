@@ -282,6 +282,14 @@ impl GltfDocument {
 
     /// Serialises as one GLB file.
     pub fn to_glb(&self) -> Vec<u8> {
+        let (head, bin, padding) = self.glb_pieces();
+        [&head[..], bin, &[0; 3][..padding]].concat()
+    }
+
+    /// The GLB file as three pieces to write one after the other: the header, the JSON chunk
+    /// and the BIN chunk's header; the buffer itself; the buffer's padding (0 to 3 bytes). The
+    /// writer streams them, so the whole model is not copied once more at the bake's peak.
+    fn glb_pieces(&self) -> (Vec<u8>, &[u8], usize) {
         let mut json = self.json.clone();
         if let Some(buffer) = json
             .pointer_mut("/buffers/0")
@@ -291,12 +299,10 @@ impl GltfDocument {
         }
         let mut json_chunk = serde_json::to_vec(&json).unwrap_or_default();
         json_chunk.resize(json_chunk.len().next_multiple_of(4), b' ');
-        // The buffer goes straight into the file's bytes, padded there (a copy of it first was
-        // one more copy of the whole model at the bake's peak).
         let bin_len = self.bin.len().next_multiple_of(4);
         let has_bin = !self.bin.is_empty();
         let total = 12 + 8 + json_chunk.len() + if has_bin { 8 + bin_len } else { 0 };
-        let mut out = Vec::with_capacity(total);
+        let mut head = Vec::with_capacity(28 + json_chunk.len());
         for word in [
             GLB_MAGIC,
             2,
@@ -304,16 +310,14 @@ impl GltfDocument {
             json_chunk.len() as u32,
             CHUNK_JSON,
         ] {
-            out.extend_from_slice(&word.to_le_bytes());
+            head.extend_from_slice(&word.to_le_bytes());
         }
-        out.extend_from_slice(&json_chunk);
+        head.extend_from_slice(&json_chunk);
         if has_bin {
-            out.extend_from_slice(&(bin_len as u32).to_le_bytes());
-            out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
-            out.extend_from_slice(&self.bin);
-            out.resize(total, 0);
+            head.extend_from_slice(&(bin_len as u32).to_le_bytes());
+            head.extend_from_slice(&CHUNK_BIN.to_le_bytes());
         }
-        out
+        (head, &self.bin, bin_len - self.bin.len())
     }
 
     /// Serialises as `.gltf` JSON text whose buffer is the file `bin_uri` (holding [`Self::bin`]).
@@ -333,7 +337,10 @@ impl GltfDocument {
     /// Writes the document atomically as `path` (and `path` with `.bin` for [`Container::Gltf`]).
     pub fn write(&self, path: &Path, container: Container) -> Result<(), FormatError> {
         match container {
-            Container::Glb => crate::write_atomic(path, &self.to_glb()),
+            Container::Glb => {
+                let (head, bin, padding) = self.glb_pieces();
+                crate::atomic::write_atomic_pieces(path, &[&head, bin, &[0; 3][..padding]])
+            }
             Container::Gltf => {
                 let bin_path = path.with_extension("bin");
                 let bin_uri = bin_path
@@ -773,6 +780,24 @@ mod tests {
         let back = GltfDocument::parse(&glb, Path::new("x.glb")).unwrap();
         assert_eq!(back.json, doc.json);
         assert_eq!(back.bin, doc.bin);
+    }
+
+    #[test]
+    fn a_written_glb_is_the_serialised_one_padded_to_four_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut doc = GltfDocument::new_empty("test");
+        // Six bytes of buffer: the BIN chunk needs two bytes of padding.
+        doc.push_buffer_view(&[1, 2, 3, 4, 5, 6], None);
+        let path = dir.path().join("w.glb");
+        doc.write(&path, Container::Glb).unwrap();
+        let written = std::fs::read(&path).unwrap();
+        assert_eq!(written, doc.to_glb());
+        assert_eq!(written.len() % 4, 0);
+        let declared = u32::from_le_bytes(written[8..12].try_into().unwrap());
+        assert_eq!(declared as usize, written.len());
+        assert_eq!(&written[written.len() - 2..], &[0, 0]);
+        let back = GltfDocument::parse(&written, &path).unwrap();
+        assert_eq!(&back.bin[..6], &doc.bin[..]);
     }
 
     #[test]
