@@ -13,6 +13,19 @@ fn without_writer_key(mut t: Ktx2Texture) -> Ktx2Texture {
     t
 }
 
+/// Bakes a copy of `source` into a GLB at `out` with the TAM embedded (`source` is kept to
+/// compare against).
+fn write_embedded_glb(out: &Path, source: &GltfDocument, bake: &Bake) {
+    write_baked(
+        out,
+        source.clone(),
+        bake,
+        Container::Glb,
+        &TamStorage::Embedded,
+    )
+    .unwrap();
+}
+
 fn assert_round_trip(path: &Path, bake: &Bake) {
     let asset = read_baked(path).expect("the baked asset reads back");
     assert_eq!(asset.primitives, bake.primitives, "per-vertex data");
@@ -38,7 +51,7 @@ fn glb_round_trip_is_exact() {
     let bake = test_bake(&source);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("suzanne.glb");
-    write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(&out, source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
     assert_round_trip(&out, &bake);
 }
 
@@ -52,7 +65,7 @@ fn gltf_with_bin_and_sidecar_tam_round_trips() {
         .unwrap();
     write_baked(
         &out,
-        &source,
+        source,
         &bake,
         Container::Gltf,
         &TamStorage::Sidecar("shared tam.ktx2".into()),
@@ -79,7 +92,7 @@ fn two_assets_share_one_sidecar_tam() {
         let out = dir.path().join(name);
         write_baked(
             &out,
-            &source,
+            source,
             &bake,
             Container::Glb,
             &TamStorage::Sidecar("tam.ktx2".into()),
@@ -98,7 +111,7 @@ fn the_source_content_is_kept() {
     let bake = test_bake(&source);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.glb");
-    write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_embedded_glb(&out, &source, &bake);
     let baked = GltfDocument::read(&out).unwrap();
     for key in [
         "nodes",
@@ -156,7 +169,7 @@ fn external_buffers_and_images_are_embedded_and_kept() {
     );
     let bake = test_bake(&source);
     let out = dir.path().join("elsewhere.glb");
-    write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_embedded_glb(&out, &source, &bake);
     let baked = GltfDocument::read(&out).unwrap();
     for key in [
         "nodes",
@@ -181,11 +194,12 @@ fn normals_are_added_where_the_source_has_none() {
         .remove("NORMAL");
     let mut bake = test_bake(&source);
     assert_eq!(bake.added_normals.len(), 1);
-    let doc = sketch_formats::asset::bake_document(&source, &bake, &TamStorage::Embedded).unwrap();
+    let doc =
+        sketch_formats::asset::bake_document(source.clone(), &bake, &TamStorage::Embedded).unwrap();
     assert!(doc.json["meshes"][0]["primitives"][0]["attributes"]["NORMAL"].is_u64());
     bake.added_normals.clear();
     let err =
-        sketch_formats::asset::bake_document(&source, &bake, &TamStorage::Embedded).unwrap_err();
+        sketch_formats::asset::bake_document(source, &bake, &TamStorage::Embedded).unwrap_err();
     assert!(err.0.contains("no NORMAL"), "{err}");
 }
 
@@ -195,7 +209,7 @@ fn write_then_edit(
     let source = GltfDocument::read(&mesh_path("box_textured.glb")).unwrap();
     let bake = test_bake(&source);
     let mut doc =
-        sketch_formats::asset::bake_document(&source, &bake, &TamStorage::Embedded).unwrap();
+        sketch_formats::asset::bake_document(source, &bake, &TamStorage::Embedded).unwrap();
     edit(&mut doc);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("edited.glb");
@@ -247,7 +261,7 @@ fn a_missing_sidecar_is_an_error_naming_it() {
     let out = dir.path().join("box.glb");
     write_baked(
         &out,
-        &source,
+        source,
         &bake,
         Container::Glb,
         &TamStorage::Sidecar("gone.ktx2".into()),
@@ -281,9 +295,15 @@ fn the_writer_refuses_data_that_breaks_the_contract() {
     for (problem, break_it) in cases {
         let mut bake = good.clone();
         break_it(&mut bake);
-        let err = write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded)
-            .unwrap_err()
-            .to_string();
+        let err = write_baked(
+            &out,
+            source.clone(),
+            &bake,
+            Container::Glb,
+            &TamStorage::Embedded,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(
             err.contains("never.glb") && err.contains(problem),
             "{problem}: {err}"
@@ -296,7 +316,7 @@ fn the_writer_refuses_data_that_breaks_the_contract() {
 fn ktx2_files_in_assets_read_with_the_ktx2_crate() {
     let source = GltfDocument::read(&mesh_path("box_textured.glb")).unwrap();
     let bake = test_bake(&source);
-    let doc = sketch_formats::asset::bake_document(&source, &bake, &TamStorage::Embedded).unwrap();
+    let doc = sketch_formats::asset::bake_document(source, &bake, &TamStorage::Embedded).unwrap();
     let view = doc.json["extensions"][EXTENSION_NAME]["tam"]["texture"]["bufferView"]
         .as_u64()
         .unwrap() as usize;

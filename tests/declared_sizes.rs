@@ -109,7 +109,7 @@ fn declared_sizes_beyond_the_limits_allocate_nothing_large() {
     let baked = at("baked.glb");
     sketch_formats::write_baked(
         &baked,
-        &source,
+        source,
         &bake,
         sketch_formats::Container::Glb,
         &sketch_formats::TamStorage::Embedded,

@@ -81,7 +81,14 @@ fn baked_assets_pass_the_khronos_validator() {
             .to_string_lossy()
             .into_owned();
         let glb = dir.path().join(format!("{stem}.glb"));
-        write_baked(&glb, source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+        write_baked(
+            &glb,
+            source.clone(),
+            &bake,
+            Container::Glb,
+            &TamStorage::Embedded,
+        )
+        .unwrap();
         written.push(glb);
     }
     // The other container and the shared sidecar TAM.
@@ -91,7 +98,7 @@ fn baked_assets_pass_the_khronos_validator() {
     let gltf = dir.path().join("suzanne split.gltf");
     write_baked(
         &gltf,
-        source,
+        source.clone(),
         &bake,
         Container::Gltf,
         &TamStorage::Sidecar("tam.ktx2".into()),
@@ -118,7 +125,7 @@ fn an_asset_with_generated_tam_and_paper_passes_the_validator() {
     bake.textures = sketch_bake::tam::baked_textures(&tam, &paper);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.glb");
-    write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(&out, source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
     validate(std::slice::from_ref(&out));
     let back = read_baked(&out).unwrap();
     assert_eq!(back.textures.tam_tones, tam.tones);

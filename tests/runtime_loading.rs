@@ -13,7 +13,7 @@ fn node_hierarchy_and_streams_are_loaded() {
     let source = GltfDocument::read(&write_external_gltf(dir.path())).unwrap();
     let bake = test_bake(&source);
     let out = dir.path().join("tri.glb");
-    write_baked(&out, &source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(&out, source, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
 
     let model = sketch_runtime::load_model(&out).unwrap();
     assert_eq!(model.instances.len(), 1);
@@ -38,10 +38,11 @@ fn every_real_glb_loads_with_all_triangles() {
         let source = GltfDocument::read(&mesh_path(name)).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join(name);
+        let bake = test_bake(&source);
         write_baked(
             &out,
-            &source,
-            &test_bake(&source),
+            source.clone(),
+            &bake,
             Container::Glb,
             &TamStorage::Embedded,
         )

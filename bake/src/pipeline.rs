@@ -670,7 +670,14 @@ fn write_output(
         let document = model.document();
         colour_corners(&document, &mut bake.primitives)
             .map_err(|e| BakeError::input(input, e.to_string()))?;
-        write_baked(output, &document, &bake, container, &tam_storage)?;
+        // A converted source's document is moved into the baked one, a glTF's copied.
+        write_baked(
+            output,
+            document.into_owned(),
+            &bake,
+            container,
+            &tam_storage,
+        )?;
         Ok::<_, BakeError>(())
     })?;
     let size = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());

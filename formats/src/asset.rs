@@ -268,18 +268,15 @@ fn check_textures(t: &BakedTextures) -> Result<(), DataError> {
     )
 }
 
-/// Adds the bake to a copy of `source`. Pure: nothing touches the disk.
+/// Adds the bake to the source document `doc` (taken, not copied: at 10M vertices its buffer
+/// is half a gigabyte). Pure: nothing touches the disk.
 pub fn bake_document(
-    source: &GltfDocument,
+    mut doc: GltfDocument,
     bake: &Bake,
     tam: &TamStorage,
 ) -> Result<GltfDocument, DataError> {
-    let gltf = source.typed()?;
+    let gltf = doc.typed()?;
     check_textures(&bake.textures)?;
-    let mut doc = source.clone();
-    // Room for everything the bake appends, so the buffer is not grown by doubling (at 10M
-    // vertices its slack was gigabytes of the bake's peak).
-    doc.bin.reserve(appended_bytes(bake));
     let wanted = triangle_primitives(&doc.json);
     for &(mesh, primitive) in &wanted {
         let mut matching = bake
@@ -298,7 +295,7 @@ pub fn bake_document(
         }
         check_primitive(data, position_count(&gltf, mesh, primitive)?)?;
         if let Some(corners) = &data.corners {
-            check_corners(corners, &gltf, source, mesh, primitive)?;
+            check_corners(corners, &gltf, &doc, mesh, primitive)?;
         }
     }
     if let Some(extra) = bake
@@ -312,6 +309,9 @@ pub fn bake_document(
         )));
     }
 
+    // Room for everything the bake appends, so the buffer is not grown by doubling (at 10M
+    // vertices its slack was gigabytes of the bake's peak).
+    doc.bin.reserve(appended_bytes(bake));
     for ((mesh, primitive), normals) in &bake.added_normals {
         let vertices = position_count(&gltf, *mesh, *primitive)?;
         if normals.len() != vertices {
@@ -460,10 +460,11 @@ fn set_extension(object: &mut Value, value: Value) {
     object["extensions"][EXTENSION_NAME] = value;
 }
 
-/// Writes a baked asset atomically. A [`TamStorage::Sidecar`] file is not written here.
+/// Writes the source document `source` with the bake added, atomically. A
+/// [`TamStorage::Sidecar`] file is not written here.
 pub fn write_baked(
     path: &Path,
-    source: &GltfDocument,
+    source: GltfDocument,
     bake: &Bake,
     container: Container,
     tam: &TamStorage,

@@ -50,7 +50,7 @@ fn square_with_material(dir: &Path, image: &[u8]) -> PathBuf {
         .map(|a| a.push(json!("KHR_texture_transform")))
         .unwrap_or_else(|| doc.json["extensionsUsed"] = json!(["KHR_texture_transform"]));
     let path = dir.join("square.glb");
-    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(&path, doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
     path
 }
 

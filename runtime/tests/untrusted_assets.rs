@@ -23,7 +23,7 @@ fn asset_with_sidecar(dir: &Path, uri: &str) -> PathBuf {
     }
     let path = models.join("square.glb");
     let storage = TamStorage::Sidecar(uri.to_owned());
-    write_baked(&path, &doc, &bake, Container::Glb, &storage).unwrap();
+    write_baked(&path, doc, &bake, Container::Glb, &storage).unwrap();
     path
 }
 
@@ -119,7 +119,14 @@ fn a_node_hierarchy_that_is_not_a_forest_is_refused() {
     doc.json["nodes"] = serde_json::json!(nodes);
     doc.json["scenes"] = serde_json::json!([{ "nodes": [0] }]);
     let path = dir.path().join("dag.glb");
-    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(
+        &path,
+        doc.clone(),
+        &bake,
+        Container::Glb,
+        &TamStorage::Embedded,
+    )
+    .unwrap();
     let err = load_model(&path).unwrap_err().to_string();
     assert!(
         err.contains("dag.glb") && err.contains("reached twice"),
@@ -127,7 +134,7 @@ fn a_node_hierarchy_that_is_not_a_forest_is_refused() {
     );
 
     doc.json["nodes"] = serde_json::json!([{ "children": [1] }, { "children": [0], "mesh": 0 }]);
-    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(&path, doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
     let err = load_model(&path).unwrap_err().to_string();
     assert!(err.contains("reached twice"), "{err}");
 }

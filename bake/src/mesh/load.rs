@@ -80,14 +80,13 @@ impl SourceModel {
                 let positions: Vec<[f32; 3]> =
                     mesh.positions.iter().map(|p| p.to_array()).collect();
                 let normals: Vec<[f32; 3]> = mesh.normals.iter().map(|n| n.to_array()).collect();
-                let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
                 Cow::Owned(GltfDocument::single_mesh(
                     crate::GENERATOR,
                     name,
                     &positions,
                     &normals,
                     texcoords.as_deref(),
-                    &indices,
+                    mesh.triangles.as_flattened(),
                 ))
             }
         }

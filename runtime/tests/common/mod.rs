@@ -16,7 +16,7 @@ pub fn baked_square(dir: &Path) -> PathBuf {
 pub fn baked_square_with(dir: &Path, direction: [f32; 3]) -> PathBuf {
     let (doc, bake) = square(direction);
     let path = dir.join("square.glb");
-    write_baked(&path, &doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
+    write_baked(&path, doc, &bake, Container::Glb, &TamStorage::Embedded).unwrap();
     path
 }
 
