@@ -283,13 +283,13 @@ impl GltfDocument {
     /// Serialises as one GLB file.
     pub fn to_glb(&self) -> Vec<u8> {
         let (head, bin, padding) = self.glb_pieces();
-        [&head[..], bin, &[0; 3][..padding]].concat()
+        [&head[..], bin, padding].concat()
     }
 
     /// The GLB file as three pieces to write one after the other: the header, the JSON chunk
-    /// and the BIN chunk's header; the buffer itself; the buffer's padding (0 to 3 bytes). The
+    /// and the BIN chunk's header; the buffer itself; the buffer's padding (0 to 3 zeros). The
     /// writer streams them, so the whole model is not copied once more at the bake's peak.
-    fn glb_pieces(&self) -> (Vec<u8>, &[u8], usize) {
+    fn glb_pieces(&self) -> (Vec<u8>, &[u8], &'static [u8]) {
         let mut json = self.json.clone();
         if let Some(buffer) = json
             .pointer_mut("/buffers/0")
@@ -317,7 +317,7 @@ impl GltfDocument {
             head.extend_from_slice(&(bin_len as u32).to_le_bytes());
             head.extend_from_slice(&CHUNK_BIN.to_le_bytes());
         }
-        (head, &self.bin, bin_len - self.bin.len())
+        (head, &self.bin, &[0; 3][..bin_len - self.bin.len()])
     }
 
     /// Serialises as `.gltf` JSON text whose buffer is the file `bin_uri` (holding [`Self::bin`]).
@@ -339,7 +339,7 @@ impl GltfDocument {
         match container {
             Container::Glb => {
                 let (head, bin, padding) = self.glb_pieces();
-                crate::atomic::write_atomic_pieces(path, &[&head, bin, &[0; 3][..padding]])
+                crate::atomic::write_atomic_pieces(path, &[&head, bin, padding])
             }
             Container::Gltf => {
                 let bin_path = path.with_extension("bin");
