@@ -6,6 +6,10 @@
 //! at p: 0 for marks glued to the surface. The thesis's screen-space mapping would show at p
 //! what frame 1 had at p, so R_sd = mean |S₁(p) − S₁(p')| over the same pixels is what sliding
 //! marks score. R / R_sd is the fraction of the shower-door effect left.
+//!
+//! Frame 1 is read between its pixel centres in two ways: bilinearly, as the issue measured,
+//! and with a Lanczos-3 kernel, whose own floor for fine marks is a tenth of the bilinear one,
+//! so that what is left there is the strokes' own change, not the measure's blur.
 
 mod render_support;
 
@@ -48,49 +52,92 @@ fn linear_depth(camera: &Camera, d: f32) -> f32 {
     camera.near * camera.far / (camera.far - d * (camera.far - camera.near))
 }
 
-/// Frame `v`'s stroke value at `q` (pixels, y down), bilinear, where all four pixels around it
-/// are on the model at the depth `expected` (linear) of the point reprojected there: None where
+/// How frame 1's stroke image is read between its pixel centres.
+#[derive(Clone, Copy, Debug)]
+enum Reconstruction {
+    /// Two taps an axis. It blurs marks near the pixel size (a 3-px sinusoid half a pixel off
+    /// keeps half its amplitude), which sets the measure's floor for fine marks.
+    Bilinear,
+    /// Lanczos with three lobes, six taps an axis: that sinusoid keeps 91 % of its amplitude.
+    Lanczos3,
+}
+
+impl Reconstruction {
+    /// The first tap and the weights along one axis at `f` (in units of pixel centres).
+    fn taps(self, f: f32) -> (i64, Vec<f32>) {
+        let base = f.floor();
+        let t = f - base;
+        match self {
+            Reconstruction::Bilinear => (base as i64, vec![1.0 - t, t]),
+            Reconstruction::Lanczos3 => {
+                let sinc = |x: f32| {
+                    let px = std::f32::consts::PI * x;
+                    if px.abs() < 1e-6 {
+                        1.0
+                    } else {
+                        px.sin() / px
+                    }
+                };
+                let weights: Vec<f32> = (-2..=3)
+                    .map(|k| t - k as f32)
+                    .map(|x| sinc(x) * sinc(x / 3.0))
+                    .collect();
+                let sum: f32 = weights.iter().sum();
+                (base as i64 - 2, weights.iter().map(|w| w / sum).collect())
+            }
+        }
+    }
+}
+
+/// Frame `v`'s stroke value at `q` (pixels, y down), where every pixel the reconstruction reads
+/// is on the model at the depth `expected` (linear) of the point reprojected there: None where
 /// the point is hidden or off the model in that frame.
-fn sample_visible(v: &View, q: Vec2, expected: f32) -> Option<f32> {
+fn sample_visible(v: &View, q: Vec2, expected: f32, how: Reconstruction) -> Option<f32> {
     let (w, h) = (SIZE.0 as i64, SIZE.1 as i64);
     let f = q - Vec2::splat(0.5);
-    let (x0, y0) = (f.x.floor() as i64, f.y.floor() as i64);
-    if x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h {
+    let (x0, wx) = how.taps(f.x);
+    let (y0, wy) = how.taps(f.y);
+    if x0 < 0 || y0 < 0 || x0 + wx.len() as i64 > w || y0 + wy.len() as i64 > h {
         return None;
     }
-    let (tx, ty) = (f.x - x0 as f32, f.y - y0 as f32);
     let mut value = 0.0;
-    for (dx, dy, weight) in [
-        (0, 0, (1.0 - tx) * (1.0 - ty)),
-        (1, 0, tx * (1.0 - ty)),
-        (0, 1, (1.0 - tx) * ty),
-        (1, 1, tx * ty),
-    ] {
-        let i = ((y0 + dy) * w + x0 + dx) as usize;
-        let seen = linear_depth(&v.camera, v.aovs.depth[i]);
-        if v.aovs.coverage[i] < 0.5 || (seen - expected).abs() > 0.01 * expected {
-            return None;
+    for (dy, weight_y) in wy.iter().enumerate() {
+        for (dx, weight_x) in wx.iter().enumerate() {
+            let i = ((y0 + dy as i64) * w + x0 + dx as i64) as usize;
+            let seen = linear_depth(&v.camera, v.aovs.depth[i]);
+            if v.aovs.coverage[i] < 0.5 || (seen - expected).abs() > 0.01 * expected {
+                return None;
+            }
+            value += weight_x * weight_y * v.aovs.strokes[i];
         }
-        value += weight * v.aovs.strokes[i];
     }
     Some(value)
 }
 
-/// (R, R_sd) of frame `second` against frame `first`, over the pixels both frames show.
-fn residuals(first: &View, second: &View) -> (f64, f64) {
+/// What one comparison of two frames gives.
+struct Comparison {
+    /// R / R_sd
+    ratio: f64,
+    /// How far the compared pixels moved between the frames, on average (pixels).
+    motion: f64,
+}
+
+/// R / R_sd of frame `second` against frame `first`, over the pixels both frames show.
+fn residuals(first: &View, second: &View, how: Reconstruction) -> Comparison {
     let unproject = view_projection(&second.camera).inverse();
     let to_first = first.transform * second.transform.inverse();
     let first_clip = view_projection(&first.camera);
-    let (mut glued, mut sliding, mut count) = (0.0f64, 0.0f64, 0usize);
+    let (mut glued, mut sliding, mut motion, mut count) = (0.0f64, 0.0f64, 0.0f64, 0usize);
     for y in 0..SIZE.1 {
         for x in 0..SIZE.0 {
             let i = (y * SIZE.0 + x) as usize;
             if second.aovs.coverage[i] < 0.5 || first.aovs.coverage[i] < 0.5 {
                 continue;
             }
+            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
             let ndc = Vec2::new(
-                (x as f32 + 0.5) / SIZE.0 as f32 * 2.0 - 1.0,
-                1.0 - (y as f32 + 0.5) / SIZE.1 as f32 * 2.0,
+                centre.x / SIZE.0 as f32 * 2.0 - 1.0,
+                1.0 - centre.y / SIZE.1 as f32 * 2.0,
             );
             let world = unproject * ndc.extend(second.aovs.depth[i]).extend(1.0);
             let point = to_first.transform_point3(world.xyz() / world.w);
@@ -102,16 +149,20 @@ fn residuals(first: &View, second: &View) -> (f64, f64) {
                 (clip.x / clip.w + 1.0) * 0.5 * SIZE.0 as f32,
                 (1.0 - clip.y / clip.w) * 0.5 * SIZE.1 as f32,
             );
-            let Some(before) = sample_visible(first, q, clip.w) else {
+            let Some(before) = sample_visible(first, q, clip.w, how) else {
                 continue;
             };
             glued += (second.aovs.strokes[i] - before).abs() as f64;
             sliding += (first.aovs.strokes[i] - before).abs() as f64;
+            motion += (q - centre).length() as f64;
             count += 1;
         }
     }
     assert!(count > 2000, "only {count} pixels seen in both frames");
-    (glued / count as f64, sliding / count as f64)
+    Comparison {
+        ratio: glued / sliding,
+        motion: motion / count as f64,
+    }
 }
 
 /// `v` with its stroke image replaced by stripes of `period` pixels (at the distance of the
@@ -152,10 +203,16 @@ fn glued_stripes(v: &View, reference: &View, centre: Vec3, period: f32) -> View 
 /// distance, and the model turning 2° under a fixed camera.
 struct Residual {
     name: &'static str,
-    /// R / R_sd of the stroke image
+    /// R / R_sd of the stroke image, frame 1 read bilinearly (the issue's measure)
     ratio: f64,
-    /// R / R_sd of glued 3-pixel stripes on the same pixels: the measure's floor for fine marks
+    /// R / R_sd of glued 3-pixel stripes on the same pixels: that measure's floor for fine marks
     floor: f64,
+    /// R / R_sd of the stroke image, frame 1 read by Lanczos-3
+    sharp_ratio: f64,
+    /// R / R_sd of glued 4-pixel stripes, read by Lanczos-3
+    sharp_floor: f64,
+    /// the mean motion of the compared pixels (pixels)
+    motion: f64,
 }
 
 fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
@@ -184,28 +241,38 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
         .map(|(name, distance, yaw, distance2, degrees)| {
             let first = draw(model, framing(30.0, distance), Mat4::IDENTITY, params);
             let second = draw(model, framing(yaw, distance2), turn(degrees), params);
-            let (r, r_sd) = residuals(&first, &second);
-            let floors: Vec<f64> = [3.0, 4.0, 6.0]
-                .iter()
-                .map(|&period| {
-                    let (g, g_sd) = residuals(
-                        &glued_stripes(&first, &first, centre, period),
-                        &glued_stripes(&second, &first, centre, period),
-                    );
-                    g / g_sd
-                })
-                .collect();
+            let stripes = |period: f32, how: Reconstruction| {
+                residuals(
+                    &glued_stripes(&first, &first, centre, period),
+                    &glued_stripes(&second, &first, centre, period),
+                    how,
+                )
+                .ratio
+            };
+            let bilinear = residuals(&first, &second, Reconstruction::Bilinear);
+            let sharp = residuals(&first, &second, Reconstruction::Lanczos3);
+            let floors = [3.0, 4.0, 6.0].map(|period| stripes(period, Reconstruction::Bilinear));
+            let sharp_floors = [3.0, 4.0, 6.0].map(|period| stripes(period, Reconstruction::Lanczos3));
             println!(
-                "{name}: R = {r:.4}, R_sd = {r_sd:.4}, R / R_sd = {:.3}; glued stripes of 3, 4, 6 px: {:.3}, {:.3}, {:.3}",
-                r / r_sd,
+                "{name} (mean motion {:.2} px): R / R_sd = {:.3}, glued stripes of 3, 4, 6 px {:.3}, {:.3}, {:.3}; \
+                 by Lanczos-3: {:.3}, stripes {:.3}, {:.3}, {:.3}",
+                sharp.motion,
+                bilinear.ratio,
                 floors[0],
                 floors[1],
-                floors[2]
+                floors[2],
+                sharp.ratio,
+                sharp_floors[0],
+                sharp_floors[1],
+                sharp_floors[2]
             );
             Residual {
                 name,
-                ratio: r / r_sd,
+                ratio: bilinear.ratio,
                 floor: floors[0],
+                sharp_ratio: sharp.ratio,
+                sharp_floor: sharp_floors[1],
+                motion: sharp.motion,
             }
         })
         .collect()
@@ -233,10 +300,17 @@ fn bunny() -> ModelData {
     )
 }
 
-/// The issue's target is R / R_sd ≤ 0.2. Where glued 3-pixel stripes (marks as fine as the
-/// TAM's) cannot reach it on the same pixels, the strokes must come within 30 % of what they
-/// score: at 4× the distance a 2 % dolly moves the model by about a pixel, and the measure
-/// cannot tell glued from sliding marks there (the screen mapping scores under the stripes).
+/// The issue's target is R / R_sd ≤ 0.2. Read bilinearly, where glued 3-pixel stripes (marks as
+/// fine as the TAM's) cannot reach it on the same pixels, the strokes must come within 30 % of
+/// what they score: at 4× the distance a 2 % dolly moves the model by about a pixel, and the
+/// measure cannot tell glued from sliding marks there (the screen mapping scores under the
+/// stripes).
+///
+/// Read by Lanczos-3, glued 4-pixel stripes must score under 0.05 (the reconstruction is sharp),
+/// and the strokes under 0.25 wherever the pixels move a pixel or more on average. Under a pixel
+/// (the 4× dolly, about half a pixel) what is left is the marks' own sampling: a pixel-sized mark
+/// filtered over one pixel changes a little with its place against the pixel grid, about 0.01–0.02
+/// whatever the move, and sliding marks score hardly more there.
 fn assert_glued(residuals: &[Residual]) {
     for r in residuals {
         assert!(
@@ -245,6 +319,19 @@ fn assert_glued(residuals: &[Residual]) {
             r.name,
             r.ratio,
             r.floor
+        );
+        assert!(
+            r.sharp_floor < 0.05,
+            "{}: glued 4-px stripes read by Lanczos-3 score {:.3}: the reconstruction blurs",
+            r.name,
+            r.sharp_floor
+        );
+        assert!(
+            r.motion < 1.0 || r.sharp_ratio <= 0.25,
+            "{}: R / R_sd = {:.3} read by Lanczos-3 (mean motion {:.2} px), over 0.25",
+            r.name,
+            r.sharp_ratio,
+            r.motion
         );
     }
 }
@@ -278,6 +365,12 @@ fn screen_space_strokes_slide() {
             "{}: R / R_sd = {:.3}: the screen mapping no longer slides?",
             r.name,
             r.ratio
+        );
+        assert!(
+            r.sharp_ratio > 0.4,
+            "{}: R / R_sd = {:.3} read by Lanczos-3: the screen mapping no longer slides?",
+            r.name,
+            r.sharp_ratio
         );
     }
 }
