@@ -1,0 +1,151 @@
+//! Building a document: buffer views and accessors appended to its one buffer.
+
+use super::{push, GltfDocument};
+use serde_json::{json, Map};
+
+impl GltfDocument {
+    /// Builds a document from scratch (for OBJ / PLY sources).
+    pub fn new_empty(generator: &str) -> Self {
+        GltfDocument {
+            json: json!({ "asset": { "version": "2.0", "generator": generator } }),
+            bin: Vec::new(),
+            compression: Vec::new(),
+        }
+    }
+
+    /// Appends `bytes` as a new bufferView (4-byte aligned) and returns its index.
+    pub fn push_buffer_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
+        let mut view = json!({
+            "buffer": 0,
+            "byteOffset": self.bin.len(),
+            "byteLength": bytes.len(),
+        });
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        self.bin.extend_from_slice(bytes);
+        self.set_buffer_length();
+        push(&mut self.json, "bufferViews", view)
+    }
+
+    /// Appends a tightly packed float vertex attribute accessor and returns its index.
+    pub fn push_f32_accessor<const N: usize>(&mut self, values: &[[f32; N]]) -> usize {
+        const ARRAY_BUFFER: u32 = 34962;
+        self.push_f32_values(values, Some(ARRAY_BUFFER))
+    }
+
+    /// Appends a tightly packed float accessor that is not a vertex attribute (its bufferView
+    /// has no target) and returns its index.
+    pub fn push_f32_data_accessor<const N: usize>(&mut self, values: &[[f32; N]]) -> usize {
+        self.push_f32_values(values, None)
+    }
+
+    fn push_f32_values<const N: usize>(
+        &mut self,
+        values: &[[f32; N]],
+        target: Option<u32>,
+    ) -> usize {
+        let bytes: Vec<u8> = values
+            .iter()
+            .flatten()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let view = self.push_buffer_view(&bytes, target);
+        let kind = match N {
+            1 => "SCALAR",
+            2 => "VEC2",
+            3 => "VEC3",
+            _ => "VEC4",
+        };
+        let mut accessor = json!({
+            "bufferView": view,
+            "componentType": 5126,
+            "count": values.len(),
+            "type": kind,
+        });
+        if !values.is_empty() {
+            let (min, max) = bounds(values);
+            accessor["min"] = json!(min);
+            accessor["max"] = json!(max);
+        }
+        push(&mut self.json, "accessors", accessor)
+    }
+
+    /// Appends a tightly packed UNSIGNED_BYTE SCALAR accessor that is not a vertex attribute
+    /// (its bufferView has no target) and returns its index.
+    pub fn push_u8_accessor(&mut self, values: &[u8]) -> usize {
+        let view = self.push_buffer_view(values, None);
+        push(
+            &mut self.json,
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5121, "count": values.len(), "type": "SCALAR" }),
+        )
+    }
+
+    /// Appends an UNSIGNED_INT SCALAR accessor that is not a vertex attribute nor a primitive's
+    /// indices (its bufferView has no target) and returns its index.
+    pub fn push_u32_accessor(&mut self, values: &[u32]) -> usize {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.push_buffer_view(&bytes, None);
+        push(
+            &mut self.json,
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5125, "count": values.len(), "type": "SCALAR" }),
+        )
+    }
+
+    /// Appends a u32 index accessor and returns its index.
+    pub fn push_index_accessor(&mut self, indices: &[u32]) -> usize {
+        const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+        let bytes: Vec<u8> = indices.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.push_buffer_view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
+        push(
+            &mut self.json,
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }),
+        )
+    }
+}
+
+fn bounds<const N: usize>(values: &[[f32; N]]) -> (Vec<f32>, Vec<f32>) {
+    let mut min = [f32::INFINITY; N];
+    let mut max = [f32::NEG_INFINITY; N];
+    for v in values {
+        for k in 0..N {
+            min[k] = min[k].min(v[k]);
+            max[k] = max[k].max(v[k]);
+        }
+    }
+    (min.to_vec(), max.to_vec())
+}
+
+impl GltfDocument {
+    /// A document with one node holding one mesh of one indexed triangle primitive,
+    /// as the bake writes for OBJ and PLY sources.
+    pub fn single_mesh(
+        generator: &str,
+        name: &str,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        texcoords: Option<&[[f32; 2]]>,
+        indices: &[u32],
+    ) -> Self {
+        let mut doc = GltfDocument::new_empty(generator);
+        let mut attributes = Map::new();
+        attributes.insert("POSITION".into(), json!(doc.push_f32_accessor(positions)));
+        attributes.insert("NORMAL".into(), json!(doc.push_f32_accessor(normals)));
+        if let Some(texcoords) = texcoords {
+            attributes.insert("TEXCOORD_0".into(), json!(doc.push_f32_accessor(texcoords)));
+        }
+        let index = doc.push_index_accessor(indices);
+        doc.json["meshes"] = json!([{
+            "name": name,
+            "primitives": [{ "attributes": attributes, "indices": index, "mode": 4 }],
+        }]);
+        doc.json["nodes"] = json!([{ "name": name, "mesh": 0 }]);
+        doc.json["scenes"] = json!([{ "nodes": [0] }]);
+        doc.json["scene"] = json!(0);
+        doc
+    }
+}
