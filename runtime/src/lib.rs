@@ -38,6 +38,7 @@ mod passes;
 mod reload;
 mod renderer;
 mod scene;
+mod style_upload;
 mod styles;
 mod svg;
 mod targets;

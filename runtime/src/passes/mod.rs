@@ -21,7 +21,8 @@ pub use uniforms::{FrameUniform, ObjectUniform, MAX_TONES};
 
 use crate::cover::PixelRect;
 use crate::params::{Show, StrokeSpace};
-use crate::scene::{Objects, Scene, Style};
+use crate::scene::{Objects, Scene};
+use crate::style_upload::Style;
 use crate::targets::Targets;
 
 /// What every pass records a frame from (after Bevy's render-node context): the renderer's
