@@ -329,7 +329,7 @@ impl Default for RenderParams {
             ambient: 0.0,
             stroke_scale: 256.0,
             stroke_space: StrokeSpace::Surface,
-            stroke_coherence: 0.1,
+            stroke_coherence: 0.07,
             contrast_exponent: 0.5,
             paper_strength: 0.6,
             paper_scale: 512.0,
