@@ -17,8 +17,8 @@ pub struct Style {
 }
 
 impl Style {
-    /// `textures` on the GPU, their sizes checked against the device's limits first and the
-    /// device's validation errors returned.
+    /// `textures` on the GPU, their TAM's layer count and their sizes (against the device's
+    /// limits) checked first, and the device's validation errors returned.
     pub(crate) fn upload(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -26,6 +26,12 @@ impl Style {
         textures: &BakedTextures,
         fingerprint: u64,
     ) -> Result<Style, RuntimeError> {
+        if textures.tam.layers as usize > MAX_TONES || textures.tam.layers < 2 {
+            return Err(RuntimeError::Scene(format!(
+                "the TAM has {} layers; the renderer draws 2 to {MAX_TONES}",
+                textures.tam.layers
+            )));
+        }
         for (what, t) in [
             ("the TAM", &textures.tam),
             ("the paper", &textures.paper_albedo),
@@ -33,91 +39,74 @@ impl Style {
         ] {
             check_texture_size(device, what, (t.width, t.height), t.layers)?;
         }
-        validated(device, "uploading the style", || {
-            Style::create(device, queue, renderer, textures, fingerprint)
-        })?
-    }
-
-    fn create(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        renderer: &SketchRenderer,
-        textures: &BakedTextures,
-        fingerprint: u64,
-    ) -> Result<Style, RuntimeError> {
-        let layouts = renderer.layouts();
-        if textures.tam.layers as usize > MAX_TONES || textures.tam.layers < 2 {
-            return Err(RuntimeError::Scene(format!(
-                "the TAM has {} layers; the renderer draws 2 to {MAX_TONES}",
-                textures.tam.layers
-            )));
-        }
-        let tam = upload_texture(
-            device,
-            queue,
-            "sketch TAM pairs",
-            &tone_pairs(&textures.tam),
-        );
-        let albedo = upload_texture(
-            device,
-            queue,
-            "sketch paper albedo and height",
-            &albedo_with_height(&textures.paper_albedo, &textures.paper_relief),
-        );
-        let relief = upload_texture(device, queue, "sketch paper relief", &textures.paper_relief);
-        let view = |t: &wgpu::Texture, dimension| {
-            t.create_view(&wgpu::TextureViewDescriptor {
-                dimension: Some(dimension),
-                ..Default::default()
-            })
-        };
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("sketch repeat"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            ..Default::default()
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sketch style"),
-            layout: &layouts.style,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&view(
-                        &tam,
-                        wgpu::TextureViewDimension::D2Array,
-                    )),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&view(
-                        &albedo,
-                        wgpu::TextureViewDimension::D2,
-                    )),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&view(
-                        &relief,
-                        wgpu::TextureViewDimension::D2,
-                    )),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&sampler),
-                },
-            ],
-        });
-        Ok(Style {
-            bind_group,
+        let layout = &renderer.layouts().style;
+        validated(device, "uploading the style", || Style {
+            bind_group: bind_group(device, queue, layout, textures),
             tones: textures.tam_tones.clone(),
             tam_size: textures.tam.width,
             fingerprint,
         })
     }
+}
+
+/// The style bind group of `textures`: group 2 of the passes that draw with the style
+/// (interior.wgsl), bindings 0-2 the textures in this order, 3 the sampler.
+fn bind_group(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    layout: &wgpu::BindGroupLayout,
+    textures: &BakedTextures,
+) -> wgpu::BindGroup {
+    let tam = upload_texture(
+        device,
+        queue,
+        "sketch TAM pairs",
+        &tone_pairs(&textures.tam),
+    );
+    let albedo = upload_texture(
+        device,
+        queue,
+        "sketch paper albedo and height",
+        &albedo_with_height(&textures.paper_albedo, &textures.paper_relief),
+    );
+    let relief = upload_texture(device, queue, "sketch paper relief", &textures.paper_relief);
+    let view = |t: &wgpu::Texture, dimension| {
+        t.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(dimension),
+            ..Default::default()
+        })
+    };
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("sketch repeat"),
+        address_mode_u: wgpu::AddressMode::Repeat,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        ..Default::default()
+    });
+    let views = [
+        view(&tam, wgpu::TextureViewDimension::D2Array),
+        view(&albedo, wgpu::TextureViewDimension::D2),
+        view(&relief, wgpu::TextureViewDimension::D2),
+    ];
+    let mut entries: Vec<wgpu::BindGroupEntry> = views
+        .iter()
+        .zip(0..)
+        .map(|(view, binding)| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(view),
+        })
+        .collect();
+    entries.push(wgpu::BindGroupEntry {
+        binding: 3,
+        resource: wgpu::BindingResource::Sampler(&sampler),
+    });
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("sketch style"),
+        layout,
+        entries: &entries,
+    })
 }
 
 /// Identifies `textures`: the same textures again need no upload.
