@@ -309,7 +309,7 @@ fn bunny() -> ModelData {
 /// Read by Lanczos-3, glued 4-pixel stripes must score under 0.05 (the reconstruction is sharp),
 /// and the strokes under 0.25 wherever the pixels move a pixel or more on average. Under a pixel
 /// (the 4× dolly, about half a pixel) what is left is the marks' own sampling: a pixel-sized mark
-/// filtered over one pixel changes a little with its place against the pixel grid, about 0.01–0.02
+/// filtered over one pixel changes a little with its place against the pixel grid, about 0.01–0.03
 /// whatever the move, and sliding marks score hardly more there.
 fn assert_glued(residuals: &[Residual]) {
     for r in residuals {
