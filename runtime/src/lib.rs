@@ -42,6 +42,7 @@ mod style_upload;
 mod styles;
 mod svg;
 mod targets;
+mod texture_upload;
 
 pub use asset::{load_model, load_model_with, MeshInstance, ModelData, PrimitiveData};
 pub use camera::{Camera, Projection, View};

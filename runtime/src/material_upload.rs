@@ -3,6 +3,7 @@
 //! for a texture or vertex colours the per-vertex stream that follows the corner copies.
 
 use crate::material::{MaterialData, TextureImage, TextureSampler, Wrap};
+use crate::texture_upload::{texture_with_levels, Level};
 use bytemuck::{Pod, Zeroable};
 
 /// `Material` of gbuffer.wgsl.
@@ -144,43 +145,23 @@ fn upload_image(
         .into_iter()
         .skip_while(|(w, h, _)| *w > limit || *h > limit)
         .collect();
-    let (width, height) = (levels[0].0, levels[0].1);
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("sketch material texture"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: levels.len() as u32,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    for (level, (w, h, texels)) in levels.iter().enumerate() {
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: level as u32,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
+    let levels: Vec<Level> = levels
+        .iter()
+        .map(|(width, height, texels)| Level {
+            width: *width,
+            height: *height,
             texels,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(4 * w),
-                rows_per_image: Some(*h),
-            },
-            wgpu::Extent3d {
-                width: *w,
-                height: *h,
-                depth_or_array_layers: 1,
-            },
-        );
-    }
-    texture
+        })
+        .collect();
+    texture_with_levels(
+        device,
+        queue,
+        "sketch material texture",
+        wgpu::TextureFormat::Rgba8UnormSrgb,
+        4,
+        1,
+        &levels,
+    )
 }
 
 /// Every mip level of `image` down to 1 × 1, each texel the mean of the (up to) 2 × 2 texels

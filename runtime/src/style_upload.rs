@@ -3,6 +3,7 @@
 
 use crate::gpu_checks::{check_texture_size, validated};
 use crate::passes::MAX_TONES;
+use crate::texture_upload::{texture_with_levels, Level};
 use crate::{RuntimeError, SketchRenderer};
 use sketch_formats::{BakedTextures, Ktx2Texture};
 
@@ -190,43 +191,27 @@ fn upload_texture(
     label: &str,
     texture: &Ktx2Texture,
 ) -> wgpu::Texture {
-    let gpu = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: texture.width,
-            height: texture.height,
-            depth_or_array_layers: texture.layers,
-        },
-        mip_level_count: texture.levels.len() as u32,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: crate::texture_format(texture.format),
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    for (level, bytes) in texture.levels.iter().enumerate() {
-        let (w, h) = sketch_formats::ktx2::mip_size(texture.width, texture.height, level as u32);
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &gpu,
-                mip_level: level as u32,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            bytes,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(w * texture.format.bytes_per_texel() as u32),
-                rows_per_image: Some(h),
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: texture.layers,
-            },
-        );
-    }
-    gpu
+    let levels: Vec<Level> = (0..)
+        .zip(&texture.levels)
+        .map(|(level, texels)| {
+            let (width, height) =
+                sketch_formats::ktx2::mip_size(texture.width, texture.height, level);
+            Level {
+                width,
+                height,
+                texels,
+            }
+        })
+        .collect();
+    texture_with_levels(
+        device,
+        queue,
+        label,
+        crate::texture_format(texture.format),
+        texture.format.bytes_per_texel() as u32,
+        texture.layers,
+        &levels,
+    )
 }
 
 #[cfg(test)]
