@@ -325,3 +325,100 @@ fn multigrid_keeps_the_iterations_flat_where_jacobi_grows() {
         "multigrid {fine} against Jacobi {jacobi_fine}"
     );
 }
+
+/// The fraction of triangles whose corners' directions do not all point the same way.
+fn split_triangles(triangles: &[[u32; 3]], dirs: &[glam::Vec3]) -> f64 {
+    let split = triangles
+        .iter()
+        .filter(|t| {
+            let d = t.map(|v| dirs[v as usize]);
+            d[0].dot(d[1]) < 0.0 || d[1].dot(d[2]) < 0.0 || d[0].dot(d[2]) < 0.0
+        })
+        .count();
+    split as f64 / triangles.len() as f64
+}
+
+#[test]
+fn the_field_is_combed_so_that_a_triangles_corners_agree() {
+    // The runtime blends a triangle's three corner patterns; a corner of the other sign draws
+    // an unrelated one. Without singularities (torus, cylinder) every triangle's corners agree;
+    // with them, the cuts between singularities take fewer triangles than the frames' own signs
+    // split: on the scanned bunny 0.089 -> 0.051. Fandisk's are nearly all where its field turns
+    // by about 45° an edge (0.090 -> 0.088), so there it only must not be worse.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    let load = |name: &str| {
+        let model = sketch_bake::mesh::load_model(
+            &dir.join(name),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
+        let mesh = &model.meshes[0];
+        (mesh.positions.clone(), mesh.triangles.clone())
+    };
+    let mut irregular_torus = irregular(torus(96, 48), Shape::Torus, |p| p.x > 0.5, 2, 0.35, 3);
+    irregular_torus.name += " (irregular)";
+    // Name, mesh, the most triangles split and the most of the uncombed count.
+    type Case = (String, (Vec<glam::Vec3>, Vec<[u32; 3]>), f64, f64);
+    let analytic = |s: Analytic| (s.name.clone(), (s.positions, s.triangles), 0.0, 0.0);
+    let cases: Vec<Case> = vec![
+        analytic(torus(96, 48)),
+        analytic(irregular_torus),
+        analytic(cylinder(64, 16)),
+        (
+            "cylinder_locally_refined.glb".into(),
+            load("cylinder_locally_refined.glb"),
+            0.005,
+            0.1,
+        ),
+        ("bunny_38k.glb".into(), load("bunny_38k.glb"), 0.07, 0.7),
+        ("fandisk.glb".into(), load("fandisk.glb"), 0.1, 1.0),
+    ];
+    for (name, (positions, triangles), most, factor) in cases {
+        let p = prepare(&positions, &triangles);
+        let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
+        let raw = doubled_angles(&frames, &p.principal);
+        let (combed, _) = line_field(
+            &p.graph,
+            &p.welded.positions,
+            &p.welded.normals,
+            &p.welded.triangles,
+            &p.principal,
+            &p.weights,
+            &FieldParams::default(),
+            &|_| {},
+        )
+        .unwrap();
+        let field = global_smoothing(
+            &p.graph,
+            &frames,
+            &p.welded.positions,
+            &p.welded.triangles,
+            &raw,
+            &p.weights,
+            &FieldParams::default(),
+            &|_| {},
+        )
+        .unwrap();
+        let uncombed = directions(&frames, &field, &raw);
+        let (before, after) = (
+            split_triangles(&p.welded.triangles, &uncombed),
+            split_triangles(&p.welded.triangles, &combed),
+        );
+        println!("{name}: triangles with disagreeing corners {before:.4} -> {after:.4}");
+        assert!(
+            after <= most,
+            "{name}: {after:.4} of the triangles split, over {most}"
+        );
+        assert!(
+            after <= factor * before,
+            "{name}: {before:.4} -> {after:.4}"
+        );
+        for (c, u) in combed.iter().zip(&uncombed) {
+            assert!(
+                c.dot(*u).abs() > 0.999,
+                "{name}: combing changed a line, not its sign"
+            );
+        }
+    }
+}

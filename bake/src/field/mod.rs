@@ -12,7 +12,8 @@
 //!   (connection Laplacian + weighted data term), Hermitian, solved in complex form by sparse
 //!   Cholesky (faer).
 //!
-//! [`singularities`] counts the faces around which the field turns (index ±1/2).
+//! [`singularities`] counts the faces around which the field turns (index ±1/2); [`comb`] picks
+//! the sign of each vertex's direction so that neighbours agree wherever the field allows.
 
 use crate::curvature::{EdgeGraph, Principal};
 use glam::Vec3;
@@ -21,11 +22,13 @@ use num_complex_lite::C;
 use rayon::prelude::*;
 pub use solve::{Convergence, System};
 
+mod comb;
 mod flat;
 mod index;
 mod multigrid;
 pub mod solve;
 
+pub use comb::comb;
 pub use flat::{flat_regions, FlatDirection, FlatRegion};
 pub use index::{face_indices, singularities};
 use serde::{Deserialize, Serialize};
@@ -371,9 +374,9 @@ pub fn global_smoothing(
     }
 }
 
-/// The field stage: smoothed unit stroke directions (tangent to `normals`) and the number of
-/// singular faces of the result. `observe` sees each iteration of the global smoothing's
-/// conjugate gradients.
+/// The field stage: smoothed unit stroke directions (tangent to `normals`), their signs combed
+/// so that neighbours agree ([`comb`]), and the number of singular faces of the result.
+/// `observe` sees each iteration of the global smoothing's conjugate gradients.
 #[allow(clippy::too_many_arguments)]
 pub fn line_field(
     graph: &EdgeGraph,
@@ -401,6 +404,7 @@ pub fn line_field(
             *d = *t;
         }
     }
+    comb(graph, &mut dirs);
     Ok((dirs, singular))
 }
 

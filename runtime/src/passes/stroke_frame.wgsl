@@ -8,6 +8,9 @@
 // a model-space cell shared by the vertices in it (on the screen, its projection). Within a cell
 // a triangle's three patterns nearly coincide, so strokes run on across triangles, yet they
 // never drift far from their pivot, where slightly different rotations would beat (moiré).
+// They coincide only where the corners' directions point the same way (a pattern turned half a
+// turn is another pattern): the bake combs the field's signs so that they do, but at the cuts
+// between its singularities.
 //
 // A corner's cell travels through interpolation as a residue, its coordinates modulo m; the
 // interior pass takes the cell of that residue nearest the pixel's own cell along each axis.
