@@ -176,7 +176,40 @@ fn flat_vertices(
         }
     }
     out.regions = regions;
+    match_signs_to_the_field(
+        &mut out.regions,
+        &out.region_of_vertex,
+        &mesh.triangles,
+        |v| field[welded.remap[v as usize] as usize],
+    );
     out
+}
+
+/// Turns each region's direction (a line: either sign draws the same strokes) to the sign of
+/// the combed field at the triangles it shares with it, so that a triangle with corners on both
+/// sides does not blend two unrelated patterns (the runtime's corners, stroke_frame.wgsl).
+fn match_signs_to_the_field(
+    regions: &mut [crate::field::FlatRegion],
+    region_of_vertex: &[Option<u32>],
+    triangles: &[[u32; 3]],
+    field_at: impl Fn(u32) -> glam::Vec3,
+) {
+    let mut agreement = vec![0.0f32; regions.len()];
+    for t in triangles {
+        let region = t.map(|v| region_of_vertex[v as usize]);
+        for r in region.into_iter().flatten() {
+            for (&w, other) in t.iter().zip(region) {
+                if other.is_none() {
+                    agreement[r as usize] += regions[r as usize].direction.dot(field_at(w));
+                }
+            }
+        }
+    }
+    for (region, sum) in regions.iter_mut().zip(agreement) {
+        if sum < 0.0 {
+            region.direction = -region.direction;
+        }
+    }
 }
 
 /// What the mesh stages made of one mesh.
@@ -700,8 +733,33 @@ fn write_output(
 
 #[cfg(test)]
 mod tests {
-    use super::relative_uri;
+    use super::{match_signs_to_the_field, relative_uri};
     use std::path::Path;
+
+    #[test]
+    fn a_flat_region_takes_the_sign_of_the_field_around_it() {
+        use crate::field::FlatRegion;
+        use glam::Vec3;
+        // Vertices 0-2 lie in the region, 3 and 4 in the field beside it: the triangles
+        // (0, 1, 3) and (1, 2, 4) have corners on both sides.
+        let triangles = [[0, 1, 2], [0, 1, 3], [1, 2, 4]];
+        let region_of_vertex = [Some(0), Some(0), Some(0), None, None];
+        for (field, expected) in [(Vec3::X, Vec3::X), (-Vec3::X, -Vec3::X)] {
+            let mut regions = vec![FlatRegion {
+                normal: Vec3::Z,
+                direction: Vec3::X,
+            }];
+            let field_at = |v: u32| {
+                if v == 3 {
+                    field
+                } else {
+                    (field + Vec3::Y).normalize()
+                }
+            };
+            match_signs_to_the_field(&mut regions, &region_of_vertex, &triangles, field_at);
+            assert_eq!(regions[0].direction, expected);
+        }
+    }
 
     #[test]
     fn relative_uris_climb_out_of_subdirectories() {
