@@ -39,6 +39,16 @@ fn prepare(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Prepared {
     }
 }
 
+/// The first mesh of one of the project's real test meshes (tests/data/meshes).
+fn real_mesh(name: &str) -> (Vec<glam::Vec3>, Vec<[u32; 3]>) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
+    let mut model =
+        sketch_bake::mesh::load_model(&dir.join(name), &Default::default(), &Default::default())
+            .unwrap();
+    let mesh = model.meshes.swap_remove(0);
+    (mesh.positions, mesh.triangles)
+}
+
 /// (raw, thesis, global) fields of a prepared mesh.
 fn fields(p: &Prepared) -> (Frames, Vec<C3>) {
     let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
@@ -120,7 +130,6 @@ fn the_global_field_keeps_the_principal_directions_where_they_are_clear() {
 fn singularities_of_the_real_meshes() {
     // The table is the report asked for (run with --nocapture). On the closed meshes every field's
     // indices must add up to 2χ = 4 half-turns (genus 0), which checks the counting itself.
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
     println!(
         "{:<30} {:>8} {:>8} {:>8}",
         "singular faces", "raw", "thesis", "global"
@@ -134,14 +143,8 @@ fn singularities_of_the_real_meshes() {
         "bunny_38k.glb",
         "suzanne_seams.glb",
     ] {
-        let model = sketch_bake::mesh::load_model(
-            &dir.join(name),
-            &Default::default(),
-            &Default::default(),
-        )
-        .unwrap();
-        let mesh = &model.meshes[0];
-        let p = prepare(&mesh.positions, &mesh.triangles);
+        let (positions, triangles) = real_mesh(name);
+        let p = prepare(&positions, &triangles);
         let (frames, all) = fields(&p);
         let results: Vec<(i32, usize)> = all.iter().map(|f| index_sum(&p, &frames, f)).collect();
         println!(
@@ -161,7 +164,6 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
     // The default iterative solver (Jacobi, then the multigrid where Jacobi is slow: all of these
     // but the 38k bunny) must give the field the Cholesky factorisation gives: the same
     // directions where the data holds them, and no more singularities anywhere.
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
     for name in [
         "bunny.obj",
         "fandisk.glb",
@@ -169,14 +171,8 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
         "bunny_38k.glb",
         "suzanne_seams.glb",
     ] {
-        let model = sketch_bake::mesh::load_model(
-            &dir.join(name),
-            &Default::default(),
-            &Default::default(),
-        )
-        .unwrap();
-        let mesh = &model.meshes[0];
-        let p = prepare(&mesh.positions, &mesh.triangles);
+        let (positions, triangles) = real_mesh(name);
+        let p = prepare(&positions, &triangles);
         let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
         let raw = doubled_angles(&frames, &p.principal);
         let system = global_system(
@@ -345,17 +341,6 @@ fn the_field_is_combed_so_that_a_triangles_corners_agree() {
     // with them, the cuts between singularities take fewer triangles than the frames' own signs
     // split: on the scanned bunny 0.089 -> 0.051. Fandisk's are nearly all where its field turns
     // by about 45° an edge (0.090 -> 0.088), so there it only must not be worse.
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/meshes");
-    let load = |name: &str| {
-        let model = sketch_bake::mesh::load_model(
-            &dir.join(name),
-            &Default::default(),
-            &Default::default(),
-        )
-        .unwrap();
-        let mesh = &model.meshes[0];
-        (mesh.positions.clone(), mesh.triangles.clone())
-    };
     let mut irregular_torus = irregular(torus(96, 48), Shape::Torus, |p| p.x > 0.5, 2, 0.35, 3);
     irregular_torus.name += " (irregular)";
     // Name, mesh, the most triangles split and the most of the uncombed count.
@@ -367,17 +352,20 @@ fn the_field_is_combed_so_that_a_triangles_corners_agree() {
         analytic(cylinder(64, 16)),
         (
             "cylinder_locally_refined.glb".into(),
-            load("cylinder_locally_refined.glb"),
+            real_mesh("cylinder_locally_refined.glb"),
             0.005,
             0.1,
         ),
-        ("bunny_38k.glb".into(), load("bunny_38k.glb"), 0.07, 0.7),
-        ("fandisk.glb".into(), load("fandisk.glb"), 0.1, 1.0),
+        (
+            "bunny_38k.glb".into(),
+            real_mesh("bunny_38k.glb"),
+            0.07,
+            0.7,
+        ),
+        ("fandisk.glb".into(), real_mesh("fandisk.glb"), 0.1, 1.0),
     ];
     for (name, (positions, triangles), most, factor) in cases {
         let p = prepare(&positions, &triangles);
-        let frames = frames(&p.graph, &p.welded.positions, &p.welded.normals);
-        let raw = doubled_angles(&frames, &p.principal);
         let (combed, _) = line_field(
             &p.graph,
             &p.welded.positions,
@@ -389,18 +377,9 @@ fn the_field_is_combed_so_that_a_triangles_corners_agree() {
             &|_| {},
         )
         .unwrap();
-        let field = global_smoothing(
-            &p.graph,
-            &frames,
-            &p.welded.positions,
-            &p.welded.triangles,
-            &raw,
-            &p.weights,
-            &FieldParams::default(),
-            &|_| {},
-        )
-        .unwrap();
-        let uncombed = directions(&frames, &field, &raw);
+        // The global field with each vertex's own sign, as before combing.
+        let (frames, all) = fields(&p);
+        let uncombed = directions(&frames, &all[2], &all[0]);
         let (before, after) = (
             split_triangles(&p.welded.triangles, &uncombed),
             split_triangles(&p.welded.triangles, &combed),
