@@ -194,6 +194,9 @@ fn match_signs_to_the_field(
     triangles: &[[u32; 3]],
     field_at: impl Fn(u32) -> glam::Vec3,
 ) {
+    if regions.is_empty() {
+        return;
+    }
     let mut agreement = vec![0.0f32; regions.len()];
     for t in triangles {
         let region = t.map(|v| region_of_vertex[v as usize]);

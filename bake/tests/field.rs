@@ -339,8 +339,9 @@ fn the_field_is_combed_so_that_a_triangles_corners_agree() {
     // The runtime blends a triangle's three corner patterns; a corner of the other sign draws
     // an unrelated one. Without singularities (torus, cylinder) every triangle's corners agree;
     // with them, the cuts between singularities take fewer triangles than the frames' own signs
-    // split: on the scanned bunny 0.089 -> 0.051. Fandisk's are nearly all where its field turns
-    // by about 45° an edge (0.090 -> 0.088), so there it only must not be worse.
+    // split: on the scanned bunny 0.089 -> 0.051. Fandisk's hardly change (0.090 -> 0.088; in
+    // its baked file nine in ten disagreeing edges join directions 44° or more apart), so there
+    // it only must not be worse.
     let mut irregular_torus = irregular(torus(96, 48), Shape::Torus, |p| p.x > 0.5, 2, 0.35, 3);
     irregular_torus.name += " (irregular)";
     // Name, mesh, the most triangles split and the most of the uncombed count.

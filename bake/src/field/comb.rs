@@ -14,8 +14,8 @@ use glam::Vec3;
 /// The cuts should go where neighbours agree least, so the signs are spread over a spanning
 /// forest grown best edge first (Prim's order, the agreement |d_a · d_b| in buckets of about a
 /// degree, first in first out within a bucket): each vertex takes its sign from the vertex that
-/// reached it. Kruskal's exact order placed the cuts alike at four times the cost (0.4 s at 1M
-/// vertices); a plain breadth-first walk ran them through smooth regions.
+/// reached it. Kruskal's exact order placed the cuts alike at six times the cost (0.39 s against
+/// 0.06 s at 1M vertices); a plain breadth-first walk ran them through smooth regions.
 pub fn comb(graph: &EdgeGraph, dirs: &mut [Vec3]) {
     let mut seen = vec![false; dirs.len()];
     let mut queue = BucketQueue::new();
