@@ -91,24 +91,15 @@ mod tests {
     use super::*;
     use crate::curvature::edge_graph;
 
-    /// An annulus in the plane: `rings` rings of `spokes` vertices, radii 1 to `rings`.
+    /// An annulus in the plane: `rings` rings of `spokes` vertices, radii 1 to `rings`; vertex
+    /// `v` lies on spoke `v % spokes`.
     fn annulus(rings: u32, spokes: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let mut positions = Vec::new();
-        for r in 1..=rings {
-            for s in 0..spokes {
-                let phi = s as f32 / spokes as f32 * std::f32::consts::TAU;
-                positions.push(Vec3::new(phi.cos(), phi.sin(), 0.0) * r as f32);
-            }
-        }
-        let at = |r: u32, s: u32| (r - 1) * spokes + s % spokes;
-        let mut triangles = Vec::new();
-        for r in 1..rings {
-            for s in 0..spokes {
-                triangles.push([at(r, s), at(r + 1, s), at(r + 1, s + 1)]);
-                triangles.push([at(r, s), at(r + 1, s + 1), at(r, s + 1)]);
-            }
-        }
-        (positions, triangles)
+        let mesh =
+            sketch_testkit::grid(spokes as usize, rings as usize - 1, true, false, |u, v| {
+                let phi = u * std::f32::consts::TAU;
+                Vec3::new(phi.cos(), phi.sin(), 0.0) * (1.0 + v * (rings - 1) as f32)
+            });
+        (mesh.positions, mesh.triangles)
     }
 
     fn disagreeing(graph: &EdgeGraph, dirs: &[Vec3]) -> Vec<[u32; 2]> {

@@ -171,22 +171,11 @@ mod tests {
 
     /// An open cylinder of radius 1 and height 2 around z, `around` × `along` quads.
     fn open_cylinder(around: u32, along: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let mut p = Vec::new();
-        for j in 0..=along {
-            for i in 0..around {
-                let a = i as f32 / around as f32 * std::f32::consts::TAU;
-                p.push(Vec3::new(a.cos(), a.sin(), 2.0 * j as f32 / along as f32));
-            }
-        }
-        let at = |i: u32, j: u32| j * around + i % around;
-        let mut t = Vec::new();
-        for j in 0..along {
-            for i in 0..around {
-                t.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                t.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        (p, t)
+        let mesh = sketch_testkit::grid(around as usize, along as usize, true, false, |u, v| {
+            let a = u * std::f32::consts::TAU;
+            Vec3::new(a.cos(), a.sin(), 2.0 * v)
+        });
+        (mesh.positions, mesh.triangles)
     }
 
     #[test]
