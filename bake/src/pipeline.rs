@@ -6,7 +6,7 @@ use crate::mesh::SurfaceMesh;
 use crate::params::{OutputParams, Placement};
 use crate::progress::Counter;
 use crate::{curvature, field, lines, tam, BakeError, Params, Progress, GENERATOR};
-use sketch_formats::asset::PrimitiveKey;
+use sketch_formats::asset::{appended_bytes, PrimitiveKey};
 use sketch_formats::extension::SourceInfo;
 use sketch_formats::{
     write_baked, Bake, Container, Ktx2Texture, LineRole, LineSet, PaperStorage, PrimitiveBake,
@@ -702,18 +702,12 @@ fn write_output(
         meshes.push(mesh.summary);
     }
     progress.stage(&format!("writing {}", output.display()), || {
-        // An OBJ or PLY's document is made here, from the mesh (see SourceModel::document).
-        let document = model.document();
+        // An OBJ or PLY's document is made here, from the mesh (see SourceModel::document), a
+        // glTF's copied, either with room for what the bake appends.
+        let document = model.document_with_room(appended_bytes(&bake));
         colour_corners(&document, &mut bake.primitives)
             .map_err(|e| BakeError::input(input, e.to_string()))?;
-        // A converted source's document is moved into the baked one, a glTF's copied.
-        write_baked(
-            output,
-            document.into_owned(),
-            &bake,
-            container,
-            &tam_storage,
-        )?;
+        write_baked(output, document, &bake, container, &tam_storage)?;
         Ok::<_, BakeError>(())
     })?;
     let size = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());

@@ -415,7 +415,7 @@ fn check_corners(
 
 /// An upper bound of the bytes [`bake_document`] appends to the buffer: the streams, corner
 /// colours, added normals, feature lines and embedded textures, each padded to 4 bytes.
-fn appended_bytes(bake: &Bake) -> usize {
+pub fn appended_bytes(bake: &Bake) -> usize {
     let padded = |bytes: usize| bytes + 4;
     let primitives: usize = bake
         .primitives

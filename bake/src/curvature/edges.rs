@@ -76,7 +76,9 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
         .into_par_iter()
         .map(|first| {
             let last = (first + VERTICES_PER_TASK).min(positions.len());
-            let mut edges = Vec::new();
+            // Two half-edges an interior edge: room for them all at once, not by doubling.
+            let halves = half.starts[last] - half.starts[first];
+            let mut edges = Vec::with_capacity(halves.div_ceil(2) as usize);
             for lo in first..last {
                 let bucket = &half.entries[half.starts[lo] as usize..half.starts[lo + 1] as usize];
                 for run in bucket.chunk_by(|x, y| x.0 == y.0) {

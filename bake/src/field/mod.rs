@@ -139,7 +139,14 @@ pub struct Frames {
 pub fn frames(graph: &EdgeGraph, positions: &[Vec3], normals: &[Vec3]) -> Frames {
     let (t1, t2): (Vec<Vec3>, Vec<Vec3>) =
         normals.par_iter().map(|n| n.any_orthonormal_pair()).unzip();
-    let transport = graph
+    let transport = transport(graph, positions, &t1, &t2);
+    Frames { t1, t2, transport }
+}
+
+/// Each edge's doubled-angle transport between the frames `t1`, `t2` of its ends (see
+/// [`Frames::transport`]).
+fn transport(graph: &EdgeGraph, positions: &[Vec3], t1: &[Vec3], t2: &[Vec3]) -> Vec<C> {
+    graph
         .ends
         .par_iter()
         .map(|&[a, b]| {
@@ -148,8 +155,7 @@ pub fn frames(graph: &EdgeGraph, positions: &[Vec3], normals: &[Vec3]) -> Frames
                 |v: u32| doubled(e.dot(t1[v as usize]) as f64, e.dot(t2[v as usize]) as f64);
             doubled_in(a) * doubled_in(b).conj()
         })
-        .collect();
-    Frames { t1, t2, transport }
+        .collect()
 }
 
 /// e^{2iθ} for the angle θ of the tangent vector with coordinates (x, y), without trigonometry:
@@ -359,11 +365,21 @@ pub fn global_smoothing(
         weights,
         params.alignment,
     );
+    solve_global(&system, raw, params, observe)
+}
+
+/// Solves the global smoothing's system with the chosen solver, from the raw field.
+fn solve_global(
+    system: &System,
+    raw: &[C],
+    params: &FieldParams,
+    observe: solve::Observer,
+) -> Result<Vec<C>, String> {
     match params.solver {
-        Solver::Cholesky => solve::cholesky(&system),
+        Solver::Cholesky => solve::cholesky(system),
         Solver::ConjugateGradient => {
             let (z, _) = solve::iterative(
-                &system,
+                system,
                 raw,
                 params.tolerance,
                 params.max_iterations,
@@ -388,14 +404,29 @@ pub fn line_field(
     params: &FieldParams,
     observe: solve::Observer,
 ) -> Result<(Vec<Vec3>, usize), String> {
-    let frames = frames(graph, positions, normals);
+    let mut frames = frames(graph, positions, normals);
     let raw = doubled_angles(&frames, principal);
     let field = match params.smoothing {
         Smoothing::None => raw.clone(),
         Smoothing::Thesis => thesis_smoothing(graph, &frames, &raw, weights, params.iterations),
-        Smoothing::Global => global_smoothing(
-            graph, &frames, positions, triangles, &raw, weights, params, observe,
-        )?,
+        Smoothing::Global => {
+            let system = global_system(
+                graph,
+                &frames,
+                positions,
+                triangles,
+                &raw,
+                weights,
+                params.alignment,
+            );
+            // The solve is the bake's peak of memory: the transport (16 bytes an edge, 48 MB
+            // of a 1M-vertex mesh) is let go for it and made again for the index below.
+            frames.transport = Vec::new();
+            let field = solve_global(&system, &raw, params, observe);
+            drop(system);
+            frames.transport = transport(graph, positions, &frames.t1, &frames.t2);
+            field?
+        }
     };
     let singular = singularities(&face_indices(graph, &frames, positions, triangles, &field));
     let mut dirs = directions(&frames, &field, &raw);

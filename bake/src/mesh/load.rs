@@ -75,19 +75,39 @@ impl SourceModel {
     pub fn document(&self) -> Cow<'_, GltfDocument> {
         match &self.source {
             SourceDocument::File(document) => Cow::Borrowed(document),
+            SourceDocument::Converted { .. } => Cow::Owned(self.document_with_room(0)),
+        }
+    }
+
+    /// [`SourceModel::document`], owned, with room in its buffer for `room` more bytes: the
+    /// bake's data then goes in without the buffer being copied to grow (with the bake's
+    /// allocator, which maps no block apart, growing meant a copy and fresh pages: 0.3 s of the
+    /// 4M-vertex bake's writing).
+    pub fn document_with_room(&self, room: usize) -> GltfDocument {
+        match &self.source {
+            SourceDocument::File(document) => {
+                let mut bin = Vec::with_capacity(document.bin.len() + room);
+                bin.extend_from_slice(&document.bin);
+                GltfDocument {
+                    json: document.json.clone(),
+                    bin,
+                    compression: document.compression.clone(),
+                }
+            }
             SourceDocument::Converted { name, texcoords } => {
                 let mesh = &self.meshes[0];
                 let positions: Vec<[f32; 3]> =
                     mesh.positions.iter().map(|p| p.to_array()).collect();
                 let normals: Vec<[f32; 3]> = mesh.normals.iter().map(|n| n.to_array()).collect();
-                Cow::Owned(GltfDocument::single_mesh(
+                GltfDocument::single_mesh_with_room(
                     crate::GENERATOR,
                     name,
                     &positions,
                     &normals,
                     texcoords.as_deref(),
                     mesh.triangles.as_flattened(),
-                ))
+                    room,
+                )
             }
         }
     }

@@ -15,18 +15,42 @@ impl GltfDocument {
 
     /// Appends `bytes` as a new bufferView (4-byte aligned) and returns its index.
     pub fn push_buffer_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        self.push_view_of(bytes.len(), target, |bin| bin.extend_from_slice(bytes))
+    }
+
+    /// Appends a bufferView of `length` bytes that `write` appends to the buffer, and returns its
+    /// index: the values go into the buffer as bytes without a copy of their own (at 1M
+    /// vertices the positions, normals and indices were 48 MB of temporary copies).
+    fn push_view_of(
+        &mut self,
+        length: usize,
+        target: Option<u32>,
+        write: impl FnOnce(&mut Vec<u8>),
+    ) -> usize {
         self.bin.resize(self.bin.len().next_multiple_of(4), 0);
         let mut view = json!({
             "buffer": 0,
             "byteOffset": self.bin.len(),
-            "byteLength": bytes.len(),
+            "byteLength": length,
         });
         if let Some(target) = target {
             view["target"] = json!(target);
         }
-        self.bin.extend_from_slice(bytes);
+        self.bin.reserve(length);
+        let start = self.bin.len();
+        write(&mut self.bin);
+        debug_assert_eq!(self.bin.len() - start, length);
         self.set_buffer_length();
         push(&mut self.json, "bufferViews", view)
+    }
+
+    /// [`GltfDocument::push_view_of`] for 4-byte values, written little-endian.
+    fn push_words(&mut self, words: &[u32], target: Option<u32>) -> usize {
+        self.push_view_of(4 * words.len(), target, |bin| {
+            for word in words {
+                bin.extend_from_slice(&word.to_le_bytes());
+            }
+        })
     }
 
     /// Appends a tightly packed float vertex attribute accessor and returns its index.
@@ -46,12 +70,11 @@ impl GltfDocument {
         values: &[[f32; N]],
         target: Option<u32>,
     ) -> usize {
-        let bytes: Vec<u8> = values
-            .iter()
-            .flatten()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
-        let view = self.push_buffer_view(&bytes, target);
+        let view = self.push_view_of(4 * N * values.len(), target, |bin| {
+            for v in values.iter().flatten() {
+                bin.extend_from_slice(&v.to_le_bytes());
+            }
+        });
         let kind = match N {
             1 => "SCALAR",
             2 => "VEC2",
@@ -86,8 +109,7 @@ impl GltfDocument {
     /// Appends an UNSIGNED_INT SCALAR accessor that is not a vertex attribute nor a primitive's
     /// indices (its bufferView has no target) and returns its index.
     pub fn push_u32_accessor(&mut self, values: &[u32]) -> usize {
-        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let view = self.push_buffer_view(&bytes, None);
+        let view = self.push_words(values, None);
         push(
             &mut self.json,
             "accessors",
@@ -98,8 +120,7 @@ impl GltfDocument {
     /// Appends a u32 index accessor and returns its index.
     pub fn push_index_accessor(&mut self, indices: &[u32]) -> usize {
         const ELEMENT_ARRAY_BUFFER: u32 = 34963;
-        let bytes: Vec<u8> = indices.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let view = self.push_buffer_view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
+        let view = self.push_words(indices, Some(ELEMENT_ARRAY_BUFFER));
         push(
             &mut self.json,
             "accessors",
@@ -131,7 +152,26 @@ impl GltfDocument {
         texcoords: Option<&[[f32; 2]]>,
         indices: &[u32],
     ) -> Self {
+        Self::single_mesh_with_room(generator, name, positions, normals, texcoords, indices, 0)
+    }
+
+    /// [`GltfDocument::single_mesh`] whose buffer has room for `room` more bytes (what a bake
+    /// will append), so that it is allocated once at its final size and never copied to grow.
+    pub fn single_mesh_with_room(
+        generator: &str,
+        name: &str,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        texcoords: Option<&[[f32; 2]]>,
+        indices: &[u32],
+        room: usize,
+    ) -> Self {
         let mut doc = GltfDocument::new_empty(generator);
+        // Each view starts on a multiple of 4 bytes, which every one of these already is.
+        let own = 12 * (positions.len() + normals.len())
+            + 8 * texcoords.map_or(0, <[_]>::len)
+            + 4 * indices.len();
+        doc.bin.reserve_exact(own + room);
         let mut attributes = Map::new();
         attributes.insert("POSITION".into(), json!(doc.push_f32_accessor(positions)));
         attributes.insert("NORMAL".into(), json!(doc.push_f32_accessor(normals)));
