@@ -526,8 +526,11 @@ fn megabytes(bytes: u64) -> String {
 }
 
 fn main() -> ExitCode {
-    return_freed_memory();
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if !cli.watch {
+        tune_allocator_for_one_bake();
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
@@ -536,22 +539,31 @@ fn main() -> ExitCode {
     }
 }
 
-/// Makes glibc's allocator hand blocks of a mebibyte or more straight back to the system when
-/// they are freed. By default it raises that threshold to 32 MiB after the first such block is
-/// freed, and the bake's stages free many blocks of a few MiB to tens of MiB (a 1M-vertex mesh's
-/// arrays), which then stay in the process's arenas: a 1M-vertex bake peaked at 580 MB resident
-/// for 420 MB of live heap, 483 MB with this.
+/// Tunes glibc's allocator for a process that bakes and exits: one arena, no block of its own
+/// mapping, and nothing handed back to the system until the end. The stages allocate and free
+/// arrays of the mesh's size one after the other, and every fresh page costs the kernel's first
+/// touch (on the 2-core VM of the README about 3–8 µs a page); reusing what the last stage freed
+/// costs nothing. With glibc's defaults (an arena a thread, blocks over 32 MiB mapped apart and
+/// unmapped when freed) the 1M-vertex torus took 340,000 page faults and 0.6–0.7 s of system
+/// time, the 4M one 1.2 million and about 3 s; tuned, about 100,000 and 370,000, and the bakes
+/// 1.4–1.6 s and 6.0–6.5 s instead of 1.6–1.7 s and 7.5 s, peak still under 500 bytes a vertex
+/// (README, Benchmarks). The small blocks that workers allocate in their loops come from glibc's
+/// per-thread caches, which take no lock. Not for `--watch`, which lives on between bakes.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn return_freed_memory() {
-    const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
+fn tune_allocator_for_one_bake() {
+    const M_TRIM_THRESHOLD: std::ffi::c_int = -1;
+    const M_MMAP_MAX: std::ffi::c_int = -4;
+    const M_ARENA_MAX: std::ffi::c_int = -8;
     extern "C" {
         fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
     }
     // SAFETY: mallopt only sets an allocator parameter; it is called before any thread starts.
     unsafe {
-        mallopt(M_MMAP_THRESHOLD, 1 << 20);
+        mallopt(M_ARENA_MAX, 1);
+        mallopt(M_MMAP_MAX, 0);
+        mallopt(M_TRIM_THRESHOLD, std::ffi::c_int::MAX);
     }
 }
 
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn return_freed_memory() {}
+fn tune_allocator_for_one_bake() {}
