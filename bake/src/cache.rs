@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// Bumped whenever a cached stage's algorithm or the layout of an entry changes.
-pub const SCHEMA: u32 = 3;
+pub const SCHEMA: u32 = 4;
 
 /// The cache directory is pruned to this many bytes after each bake.
 pub const SIZE_LIMIT: u64 = 2 << 30;

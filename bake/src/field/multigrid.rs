@@ -167,9 +167,9 @@ impl Levels<'_> {
         self.cycle(level + 1, &here.restricted, &mut here.correction, below);
         // Unless the next level is the bottom (solved exactly), a second cycle on what the first
         // left (a W-cycle): with one cycle the iterations still grew with the levels (14 -> 31
-        // on the banded torus of the tests from 1,152 to 18,432 vertices; 14 -> 20 with two).
-        // Still O(n): on the 435k-vertex dragon the first coarse level is about half the fine one
-        // and each one below it about a sixth of the one above.
+        // on the banded torus of the tests from 1,152 to 18,432 vertices; 14 -> 20 with two,
+        // 14 -> 26 with two below the finest level only). Still O(n): on the 435k-vertex dragon
+        // each coarse level is a third to a sixth of the one above.
         if level + 1 < self.transfers.len() {
             self.matrices[level + 1].residual_into(
                 &here.restricted,
@@ -217,7 +217,14 @@ fn aggregate(a: &System, level: usize) -> Transfer {
     let mut phase = vec![C(1.0, 0.0); n];
     let mut count = 0u32;
     for v in 0..n {
-        if aggregate[v] != UNASSIGNED || strong(v).any(|(u, _)| aggregate[u as usize] != UNASSIGNED)
+        // A vertex without a strong coupling seeds nothing: alone, it would be an aggregate of
+        // one (on the 435k-vertex dragon, whose slivers couple weakly, the first coarse level
+        // kept 235k unknowns so, 136k without), and the second pass puts it with the neighbour
+        // it is most coupled to.
+        let mut neighbours = strong(v).peekable();
+        if aggregate[v] != UNASSIGNED
+            || neighbours.peek().is_none()
+            || neighbours.any(|(u, _)| aggregate[u as usize] != UNASSIGNED)
         {
             continue;
         }
