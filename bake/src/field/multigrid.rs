@@ -60,8 +60,8 @@ impl Transfer {
 }
 
 /// The vectors one level's cycle needs, made once: `left` at this level's size, the others at
-/// the next one's. (Made afresh on every cycle they cost a page fault a page: this process
-/// returns large freed blocks to the system, see main.rs.)
+/// the next one's. (Made afresh on every cycle they cost an allocation each, and a page fault a
+/// page where the allocator maps large blocks apart, as glibc does by default.)
 struct Work {
     left: Vec<C>,
     restricted: Vec<C>,
