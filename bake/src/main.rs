@@ -542,13 +542,13 @@ fn main() -> ExitCode {
 /// Tunes glibc's allocator for a process that bakes and exits: one arena, no block of its own
 /// mapping, and nothing handed back to the system until the end. The stages allocate and free
 /// arrays of the mesh's size one after the other, and every fresh page costs the kernel's first
-/// touch (on the 2-core VM of the README about 3–8 µs a page); reusing what the last stage freed
-/// costs nothing. With glibc's defaults (an arena a thread, blocks over 32 MiB mapped apart and
-/// unmapped when freed) the 1M-vertex torus took 340,000 page faults and 0.6–0.7 s of system
-/// time, the 4M one 1.2 million and about 3 s; tuned, about 100,000 and 370,000, and the bakes
-/// 1.4–1.6 s and 6.0–6.5 s instead of 1.6–1.7 s and 7.5 s, peak still under 500 bytes a vertex
-/// (README, Benchmarks). The small blocks that workers allocate in their loops come from glibc's
-/// per-thread caches, which take no lock. Not for `--watch`, which lives on between bakes.
+/// touch (on the 2-core VM of the README 2–8 µs a page); reusing what the last stage freed costs
+/// nothing. With blocks of 1 MiB and more mapped apart and unmapped when freed (as before) the
+/// 1M-vertex torus took 340,000 page faults and 0.6–0.7 s of system time; tuned, about 100,000
+/// faults, the whole bake 1.69–1.78 → 1.50 s and at 4M 7.0–7.3 → 6.4–6.8 s, the peak still under
+/// 500 bytes a vertex (README, Benchmarks, ninth step). The small blocks that workers allocate
+/// in their loops come from glibc's per-thread caches, which take no lock. Not for `--watch`,
+/// which lives on between bakes.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn tune_allocator_for_one_bake() {
     const M_TRIM_THRESHOLD: std::ffi::c_int = -1;

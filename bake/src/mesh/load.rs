@@ -80,9 +80,9 @@ impl SourceModel {
     }
 
     /// [`SourceModel::document`], owned, with room in its buffer for `room` more bytes: the
-    /// bake's data then goes in without the buffer being copied to grow (with the bake's
-    /// allocator, which maps no block apart, growing meant a copy and fresh pages: 0.3 s of the
-    /// 4M-vertex bake's writing).
+    /// bake's data then goes in without the buffer being copied to grow (the whole source's
+    /// bytes, 48 MB of a 1M-vertex OBJ, where the allocator cannot remap the block in place, as
+    /// the bake's tuned allocator cannot).
     pub fn document_with_room(&self, room: usize) -> GltfDocument {
         match &self.source {
             SourceDocument::File(document) => {
