@@ -8,8 +8,12 @@
 //! marks score. R / R_sd is the fraction of the shower-door effect left.
 //!
 //! Frame 1 is read between its pixel centres in two ways: bilinearly, as the issue measured,
-//! and with a Lanczos-3 kernel, whose own floor for fine marks is a tenth of the bilinear one,
-//! so that what is left there is the strokes' own change, not the measure's blur.
+//! and with a Lanczos-3 kernel, whose own floor for fine sinusoids is a tenth of the bilinear
+//! one, so that what is left there is the strokes' own change, not the measure's blur.
+//!
+//! What a perfectly glued pattern scores on the same pixels is each move's floor: sinusoidal
+//! stripes (band-limited, the kindest case) and marks of the strokes' size with edges a pixel
+//! soft (as the TAM draws them), both evaluated exactly at every pixel's surface point.
 
 mod render_support;
 
@@ -165,10 +169,42 @@ fn residuals(first: &View, second: &View, how: Reconstruction) -> Comparison {
     }
 }
 
-/// `v` with its stroke image replaced by stripes of `period` pixels (at the distance of the
-/// model's centre in `reference`) glued to the model, evaluated exactly at each pixel's surface
-/// point: what the measure shows for marks of that size that are perfectly glued, its floor.
-fn glued_stripes(v: &View, reference: &View, centre: Vec3, period: f32) -> View {
+/// A pattern glued to the model, as a function of the distance across it (in pixels at the
+/// model's centre in the reference frame) to its brightness.
+#[derive(Clone, Copy)]
+enum Glued {
+    /// Sinusoidal stripes of this period: band-limited, the kindest pattern for the measure.
+    Stripes(f32),
+    /// Dark marks as the TAM draws them on screen: `width` pixels wide at half darkness, one
+    /// every `spacing` pixels, their edges one pixel soft (a crisp bar filtered over a pixel,
+    /// which is what the TAM's mip filtering aims at). Unlike sinusoids they hold detail up to
+    /// the pixel grid, so the measure cannot follow them as well between pixel centres.
+    Marks { width: f32, spacing: f32 },
+}
+
+impl Glued {
+    fn brightness(self, across: f32) -> f32 {
+        match self {
+            Glued::Stripes(period) => 0.5 + 0.5 * (across / period * std::f32::consts::TAU).sin(),
+            Glued::Marks { width, spacing } => {
+                let from_mark = (across.rem_euclid(spacing) - 0.5 * spacing).abs();
+                let ink = (0.5 * width + 0.5 - from_mark).clamp(0.0, 1.0);
+                1.0 - 0.8 * ink
+            }
+        }
+    }
+}
+
+/// The marks of the stroke image at the framing distance (`marks_keep_their_size...`: about 3 px
+/// wide and 8–9 px apart).
+const STROKE_MARKS: Glued = Glued::Marks {
+    width: 3.0,
+    spacing: 8.0,
+};
+
+/// `v` with its stroke image replaced by `pattern` glued to the model, evaluated exactly at each
+/// pixel's surface point: what the measure shows for that pattern perfectly glued, its floor.
+fn glued(v: &View, reference: &View, centre: Vec3, pattern: Glued) -> View {
     let unproject = view_projection(&v.camera).inverse();
     let to_model = v.transform.inverse();
     let eye = reference.camera.eye;
@@ -189,8 +225,7 @@ fn glued_stripes(v: &View, reference: &View, centre: Vec3, period: f32) -> View 
         );
         let world = unproject * ndc.extend(v.aovs.depth[i]).extend(1.0);
         let model = to_model.transform_point3(world.xyz() / world.w);
-        let phase = model.dot(across) / (period * pixel) * std::f32::consts::TAU;
-        *s = 0.5 + 0.5 * phase.sin();
+        *s = pattern.brightness(model.dot(across) / pixel);
     }
     View {
         aovs,
@@ -205,12 +240,17 @@ struct Residual {
     name: &'static str,
     /// R / R_sd of the stroke image, frame 1 read bilinearly (the issue's measure)
     ratio: f64,
-    /// R / R_sd of glued 3-pixel stripes on the same pixels: that measure's floor for fine marks
+    /// R / R_sd of glued 3-pixel stripes on the same pixels, read bilinearly
     floor: f64,
+    /// R / R_sd of glued marks of the strokes' size ([`STROKE_MARKS`]), read bilinearly: the
+    /// measure's floor for marks like the strokes
+    marks_floor: f64,
     /// R / R_sd of the stroke image, frame 1 read by Lanczos-3
     sharp_ratio: f64,
     /// R / R_sd of glued 4-pixel stripes, read by Lanczos-3
     sharp_floor: f64,
+    /// R / R_sd of glued marks of the strokes' size, read by Lanczos-3
+    sharp_marks_floor: f64,
     /// the mean motion of the compared pixels (pixels)
     motion: f64,
 }
@@ -241,37 +281,42 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
         .map(|(name, distance, yaw, distance2, degrees)| {
             let first = draw(model, framing(30.0, distance), Mat4::IDENTITY, params);
             let second = draw(model, framing(yaw, distance2), turn(degrees), params);
-            let stripes = |period: f32, how: Reconstruction| {
+            let floor = |pattern: Glued, how: Reconstruction| {
                 residuals(
-                    &glued_stripes(&first, &first, centre, period),
-                    &glued_stripes(&second, &first, centre, period),
+                    &glued(&first, &first, centre, pattern),
+                    &glued(&second, &first, centre, pattern),
                     how,
                 )
                 .ratio
             };
             let bilinear = residuals(&first, &second, Reconstruction::Bilinear);
             let sharp = residuals(&first, &second, Reconstruction::Lanczos3);
-            let floors = [3.0, 4.0, 6.0].map(|period| stripes(period, Reconstruction::Bilinear));
-            let sharp_floors = [3.0, 4.0, 6.0].map(|period| stripes(period, Reconstruction::Lanczos3));
+            let [stripes, sharp_stripes] = [Reconstruction::Bilinear, Reconstruction::Lanczos3]
+                .map(|how| [3.0, 4.0, 6.0].map(|period| floor(Glued::Stripes(period), how)));
+            let marks = floor(STROKE_MARKS, Reconstruction::Bilinear);
+            let sharp_marks = floor(STROKE_MARKS, Reconstruction::Lanczos3);
             println!(
-                "{name} (mean motion {:.2} px): R / R_sd = {:.3}, glued stripes of 3, 4, 6 px {:.3}, {:.3}, {:.3}; \
-                 by Lanczos-3: {:.3}, stripes {:.3}, {:.3}, {:.3}",
+                "{name} (mean motion {:.2} px): R / R_sd = {:.3}, glued marks {marks:.3}, glued stripes of \
+                 3, 4, 6 px {:.3}, {:.3}, {:.3}; by Lanczos-3: {:.3}, glued marks {sharp_marks:.3}, \
+                 stripes {:.3}, {:.3}, {:.3}",
                 sharp.motion,
                 bilinear.ratio,
-                floors[0],
-                floors[1],
-                floors[2],
+                stripes[0],
+                stripes[1],
+                stripes[2],
                 sharp.ratio,
-                sharp_floors[0],
-                sharp_floors[1],
-                sharp_floors[2]
+                sharp_stripes[0],
+                sharp_stripes[1],
+                sharp_stripes[2]
             );
             Residual {
                 name,
                 ratio: bilinear.ratio,
-                floor: floors[0],
+                floor: stripes[0],
+                marks_floor: marks,
                 sharp_ratio: sharp.ratio,
-                sharp_floor: sharp_floors[1],
+                sharp_floor: sharp_stripes[1],
+                sharp_marks_floor: sharp_marks,
                 motion: sharp.motion,
             }
         })
@@ -302,15 +347,16 @@ fn bunny() -> ModelData {
 
 /// The issue's target is R / R_sd ≤ 0.2. Read bilinearly, where glued 3-pixel stripes (marks as
 /// fine as the TAM's) cannot reach it on the same pixels, the strokes must come within 30 % of
-/// what they score: at 4× the distance a 2 % dolly moves the model by about a pixel, and the
-/// measure cannot tell glued from sliding marks there (the screen mapping scores under the
-/// stripes).
+/// what they score.
+///
+/// Where glued marks of the strokes' own size ([`STROKE_MARKS`]) score over 0.2 themselves, the
+/// target is out of reach of any marks that size, however well glued: at 4× the distance a 2 %
+/// dolly moves the model by about half a pixel, and marks with edges a pixel soft change more
+/// between pixel centres than either reading of frame 1 can follow. There the strokes must come
+/// within 40 % of those marks, read either way.
 ///
 /// Read by Lanczos-3, glued 4-pixel stripes must score under 0.05 (the reconstruction is sharp),
-/// and the strokes under 0.25 wherever the pixels move a pixel or more on average. Under a pixel
-/// (the 4× dolly, about half a pixel) what is left is the marks' own sampling: a pixel-sized mark
-/// filtered over one pixel changes a little with its place against the pixel grid, about 0.01–0.03
-/// whatever the move, and sliding marks score hardly more there.
+/// and the strokes under 0.25 wherever the pixels move a pixel or more on average.
 fn assert_glued(residuals: &[Residual]) {
     for r in residuals {
         assert!(
@@ -320,6 +366,16 @@ fn assert_glued(residuals: &[Residual]) {
             r.ratio,
             r.floor
         );
+        for (ratio, floor, read) in [
+            (r.ratio, r.marks_floor, "bilinearly"),
+            (r.sharp_ratio, r.sharp_marks_floor, "by Lanczos-3"),
+        ] {
+            assert!(
+                floor <= 0.2 || ratio <= 1.4 * floor,
+                "{}: R / R_sd = {ratio:.3} read {read}, over 1.4 × the {floor:.3} of glued marks",
+                r.name,
+            );
+        }
         assert!(
             r.sharp_floor < 0.05,
             "{}: glued 4-px stripes read by Lanczos-3 score {:.3}: the reconstruction blurs",
