@@ -33,19 +33,35 @@ struct View {
 }
 
 fn draw(model: &ModelData, camera: Camera, transform: Mat4, params: &RenderParams) -> View {
+    View {
+        aovs: draw_at(model, camera, transform, params, 1),
+        camera,
+        transform,
+    }
+}
+
+/// How much more densely the frame before a move is drawn for the dense reading.
+const DENSITY: u32 = 8;
+
+/// The AOVs of a frame drawn `density` times more densely along each axis: the same marks
+/// (`internal::set_pixel_density`) on a target `density` times the size.
+fn draw_at(
+    model: &ModelData,
+    camera: Camera,
+    transform: Mat4,
+    params: &RenderParams,
+    density: u32,
+) -> Aovs {
     let gpu = gpu();
-    let mut renderer = gpu.renderer(SIZE).unwrap();
+    let mut renderer = gpu.renderer((SIZE.0 * density, SIZE.1 * density)).unwrap();
     renderer.set_params(params.clone()).unwrap();
+    sketch_runtime::internal::set_pixel_density(&mut renderer, density);
     let mut scene = Scene::new();
     scene
         .add(&gpu.device, &gpu.queue, &renderer, model, transform)
         .unwrap();
     gpu.render(&renderer, &camera, &scene).unwrap();
-    View {
-        aovs: gpu.aovs(&renderer).unwrap(),
-        camera,
-        transform,
-    }
+    gpu.aovs(&renderer).unwrap()
 }
 
 fn view_projection(camera: &Camera) -> Mat4 {
@@ -169,6 +185,77 @@ fn residuals(first: &View, second: &View, how: Reconstruction) -> Comparison {
     }
 }
 
+/// Frame 1's stroke value at `q` (pixels of the frame, y down) read bilinearly from `dense`, the
+/// same frame drawn DENSITY times more densely: None off the model.
+fn dense_value(dense: &Aovs, q: Vec2) -> Option<f32> {
+    let (w, h) = ((SIZE.0 * DENSITY) as i64, (SIZE.1 * DENSITY) as i64);
+    let f = q * DENSITY as f32 - Vec2::splat(0.5);
+    let (x0, wx) = Reconstruction::Bilinear.taps(f.x);
+    let (y0, wy) = Reconstruction::Bilinear.taps(f.y);
+    if x0 < 0 || y0 < 0 || x0 + 2 > w || y0 + 2 > h {
+        return None;
+    }
+    let mut value = 0.0;
+    for (dy, weight_y) in wy.iter().enumerate() {
+        for (dx, weight_x) in wx.iter().enumerate() {
+            let i = ((y0 + dy as i64) * w + x0 + dx as i64) as usize;
+            if dense.coverage[i] < 0.5 {
+                return None;
+            }
+            value += weight_x * weight_y * dense.strokes[i];
+        }
+    }
+    Some(value)
+}
+
+/// R / R_sd with frame 1 read from `dense`, the frame drawn DENSITY times more densely, at both
+/// p and p' (a frame's pixels are point samples of the drawing; the dense one holds what lies
+/// between them, so the reading adds no blur and no ringing of its own). The pixels compared are
+/// the Lanczos reading's: those whose 6 × 6 taps all lie on the model at the expected depth.
+/// Also the mean |S₁(p) − S₁ read densely at p| over those pixels: whether the dense drawing
+/// shows frame 1's marks.
+fn dense_residuals(first: &View, dense: &Aovs, second: &View) -> (f64, f64) {
+    let unproject = view_projection(&second.camera).inverse();
+    let to_first = first.transform * second.transform.inverse();
+    let first_clip = view_projection(&first.camera);
+    let (mut glued, mut sliding, mut unlike, mut count) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for y in 0..SIZE.1 {
+        for x in 0..SIZE.0 {
+            let i = (y * SIZE.0 + x) as usize;
+            if second.aovs.coverage[i] < 0.5 || first.aovs.coverage[i] < 0.5 {
+                continue;
+            }
+            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let ndc = Vec2::new(
+                centre.x / SIZE.0 as f32 * 2.0 - 1.0,
+                1.0 - centre.y / SIZE.1 as f32 * 2.0,
+            );
+            let world = unproject * ndc.extend(second.aovs.depth[i]).extend(1.0);
+            let point = to_first.transform_point3(world.xyz() / world.w);
+            let clip = first_clip * point.extend(1.0);
+            if clip.w <= 0.0 {
+                continue;
+            }
+            let q = Vec2::new(
+                (clip.x / clip.w + 1.0) * 0.5 * SIZE.0 as f32,
+                (1.0 - clip.y / clip.w) * 0.5 * SIZE.1 as f32,
+            );
+            if sample_visible(first, q, clip.w, Reconstruction::Lanczos3).is_none() {
+                continue;
+            }
+            let (Some(before), Some(here)) = (dense_value(dense, q), dense_value(dense, centre))
+            else {
+                continue;
+            };
+            glued += (second.aovs.strokes[i] - before).abs() as f64;
+            sliding += (here - before).abs() as f64;
+            unlike += (first.aovs.strokes[i] - here).abs() as f64;
+            count += 1;
+        }
+    }
+    (glued / sliding, unlike / count.max(1) as f64)
+}
+
 /// A pattern glued to the model, as a function of the distance across it (in pixels at the
 /// model's centre in the reference frame) to its brightness.
 #[derive(Clone, Copy)]
@@ -251,6 +338,8 @@ struct Residual {
     sharp_floor: f64,
     /// R / R_sd of glued marks of the strokes' size, read by Lanczos-3
     sharp_marks_floor: f64,
+    /// R / R_sd with frame 1 read from itself drawn DENSITY times more densely
+    dense_ratio: f64,
     /// the mean motion of the compared pixels (pixels)
     motion: f64,
 }
@@ -281,6 +370,22 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
         .map(|(name, distance, yaw, distance2, degrees)| {
             let first = draw(model, framing(30.0, distance), Mat4::IDENTITY, params);
             let second = draw(model, framing(yaw, distance2), turn(degrees), params);
+            let dense_first = draw_at(
+                model,
+                framing(30.0, distance),
+                Mat4::IDENTITY,
+                params,
+                DENSITY,
+            );
+            let (dense, unlike) = dense_residuals(&first, &dense_first, &second);
+            // The same drawing, sampled more densely (0.003-0.004 a pixel for the surface
+            // mapping, 0.012 for the screen mapping, whose paper tooth is read unfiltered):
+            // marks of another size or place would differ by about R_sd (0.03-0.1 a pixel).
+            assert!(
+                unlike < 0.02,
+                "{name}: frame 1 and its drawing {DENSITY}× denser differ by {unlike:.4} a pixel"
+            );
+            drop(dense_first);
             let floor = |pattern: Glued, how: Reconstruction| {
                 residuals(
                     &glued(&first, &first, centre, pattern),
@@ -296,7 +401,8 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
             let marks = floor(STROKE_MARKS, Reconstruction::Bilinear);
             let sharp_marks = floor(STROKE_MARKS, Reconstruction::Lanczos3);
             println!(
-                "{name} (mean motion {:.2} px): R / R_sd = {:.3}, glued marks {marks:.3}, glued stripes of \
+                "{name} (mean motion {:.2} px): frame 1 read {DENSITY}× denser: R / R_sd = {dense:.3}; \
+                 bilinearly: {:.3}, glued marks {marks:.3}, glued stripes of \
                  3, 4, 6 px {:.3}, {:.3}, {:.3}; by Lanczos-3: {:.3}, glued marks {sharp_marks:.3}, \
                  stripes {:.3}, {:.3}, {:.3}",
                 sharp.motion,
@@ -317,6 +423,7 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
                 sharp_ratio: sharp.ratio,
                 sharp_floor: sharp_stripes[1],
                 sharp_marks_floor: sharp_marks,
+                dense_ratio: dense,
                 motion: sharp.motion,
             }
         })
@@ -345,9 +452,12 @@ fn bunny() -> ModelData {
     )
 }
 
-/// The issue's target is R / R_sd ≤ 0.2. Read bilinearly, where glued 3-pixel stripes (marks as
-/// fine as the TAM's) cannot reach it on the same pixels, the strokes must come within 30 % of
-/// what they score.
+/// The issue's target is R / R_sd ≤ 0.2. It holds for every move with frame 1 read from itself
+/// drawn DENSITY times more densely, a reading that adds nothing of its own.
+///
+/// Read from frame 1's pixels, bilinearly, where glued 3-pixel stripes (marks as fine as the
+/// TAM's) cannot reach it on the same pixels, the strokes must come within 30 % of what they
+/// score.
 ///
 /// Where glued marks of the strokes' own size ([`STROKE_MARKS`]) score over 0.2 themselves, the
 /// target is out of reach of any marks that size, however well glued: at 4× the distance a 2 %
@@ -359,6 +469,12 @@ fn bunny() -> ModelData {
 /// and the strokes under 0.25 wherever the pixels move a pixel or more on average.
 fn assert_glued(residuals: &[Residual]) {
     for r in residuals {
+        assert!(
+            r.dense_ratio <= 0.2,
+            "{}: R / R_sd = {:.3} with frame 1 read {DENSITY}× denser, over 0.2",
+            r.name,
+            r.dense_ratio
+        );
         assert!(
             r.ratio <= 0.2 || r.ratio <= 1.3 * r.floor,
             "{}: R / R_sd = {:.3}, over 0.2 and over 1.3 × the {:.3} of glued 3-px stripes",
@@ -427,6 +543,13 @@ fn screen_space_strokes_slide() {
             "{}: R / R_sd = {:.3} read by Lanczos-3: the screen mapping no longer slides?",
             r.name,
             r.sharp_ratio
+        );
+        // Even at 4× the distance, where the move is half a pixel.
+        assert!(
+            r.dense_ratio > 0.25,
+            "{}: R / R_sd = {:.3} read {DENSITY}× denser: the screen mapping no longer slides?",
+            r.name,
+            r.dense_ratio
         );
     }
 }

@@ -67,6 +67,16 @@ pub mod internal {
     pub use crate::passes::lambert::LambertReference;
     pub use sketch_formats::corners::colour_corners;
 
+    /// Draws the same marks sampled `density` times more densely along each axis: a target
+    /// `density` times the size of a frame then shows what that frame shows between its pixel
+    /// centres. The tile and the paper scale grow by `density` and the marks are filtered
+    /// over a pixel of the drawing, not of the target, so that the stroke image of the denser
+    /// frame is the same drawing (the coherence test reads the frame before a move from it).
+    /// Only the interior pass's marks follow it, not the contours and lines. 0 counts as 1.
+    pub fn set_pixel_density(renderer: &mut crate::SketchRenderer, density: u32) {
+        renderer.set_pixel_density(density);
+    }
+
     /// Turns off Mesa's Vulkan device-select layer where there is no desktop session: the
     /// layer (an implicit layer of Debian's mesa-vulkan-drivers) asks Wayland for the display's
     /// GPU while wgpu lists adapters, and libwayland prints "error: XDG_RUNTIME_DIR is invalid

@@ -28,6 +28,9 @@ pub struct SketchRenderer {
     frame_group: wgpu::BindGroup,
     params: RenderParams,
     target_format: wgpu::TextureFormat,
+    /// Target pixels per pixel of the drawing along each axis: 1, but where a measurement draws
+    /// the same marks sampled more densely (`internal::set_pixel_density`).
+    pixel_density: f32,
     /// What `prepare` found, which `render` draws by. `prepare` takes `&self` like the rest of
     /// the drawing API.
     prepared: std::sync::Mutex<Prepared>,
@@ -135,6 +138,7 @@ impl SketchRenderer {
                 frame_group,
                 params: RenderParams::default(),
                 target_format,
+                pixel_density: 1.0,
                 prepared: std::sync::Mutex::new(Prepared {
                     covered: PixelRect::full(size),
                     size,
@@ -189,6 +193,11 @@ impl SketchRenderer {
         &self.params
     }
 
+    /// See `internal::set_pixel_density`.
+    pub(crate) fn set_pixel_density(&mut self, density: u32) {
+        self.pixel_density = density.max(1) as f32;
+    }
+
     pub fn size(&self) -> (u32, u32) {
         self.targets.size
     }
@@ -225,6 +234,7 @@ impl SketchRenderer {
         let p = &self.params;
         let tam_size = scene.style().map(|s| s.tam_size as f32);
         let stroke_scale = stroke_scale_on_screen(p, tam_size);
+        let density = self.pixel_density;
         let frame = FrameUniform {
             view: view.to_cols_array_2d(),
             projection: projection.to_cols_array_2d(),
@@ -232,11 +242,12 @@ impl SketchRenderer {
             pixel_size: [1.0 / width as f32, 1.0 / height as f32],
             light_direction: light.to_array(),
             ambient: p.ambient,
-            stroke_scale,
+            stroke_scale: stroke_scale * density,
             paper_strength: p.paper_strength,
             contrast_exponent: p.contrast_exponent,
-            paper_scale: p.paper_scale,
+            paper_scale: p.paper_scale * density,
             tam_layers: style_tones.len().min(MAX_TONES) as u32,
+            // The drawing's level, not the target's: drawn denser, the same marks, magnified.
             tam_mip_level: tam_size.map_or(0.0, |size| (size / stroke_scale).log2()),
             contour_width: p.contour_width,
             contour_depth_threshold: p.contour_depth_threshold,
@@ -261,6 +272,8 @@ impl SketchRenderer {
             paper_colour_set: u32::from(p.colour.paper.is_some()),
             lead_colour: p.colour.lead,
             paper_grain: p.colour.paper_grain,
+            pixel_density: density,
+            _padding: [0; 3],
             tones,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));

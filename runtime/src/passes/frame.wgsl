@@ -53,6 +53,9 @@ struct Frame {
     paper_colour_set: u32,
     lead_colour: vec3<f32>,
     paper_grain: f32,
+    // target pixels per pixel of the drawing (1 but in measurements; uniforms.rs):
+    // stroke_scale and paper_scale are multiplied by it, and the marks' footprint grows by it
+    pixel_density: f32,
     // mean brightness of each TAM layer, lightest first, four per vec4
     tones: array<vec4<f32>, 4>,
 }

@@ -22,7 +22,10 @@
 fn surface_strokes(packed: vec4<u32>, bary: vec3<f32>, codes: vec3<f32>, o: ObjectCells, near: vec3<i32>, p_view: vec3<f32>, n: vec3<f32>, layer: f32) -> Strokes {
     let to_mesh = mat3x3<f32>(o.mesh_from_view[0].xyz, o.mesh_from_view[1].xyz, o.mesh_from_view[2].xyz);
     let to_view = mat3x3<f32>(o.view_from_mesh[0].xyz, o.view_from_mesh[1].xyz, o.view_from_mesh[2].xyz);
-    let footprint = footprint_at(p_view, n);
+    // Sampled more densely (frame.pixel_density > 1), the marks keep their size in the
+    // drawing's pixels: their footprint is a pixel of the drawing, not of the target.
+    let target_footprint = footprint_at(p_view, n);
+    let footprint = Footprint(target_footprint.x * frame.pixel_density, target_footprint.y * frame.pixel_density);
     // The pixel's size in mesh units, and the octave whose tiles show at the stroke scale: the
     // finer one (i) shows at 1..1/2 of it, the coarser (i + 1) at 2..1.
     let pixel_size = pixel_span(-p_view.z) * length(o.mesh_from_view[0].xyz);

@@ -68,6 +68,11 @@ pub struct FrameUniform {
     /// `ColourParams::lead`, linear RGB: the marks' colour without materials.
     pub lead_colour: [f32; 3],
     pub paper_grain: f32,
+    /// Target pixels per pixel of the drawing, along each axis: the marks' footprint grows by
+    /// it (and `stroke_scale` and `paper_scale` are already multiplied by it), so that the same
+    /// marks are drawn, sampled more densely. 1 but in measurements.
+    pub pixel_density: f32,
+    pub _padding: [u32; 3],
     /// Mean brightness of each TAM layer, lightest first (WGSL: four per vec4).
     pub tones: [f32; MAX_TONES],
 }
@@ -186,7 +191,7 @@ mod tests {
             contour_normal_threshold, contour_darkness, near, far, contour_wobble,
             occlusion_radius, occlusion_strength, show, sphere_kernel, stroke_space, orthographic,
             view_distance, width_from, width_to, width_scale, contour_tint, paper_colour,
-            paper_colour_set, lead_colour, paper_grain, tones);
+            paper_colour_set, lead_colour, paper_grain, pixel_density, tones);
         check(
             &frame,
             size_of::<FrameUniform>(),
