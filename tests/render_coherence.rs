@@ -142,41 +142,60 @@ struct Comparison {
     motion: f64,
 }
 
-/// R / R_sd of frame `second` against frame `first`, over the pixels both frames show.
-fn residuals(first: &View, second: &View, how: Reconstruction) -> Comparison {
+/// A pixel of frame 2 that frame 1 shows too, and where its surface point lies in frame 1.
+struct Reprojected {
+    /// the pixel's index in both frames' images
+    index: usize,
+    /// its centre (pixels, y down)
+    centre: Vec2,
+    /// the surface point's place in frame 1 (pixels, y down) and its linear depth there
+    before: Vec2,
+    depth_before: f32,
+}
+
+/// Every pixel of `second` on the model whose surface point lies in front of `first`'s camera
+/// and at a pixel `first` covers: reprojected through `second`'s depth and both cameras.
+fn reprojected<'a>(first: &'a View, second: &'a View) -> impl Iterator<Item = Reprojected> + 'a {
     let unproject = view_projection(&second.camera).inverse();
     let to_first = first.transform * second.transform.inverse();
     let first_clip = view_projection(&first.camera);
-    let (mut glued, mut sliding, mut motion, mut count) = (0.0f64, 0.0f64, 0.0f64, 0usize);
-    for y in 0..SIZE.1 {
-        for x in 0..SIZE.0 {
-            let i = (y * SIZE.0 + x) as usize;
-            if second.aovs.coverage[i] < 0.5 || first.aovs.coverage[i] < 0.5 {
-                continue;
-            }
-            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-            let ndc = Vec2::new(
-                centre.x / SIZE.0 as f32 * 2.0 - 1.0,
-                1.0 - centre.y / SIZE.1 as f32 * 2.0,
-            );
-            let world = unproject * ndc.extend(second.aovs.depth[i]).extend(1.0);
-            let point = to_first.transform_point3(world.xyz() / world.w);
-            let clip = first_clip * point.extend(1.0);
-            if clip.w <= 0.0 {
-                continue;
-            }
-            let q = Vec2::new(
+    (0..SIZE.0 * SIZE.1).filter_map(move |i| {
+        let (x, y, i) = (i % SIZE.0, i / SIZE.0, i as usize);
+        if second.aovs.coverage[i] < 0.5 || first.aovs.coverage[i] < 0.5 {
+            return None;
+        }
+        let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let ndc = Vec2::new(
+            centre.x / SIZE.0 as f32 * 2.0 - 1.0,
+            1.0 - centre.y / SIZE.1 as f32 * 2.0,
+        );
+        let world = unproject * ndc.extend(second.aovs.depth[i]).extend(1.0);
+        let point = to_first.transform_point3(world.xyz() / world.w);
+        let clip = first_clip * point.extend(1.0);
+        (clip.w > 0.0).then(|| Reprojected {
+            index: i,
+            centre,
+            before: Vec2::new(
                 (clip.x / clip.w + 1.0) * 0.5 * SIZE.0 as f32,
                 (1.0 - clip.y / clip.w) * 0.5 * SIZE.1 as f32,
-            );
-            let Some(before) = sample_visible(first, q, clip.w, how) else {
-                continue;
-            };
-            glued += (second.aovs.strokes[i] - before).abs() as f64;
-            sliding += (first.aovs.strokes[i] - before).abs() as f64;
-            motion += (q - centre).length() as f64;
-            count += 1;
-        }
+            ),
+            depth_before: clip.w,
+        })
+    })
+}
+
+/// R / R_sd of frame `second` against frame `first`, over the pixels both frames show.
+fn residuals(first: &View, second: &View, how: Reconstruction) -> Comparison {
+    let (mut glued, mut sliding, mut motion, mut count) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for r in reprojected(first, second) {
+        let Some(before) = sample_visible(first, r.before, r.depth_before, how) else {
+            continue;
+        };
+        let i = r.index;
+        glued += (second.aovs.strokes[i] - before).abs() as f64;
+        sliding += (first.aovs.strokes[i] - before).abs() as f64;
+        motion += (r.before - r.centre).length() as f64;
+        count += 1;
     }
     assert!(count > 2000, "only {count} pixels seen in both frames");
     Comparison {
@@ -215,43 +234,22 @@ fn dense_value(dense: &Aovs, q: Vec2) -> Option<f32> {
 /// Also the mean |S₁(p) − S₁ read densely at p| over those pixels: whether the dense drawing
 /// shows frame 1's marks.
 fn dense_residuals(first: &View, dense: &Aovs, second: &View) -> (f64, f64) {
-    let unproject = view_projection(&second.camera).inverse();
-    let to_first = first.transform * second.transform.inverse();
-    let first_clip = view_projection(&first.camera);
     let (mut glued, mut sliding, mut unlike, mut count) = (0.0f64, 0.0f64, 0.0f64, 0usize);
-    for y in 0..SIZE.1 {
-        for x in 0..SIZE.0 {
-            let i = (y * SIZE.0 + x) as usize;
-            if second.aovs.coverage[i] < 0.5 || first.aovs.coverage[i] < 0.5 {
-                continue;
-            }
-            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-            let ndc = Vec2::new(
-                centre.x / SIZE.0 as f32 * 2.0 - 1.0,
-                1.0 - centre.y / SIZE.1 as f32 * 2.0,
-            );
-            let world = unproject * ndc.extend(second.aovs.depth[i]).extend(1.0);
-            let point = to_first.transform_point3(world.xyz() / world.w);
-            let clip = first_clip * point.extend(1.0);
-            if clip.w <= 0.0 {
-                continue;
-            }
-            let q = Vec2::new(
-                (clip.x / clip.w + 1.0) * 0.5 * SIZE.0 as f32,
-                (1.0 - clip.y / clip.w) * 0.5 * SIZE.1 as f32,
-            );
-            if sample_visible(first, q, clip.w, Reconstruction::Lanczos3).is_none() {
-                continue;
-            }
-            let (Some(before), Some(here)) = (dense_value(dense, q), dense_value(dense, centre))
-            else {
-                continue;
-            };
-            glued += (second.aovs.strokes[i] - before).abs() as f64;
-            sliding += (here - before).abs() as f64;
-            unlike += (first.aovs.strokes[i] - here).abs() as f64;
-            count += 1;
+    for r in reprojected(first, second) {
+        let lanczos = Reconstruction::Lanczos3;
+        if sample_visible(first, r.before, r.depth_before, lanczos).is_none() {
+            continue;
         }
+        let (Some(before), Some(here)) =
+            (dense_value(dense, r.before), dense_value(dense, r.centre))
+        else {
+            continue;
+        };
+        let i = r.index;
+        glued += (second.aovs.strokes[i] - before).abs() as f64;
+        sliding += (here - before).abs() as f64;
+        unlike += (first.aovs.strokes[i] - here).abs() as f64;
+        count += 1;
     }
     (glued / sliding, unlike / count.max(1) as f64)
 }
