@@ -109,11 +109,16 @@ impl Reconstruction {
     }
 }
 
-/// Frame `v`'s stroke value at `q` (pixels, y down), where every pixel the reconstruction reads
-/// is on the model at the depth `expected` (linear) of the point reprojected there: None where
-/// the point is hidden or off the model in that frame.
-fn sample_visible(v: &View, q: Vec2, expected: f32, how: Reconstruction) -> Option<f32> {
-    let (w, h) = (SIZE.0 as i64, SIZE.1 as i64);
+/// The stroke value of an image of `width` × `height` pixels at `q` (pixels, y down), read by
+/// `how`: None where a pixel it reads is off the image or not `usable`.
+fn read_strokes(
+    aovs: &Aovs,
+    (width, height): (u32, u32),
+    q: Vec2,
+    how: Reconstruction,
+    usable: impl Fn(usize) -> bool,
+) -> Option<f32> {
+    let (w, h) = (width as i64, height as i64);
     let f = q - Vec2::splat(0.5);
     let (x0, wx) = how.taps(f.x);
     let (y0, wy) = how.taps(f.y);
@@ -124,14 +129,23 @@ fn sample_visible(v: &View, q: Vec2, expected: f32, how: Reconstruction) -> Opti
     for (dy, weight_y) in wy.iter().enumerate() {
         for (dx, weight_x) in wx.iter().enumerate() {
             let i = ((y0 + dy as i64) * w + x0 + dx as i64) as usize;
-            let seen = linear_depth(&v.camera, v.aovs.depth[i]);
-            if v.aovs.coverage[i] < 0.5 || (seen - expected).abs() > 0.01 * expected {
+            if aovs.coverage[i] < 0.5 || !usable(i) {
                 return None;
             }
-            value += weight_x * weight_y * v.aovs.strokes[i];
+            value += weight_x * weight_y * aovs.strokes[i];
         }
     }
     Some(value)
+}
+
+/// Frame `v`'s stroke value at `q` (pixels, y down), where every pixel the reconstruction reads
+/// is on the model at the depth `expected` (linear) of the point reprojected there: None where
+/// the point is hidden or off the model in that frame.
+fn sample_visible(v: &View, q: Vec2, expected: f32, how: Reconstruction) -> Option<f32> {
+    read_strokes(&v.aovs, SIZE, q, how, |i| {
+        let seen = linear_depth(&v.camera, v.aovs.depth[i]);
+        (seen - expected).abs() <= 0.01 * expected
+    })
 }
 
 /// What one comparison of two frames gives.
@@ -207,24 +221,15 @@ fn residuals(first: &View, second: &View, how: Reconstruction) -> Comparison {
 /// Frame 1's stroke value at `q` (pixels of the frame, y down) read bilinearly from `dense`, the
 /// same frame drawn DENSITY times more densely: None off the model.
 fn dense_value(dense: &Aovs, q: Vec2) -> Option<f32> {
-    let (w, h) = ((SIZE.0 * DENSITY) as i64, (SIZE.1 * DENSITY) as i64);
-    let f = q * DENSITY as f32 - Vec2::splat(0.5);
-    let (x0, wx) = Reconstruction::Bilinear.taps(f.x);
-    let (y0, wy) = Reconstruction::Bilinear.taps(f.y);
-    if x0 < 0 || y0 < 0 || x0 + 2 > w || y0 + 2 > h {
-        return None;
-    }
-    let mut value = 0.0;
-    for (dy, weight_y) in wy.iter().enumerate() {
-        for (dx, weight_x) in wx.iter().enumerate() {
-            let i = ((y0 + dy as i64) * w + x0 + dx as i64) as usize;
-            if dense.coverage[i] < 0.5 {
-                return None;
-            }
-            value += weight_x * weight_y * dense.strokes[i];
-        }
-    }
-    Some(value)
+    let size = (SIZE.0 * DENSITY, SIZE.1 * DENSITY);
+    // Pixel centres scale about the image's corner: q in frame 1 is q × DENSITY in the dense one.
+    read_strokes(
+        dense,
+        size,
+        q * DENSITY as f32,
+        Reconstruction::Bilinear,
+        |_| true,
+    )
 }
 
 /// R / R_sd with frame 1 read from `dense`, the frame drawn DENSITY times more densely, at both
@@ -383,6 +388,7 @@ fn moves_of(model: &ModelData, params: &RenderParams) -> Vec<Residual> {
                 unlike < 0.02,
                 "{name}: frame 1 and its drawing {DENSITY}× denser differ by {unlike:.4} a pixel"
             );
+            // The dense frame's AOVs are about 1 GB: gone before the floors are computed.
             drop(dense_first);
             let floor = |pattern: Glued, how: Reconstruction| {
                 residuals(
