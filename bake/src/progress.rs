@@ -179,6 +179,9 @@ pub struct Counter<'a> {
     unit: &'a str,
     total: usize,
     done: AtomicUsize,
+    /// The count the meter's message shows. Threads that finish together could otherwise set
+    /// their messages out of order and leave an earlier count showing, even at the end.
+    shown: Mutex<usize>,
     start: Instant,
 }
 
@@ -190,6 +193,7 @@ impl<'a> Counter<'a> {
             unit,
             total,
             done: AtomicUsize::new(0),
+            shown: Mutex::new(0),
             start: Instant::now(),
         }
     }
@@ -201,6 +205,11 @@ impl<'a> Counter<'a> {
         if self.meter.bar.is_none() {
             return;
         }
+        let mut shown = self.shown.lock().unwrap_or_else(|e| e.into_inner());
+        if done <= *shown {
+            return;
+        }
+        *shown = done;
         let rate = done as f64 / self.start.elapsed().as_secs_f64().max(1e-6);
         let unit = self.unit;
         self.meter.note(&format!(
