@@ -69,93 +69,177 @@ fn neighbourhood(
     }
 }
 
-/// Solves the normal equations a x = b by Cholesky's factorisation (a is symmetric, and
-/// positive definite unless the points do not determine a cubic: then None).
-fn solve(a: &[[f64; TERMS]; TERMS], b: &[f64; TERMS]) -> Option<[f64; TERMS]> {
+/// Vertices fitted side by side, each step one vector operation across them: the moments
+/// ([`fit_lanes`]) and the factorisation ([`solve_lanes`], a chain of nine square roots and
+/// divisions, each waiting for the last). Each lane takes the steps it would alone, so the bits
+/// are the same; the curvature stage 0.40 -> 0.29 s on a 1M-vertex torus, 2 cores.
+const LANES: usize = 4;
+
+/// A value for each of the [`LANES`].
+type Lanes = [f64; LANES];
+
+/// Solves the normal equations a x = b of each lane by Cholesky's factorisation (a is
+/// symmetric, and positive definite unless the lane's points do not determine a cubic: then
+/// that lane is None). Every lane takes the same steps as the others, so it gives the same bits
+/// whichever lanes it is solved beside.
+// Indexed loops over the lanes: the form the compiler turns into vector operations.
+#[allow(clippy::needless_range_loop)]
+fn solve_lanes(a: &[[Lanes; TERMS]; TERMS], b: &[Lanes; TERMS]) -> [Option<[f64; TERMS]>; LANES] {
     // The lower factor L (a = L Lᵀ), row by row, with the reciprocals of its diagonal.
-    let mut l = [[0.0; TERMS]; TERMS];
-    let mut inverse_diagonal = [0.0; TERMS];
+    let mut l = [[[0.0; LANES]; TERMS]; TERMS];
+    let mut inverse_diagonal = [[0.0; LANES]; TERMS];
+    let mut determined = [true; LANES];
     for i in 0..TERMS {
         for j in 0..=i {
-            let sum = (l[i][..j].iter().zip(&l[j][..j])).fold(a[i][j], |s, (p, q)| s - p * q);
-            if i == j {
-                // Relative to the entry itself: a pivot lost to cancellation means the points
-                // lie on a curve of degree 3 or less, which does not fix the cubic.
-                if sum.is_nan() || sum <= 1e-12 * a[i][i] {
-                    return None;
+            let mut sum = a[i][j];
+            for k in 0..j {
+                for s in 0..LANES {
+                    sum[s] -= l[i][k][s] * l[j][k][s];
                 }
-                let root = sum.sqrt();
-                l[i][i] = root;
-                inverse_diagonal[i] = 1.0 / root;
+            }
+            if i == j {
+                for s in 0..LANES {
+                    // Relative to the entry itself: a pivot lost to cancellation means the
+                    // points lie on a curve of degree 3 or less, which does not fix the cubic.
+                    // The lane goes on with a pivot of 1, so its garbage stays finite.
+                    let lost = sum[s].is_nan() || sum[s] <= 1e-12 * a[i][i][s];
+                    determined[s] &= !lost;
+                    let root = if lost { 1.0 } else { sum[s].sqrt() };
+                    l[i][i][s] = root;
+                    inverse_diagonal[i][s] = 1.0 / root;
+                }
             } else {
-                l[i][j] = sum * inverse_diagonal[j];
+                for s in 0..LANES {
+                    l[i][j][s] = sum[s] * inverse_diagonal[j][s];
+                }
             }
         }
     }
     // L y = b, then Lᵀ x = y.
-    let mut y = [0.0; TERMS];
+    let mut y = [[0.0; LANES]; TERMS];
     for i in 0..TERMS {
-        let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
-        y[i] = (b[i] - s) * inverse_diagonal[i];
+        let mut sum = b[i];
+        for k in 0..i {
+            for s in 0..LANES {
+                sum[s] -= l[i][k][s] * y[k][s];
+            }
+        }
+        for s in 0..LANES {
+            y[i][s] = sum[s] * inverse_diagonal[i][s];
+        }
     }
-    let mut x = [0.0; TERMS];
+    let mut x = [[0.0; LANES]; TERMS];
     for i in (0..TERMS).rev() {
-        let s: f64 = (i + 1..TERMS).map(|k| l[k][i] * x[k]).sum();
-        x[i] = (y[i] - s) * inverse_diagonal[i];
+        let mut sum = y[i];
+        for k in i + 1..TERMS {
+            for s in 0..LANES {
+                sum[s] -= l[k][i][s] * x[k][s];
+            }
+        }
+        for s in 0..LANES {
+            x[i][s] = sum[s] * inverse_diagonal[i][s];
+        }
     }
-    Some(x)
+    std::array::from_fn(|s| determined[s].then(|| std::array::from_fn(|i| x[i][s])))
 }
 
-/// One fit in the frame of `normal`; returns the shape operator in the (t1, t2) basis of that
-/// normal, or None when the points do not determine a cubic.
-fn fit(
-    points: &[DVec3],
-    areas: &[f64],
-    centre: DVec3,
-    normal: DVec3,
-) -> Option<([f64; 3], DVec3, DVec3)> {
-    let (t1, t2) = normal.any_orthonormal_pair();
-    let scale = points
-        .iter()
-        .map(|p| (*p - centre).length())
-        .fold(0.0, f64::max)
-        .max(1e-30);
-    let inverse_scale = 1.0 / scale;
+/// The points of up to [`LANES`] vertices' neighbourhoods side by side, for [`fit_lanes`]:
+/// point k of lane s at `coordinates[k][·][s]`, as (x, y, z, weight) in the frame (t1, t2,
+/// normal) of its vertex, in units of the lane's scale. A lane with fewer points than another
+/// has points of weight 0 after its own, which add nothing (and +0 changes no sum's bits).
+#[derive(Default)]
+struct LanePoints {
+    coordinates: Vec<[Lanes; 4]>,
+    /// Each lane's tangent frame (t1, t2) and scale.
+    frames: Vec<(DVec3, DVec3, f64)>,
+}
+
+impl LanePoints {
+    fn clear(&mut self) {
+        self.coordinates.clear();
+        self.frames.clear();
+    }
+
+    /// Adds the next lane: the jet through `centre` over the tangent plane of `normal`, fitted
+    /// to `points`, each standing for its `areas`.
+    fn add_lane(&mut self, points: &[DVec3], areas: &[f64], centre: DVec3, normal: DVec3) {
+        let lane = self.frames.len();
+        let (t1, t2) = normal.any_orthonormal_pair();
+        let scale = points
+            .iter()
+            .map(|p| (*p - centre).length())
+            .fold(0.0, f64::max)
+            .max(1e-30);
+        let inverse_scale = 1.0 / scale;
+        if self.coordinates.len() < points.len() {
+            self.coordinates.resize(points.len(), [[0.0; LANES]; 4]);
+        }
+        for ((p, area), point) in points.iter().zip(areas).zip(&mut self.coordinates) {
+            let d = (*p - centre) * inverse_scale;
+            let (x, y, z) = (d.dot(t1), d.dot(t2), d.dot(normal));
+            // Each point stands for its share of the surface (so a densely meshed side does not
+            // outvote a coarse one), and nearer points count more: the jet is a local
+            // approximation.
+            let w = area / (1.0 + (x * x + y * y) * 4.0);
+            for (coordinate, value) in point.iter_mut().zip([x, y, z, w]) {
+                coordinate[lane] = value;
+            }
+        }
+        self.frames.push((t1, t2, scale));
+    }
+}
+
+/// The shape operator, in the (t1, t2) basis of its lane, of each lane's jet (None where the
+/// points do not determine a cubic, and for lanes not added).
+#[allow(clippy::needless_range_loop)]
+fn fit_lanes(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
     // Entry (i, j) of the normal matrix is the weighted moment of x^(aᵢ + aⱼ) y^(bᵢ + bⱼ), so a
-    // point adds to 28 moments rather than to the matrix's 45 distinct entries.
-    let mut moments = [0.0; MOMENTS];
-    let mut atb = [0.0; TERMS];
-    for (p, area) in points.iter().zip(areas) {
-        let d = (*p - centre) * inverse_scale;
-        let (x, y, z) = (d.dot(t1), d.dot(t2), d.dot(normal));
-        // Each point stands for its share of the surface (so a densely meshed side does not
-        // outvote a coarse one), and nearer points count more: the jet is a local approximation.
-        let w = area / (1.0 + (x * x + y * y) * 4.0);
-        let mut x_powers = [w; MOMENT_DEGREE + 1];
-        let mut y_powers = [1.0; MOMENT_DEGREE + 1];
+    // point adds to 28 moments rather than to the matrix's 45 distinct entries; every lane at
+    // once, so that each step is one vector operation of the lanes.
+    let mut moments = [[0.0; LANES]; MOMENTS];
+    let mut atb = [[0.0; LANES]; TERMS];
+    for [x, y, z, w] in &lanes.coordinates {
+        let mut x_powers = [*w; MOMENT_DEGREE + 1];
+        let mut y_powers = [[1.0; LANES]; MOMENT_DEGREE + 1];
         for k in 1..=MOMENT_DEGREE {
-            x_powers[k] = x_powers[k - 1] * x;
-            y_powers[k] = y_powers[k - 1] * y;
+            for s in 0..LANES {
+                x_powers[k][s] = x_powers[k - 1][s] * x[s];
+                y_powers[k][s] = y_powers[k - 1][s] * y[s];
+            }
         }
         // In moment_index's order; constant bounds, so the compiler unrolls both loops.
         let mut at = 0;
         for (a, x_power) in x_powers.iter().enumerate() {
             for y_power in &y_powers[..=MOMENT_DEGREE - a] {
-                moments[at] += x_power * y_power;
+                for s in 0..LANES {
+                    moments[at][s] += x_power[s] * y_power[s];
+                }
                 at += 1;
             }
         }
         for (rhs, &(a, b)) in atb.iter_mut().zip(&EXPONENTS) {
-            *rhs += x_powers[a] * y_powers[b] * z;
+            for s in 0..LANES {
+                rhs[s] += x_powers[a][s] * y_powers[b][s] * z[s];
+            }
         }
     }
-    let ata: [[f64; TERMS]; TERMS] = std::array::from_fn(|i| {
+    // Lanes not added hold no points: their zero matrix is refused, as it should be.
+    let ata = std::array::from_fn(|i| {
         std::array::from_fn(|j| {
             let ((ai, bi), (aj, bj)) = (EXPONENTS[i], EXPONENTS[j]);
             moments[moment_index(ai + aj, bi + bj)]
         })
     });
-    let c = solve(&ata, &atb)?;
+    let solved = solve_lanes(&ata, &atb);
+    std::array::from_fn(|s| {
+        let &(_, _, scale) = lanes.frames.get(s)?;
+        solved[s].map(|c| shape_operator(&c, scale))
+    })
+}
+
+/// The shape operator, in the (t1, t2) basis, of the jet with coefficients `c` (in units of
+/// `scale`).
+fn shape_operator(c: &[f64; TERMS], scale: f64) -> [f64; 3] {
     // z = c0 x + c1 y + c2 x² + c3 xy + c4 y² + …, in units of `scale`.
     let (fx, fy) = (c[0], c[1]);
     let (fxx, fxy, fyy) = (2.0 * c[2] / scale, c[3] / scale, 2.0 * c[4] / scale);
@@ -169,15 +253,33 @@ fn fit(
     let s11 = (g * l - f * m) / det;
     let s12 = (g * m - f * n) / det;
     let s22 = (e * n - f * m) / det;
-    Some(([s11, s12, s22], t1, t2))
+    [s11, s12, s22]
 }
 
-/// One thread's buffers for the vertex it fits: the neighbours' indices, points and areas.
+/// One fit in the frame of `normal`; returns the shape operator in the (t1, t2) basis of that
+/// normal, or None when the points do not determine a cubic.
+#[cfg(test)]
+fn fit(
+    points: &[DVec3],
+    areas: &[f64],
+    centre: DVec3,
+    normal: DVec3,
+) -> Option<([f64; 3], DVec3, DVec3)> {
+    let mut lanes = LanePoints::default();
+    lanes.add_lane(points, areas, centre, normal);
+    let [shape, ..] = fit_lanes(&lanes);
+    let (t1, t2, _) = lanes.frames[0];
+    Some((shape?, t1, t2))
+}
+
+/// One thread's buffers for the vertices it fits: a neighbourhood's indices, points and areas,
+/// and the points of the vertices fitted together.
 #[derive(Default)]
 struct Neighbourhood {
     ring: Vec<u32>,
     points: Vec<DVec3>,
     areas: Vec<f64>,
+    lanes: LanePoints,
 }
 
 /// The principal frame at every vertex, and the mean |β| of its edges (for the confidence).
@@ -190,45 +292,51 @@ pub fn jet(
     done: super::VerticesDone,
 ) -> Vec<(Principal, f32)> {
     let vertex_area = super::normal_cycle::vertex_areas(positions, triangles);
-    super::each_vertex(positions.len(), done, |buffers: &mut Neighbourhood, v| {
-        let Neighbourhood {
-            ring,
-            points,
-            areas,
-        } = buffers;
-        let normal = normals[v as usize];
-        let edges = graph.edges_of(v);
-        let (beta_sum, length_sum) = edges.iter().fold((0.0f32, 0.0f32), |(b, l), &e| {
+    let bending = |v: u32| {
+        let edges = graph.edges_of(v).iter();
+        let (beta_sum, length_sum) = edges.fold((0.0f32, 0.0f32), |(b, l), &e| {
             let [p, q] = graph.ends[e as usize];
             (
                 b + graph.dihedral[e as usize].abs(),
                 l + positions[p as usize].distance(positions[q as usize]),
             )
         });
-        let bending = beta_sum / length_sum.max(1e-30);
-        neighbourhood(graph, v, rings, 2 * TERMS, ring);
-        points.clear();
-        points.extend(ring.iter().map(|&i| positions[i as usize].as_dvec3()));
-        areas.clear();
-        areas.extend(
-            ring.iter()
-                .map(|&i| vertex_area[i as usize].max(1e-30) as f64),
-        );
-        let centre = positions[v as usize].as_dvec3();
-        let Some(([a, b, c], t1, t2)) = fit(points, areas, centre, normal.as_dvec3()) else {
-            return (Principal::undefined(normal), 0.0);
+        beta_sum / length_sum.max(1e-30)
+    };
+    let fit_group =
+        |buffers: &mut Neighbourhood, vertices: std::ops::Range<u32>, out: &mut Vec<_>| {
+            let Neighbourhood {
+                ring,
+                points,
+                areas,
+                lanes,
+            } = buffers;
+            lanes.clear();
+            for v in vertices.clone() {
+                neighbourhood(graph, v, rings, 2 * TERMS, ring);
+                points.clear();
+                points.extend(ring.iter().map(|&i| positions[i as usize].as_dvec3()));
+                areas.clear();
+                let area_of = |&i: &u32| vertex_area[i as usize].max(1e-30) as f64;
+                areas.extend(ring.iter().map(area_of));
+                let centre = positions[v as usize].as_dvec3();
+                lanes.add_lane(points, areas, centre, normals[v as usize].as_dvec3());
+            }
+            let shapes = fit_lanes(lanes);
+            for ((v, shape), &(t1, t2, _)) in vertices.zip(shapes).zip(&lanes.frames) {
+                let normal = normals[v as usize];
+                let Some([a, b, c]) = shape else {
+                    out.push((Principal::undefined(normal), 0.0));
+                    continue;
+                };
+                // t1, t2 span the vertex's tangent plane, so the directions are tangent to its
+                // normal.
+                let (t1, t2) = (t1.as_vec3(), t2.as_vec3());
+                let frame = from_shape_operator(a as f32, b as f32, c as f32, t1, t2, normal);
+                out.push((frame, bending(v)));
+            }
         };
-        // t1, t2 span the vertex's tangent plane, so the directions are tangent to its normal.
-        let frame = from_shape_operator(
-            a as f32,
-            b as f32,
-            c as f32,
-            t1.as_vec3(),
-            t2.as_vec3(),
-            normal,
-        );
-        (frame, bending)
-    })
+    super::each_vertex_group(positions.len(), LANES, done, fit_group)
 }
 
 #[cfg(test)]
@@ -260,16 +368,70 @@ mod tests {
         });
         let x: [f64; TERMS] = std::array::from_fn(|i| i as f64 - 4.0);
         let b: [f64; TERMS] = std::array::from_fn(|i| (0..TERMS).map(|j| a[i][j] * x[j]).sum());
-        let solved = solve(&a, &b).expect("positive definite");
-        for (s, e) in solved.iter().zip(&x) {
-            assert!((s - e).abs() < 1e-9, "{solved:?}");
+        // Beside it, in the other lanes: the same system scaled, and a singular one.
+        let scales = [1.0, 2.0, 0.0, 0.5];
+        let a_lanes = std::array::from_fn(|i| std::array::from_fn(|j| scales.map(|s| a[i][j] * s)));
+        let b_lanes = std::array::from_fn(|i| scales.map(|s| b[i] * s));
+        let solved = solve_lanes(&a_lanes, &b_lanes);
+        for lane in [0, 1, 3] {
+            let solved = solved[lane].expect("positive definite");
+            for (s, e) in solved.iter().zip(&x) {
+                assert!((s - e).abs() < 1e-9, "{solved:?}");
+            }
         }
+        assert!(solved[2].is_none(), "the zero matrix fixes nothing");
+        // A lane's bits do not depend on its neighbours.
+        let alone = solve_lanes(
+            &std::array::from_fn(|i| std::array::from_fn(|j| [a[i][j]; LANES])),
+            &std::array::from_fn(|i| [b[i]; LANES]),
+        );
+        assert_eq!(alone[0], solved[0]);
         // Points on a line (y = 0) leave every monomial in y undetermined.
         let line: Vec<DVec3> = (0..20)
             .map(|i| DVec3::new(i as f64 * 0.1 - 1.0, 0.0, 0.3))
             .collect();
         let areas = vec![1.0; line.len()];
         assert!(fit(&line, &areas, DVec3::new(0.0, 0.0, 0.3), DVec3::Z).is_none());
+    }
+
+    #[test]
+    fn a_lane_fits_as_it_would_alone_beside_lanes_of_other_sizes() {
+        // Three neighbourhoods of different sizes on a bumpy height field, each about its own
+        // vertex with its own tilted normal.
+        let height = |x: f64, y: f64| 0.4 * x * x - 0.7 * x * y + 0.2 * y * y * y + 0.1 * x;
+        let neighbourhood = |count: usize, shift: f64| -> (Vec<DVec3>, Vec<f64>, DVec3, DVec3) {
+            let points: Vec<DVec3> = (0..count)
+                .map(|i| {
+                    let (r, a) = (0.05 * (i as f64).sqrt(), i as f64 * 2.4);
+                    let (x, y) = (shift + r * a.cos(), r * a.sin());
+                    DVec3::new(x, y, height(x, y))
+                })
+                .collect();
+            let areas = (0..count).map(|i| 1.0 + 0.1 * (i % 3) as f64).collect();
+            let normal = DVec3::new(-0.1 - 0.8 * shift, 0.7 * shift, 1.0).normalize();
+            (points.clone(), areas, points[0], normal)
+        };
+        let sets = [
+            neighbourhood(19, 0.0),
+            neighbourhood(40, 0.3),
+            neighbourhood(12, -0.2),
+        ];
+        // Filled once the other way round first, as a thread's buffers are from group to group.
+        let mut together = LanePoints::default();
+        for (points, areas, centre, normal) in sets.iter().rev() {
+            together.add_lane(points, areas, *centre, *normal);
+        }
+        together.clear();
+        for (points, areas, centre, normal) in &sets {
+            together.add_lane(points, areas, *centre, *normal);
+        }
+        let shapes = fit_lanes(&together);
+        for (s, (points, areas, centre, normal)) in sets.iter().enumerate() {
+            let alone = fit(points, areas, *centre, *normal).map(|(shape, ..)| shape);
+            assert_eq!(shapes[s], alone, "lane {s}");
+            assert!(alone.is_some());
+        }
+        assert_eq!(shapes[3], None, "a lane not added");
     }
 
     #[test]

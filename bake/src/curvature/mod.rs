@@ -123,15 +123,31 @@ fn each_vertex<T: Send, S: Default>(
     done: VerticesDone,
     per_vertex: impl Fn(&mut S, u32) -> T + Sync,
 ) -> Vec<T> {
+    each_vertex_group(count, 1, done, |scratch: &mut S, vertices, out| {
+        out.extend(vertices.map(|v| per_vertex(scratch, v)))
+    })
+}
+
+/// [`each_vertex`] for an estimator that handles `group` consecutive vertices at a time:
+/// `per_group` appends the results of the vertices it is given (`group` of them, fewer at the
+/// end) to its output.
+fn each_vertex_group<T: Send, S: Default>(
+    count: usize,
+    group: usize,
+    done: VerticesDone,
+    per_group: impl Fn(&mut S, std::ops::Range<u32>, &mut Vec<T>) + Sync,
+) -> Vec<T> {
     const BLOCK: usize = 4096;
     (0..count.div_ceil(BLOCK))
         .into_par_iter()
         .flat_map_iter(|block| {
             let mut scratch = S::default();
             let vertices = block * BLOCK..((block + 1) * BLOCK).min(count);
-            let out: Vec<T> = vertices
-                .map(|v| per_vertex(&mut scratch, v as u32))
-                .collect();
+            let mut out = Vec::with_capacity(vertices.len());
+            for first in vertices.clone().step_by(group.max(1)) {
+                let last = (first + group.max(1)).min(vertices.end);
+                per_group(&mut scratch, first as u32..last as u32, &mut out);
+            }
             done(out.len());
             out
         })
@@ -202,6 +218,24 @@ mod tests {
         // The scratch space lives for one block.
         assert_eq!(out[4096].1, 1);
         assert_eq!(out[4095].1, 4096);
+    }
+
+    #[test]
+    fn each_vertex_group_hands_out_whole_groups_and_a_short_last_one() {
+        let groups = std::sync::Mutex::new(Vec::new());
+        let out = each_vertex_group(4096 + 6, 4, &|_| {}, |_: &mut (), vertices, out| {
+            groups.lock().unwrap().push(vertices.clone());
+            out.extend(vertices);
+        });
+        assert_eq!(out, (0..4102).collect::<Vec<u32>>());
+        let mut groups = groups.into_inner().unwrap();
+        groups.sort_by_key(|g| g.start);
+        assert!(
+            groups[..1025].iter().all(|g| g.len() == 4),
+            "blocks of 4,096 split in fours"
+        );
+        assert_eq!(groups.len(), 1026);
+        assert_eq!(groups[1025], 4100..4102);
     }
 
     #[test]
