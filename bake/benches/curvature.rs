@@ -45,7 +45,6 @@ fn main() {
             &graph,
             &welded.positions,
             &welded.normals,
-            &welded.triangles,
             &params.curvature,
             &|_| {},
         );

@@ -271,7 +271,6 @@ fn bake_mesh(
                     graph,
                     &welded.positions,
                     &welded.normals,
-                    &welded.triangles,
                     &params.curvature,
                     &|done| vertices.add(done),
                 )

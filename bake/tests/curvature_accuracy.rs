@@ -22,22 +22,10 @@ fn estimate(s: &Analytic, method: &str) -> Vec<Principal> {
         "sphere" => {
             normal_cycle::sphere(&graph, &welded.positions, &welded.normals, 2.0 * h, &|_| {})
         }
-        "jet" => sketch_bake::curvature::jet::jet(
-            &graph,
-            &welded.positions,
-            &welded.normals,
-            &welded.triangles,
-            2,
-            &|_| {},
-        ),
-        _ => normal_cycle::rings(
-            &graph,
-            &welded.positions,
-            &welded.normals,
-            &welded.triangles,
-            2,
-            &|_| {},
-        ),
+        "jet" => {
+            sketch_bake::curvature::jet::jet(&graph, &welded.positions, &welded.normals, 2, &|_| {})
+        }
+        _ => normal_cycle::rings(&graph, &welded.positions, &welded.normals, 2, &|_| {}),
     };
     result.into_iter().map(|(p, _)| p).collect()
 }
@@ -190,14 +178,7 @@ fn real_meshes_give_unit_tangent_finite_deterministic_directions() {
             let graph = edge_graph(&w.positions, &w.triangles);
             let run = || {
                 let positions = &w.positions;
-                sketch_bake::curvature::jet::jet(
-                    &graph,
-                    positions,
-                    &w.normals,
-                    &w.triangles,
-                    2,
-                    &|_| {},
-                )
+                sketch_bake::curvature::jet::jet(&graph, positions, &w.normals, 2, &|_| {})
             };
             let (first, second) = (run(), run());
             assert!(first == second, "{name}: not deterministic");
@@ -233,7 +214,6 @@ fn the_confidence_weight_does_not_depend_on_the_resolution() {
             &graph,
             &welded.positions,
             &welded.normals,
-            &welded.triangles,
             &Default::default(),
             &|_| {},
         );

@@ -17,14 +17,7 @@ struct Prepared {
 fn prepare(positions: &[glam::Vec3], triangles: &[[u32; 3]]) -> Prepared {
     let welded = sketch_bake::mesh::weld_surface(positions, triangles, 1e-6).into_owned();
     let graph = edge_graph(&welded.positions, &welded.triangles);
-    let frames = jet(
-        &graph,
-        &welded.positions,
-        &welded.normals,
-        &welded.triangles,
-        2,
-        &|_| {},
-    );
+    let frames = jet(&graph, &welded.positions, &welded.normals, 2, &|_| {});
     let (min, max) = sketch_bake::mesh::bounds(&welded.positions);
     let reference_radius = 0.25 * (max - min).length();
     let weights = frames

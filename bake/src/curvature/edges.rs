@@ -18,6 +18,9 @@ pub struct EdgeGraph {
     /// Edges around each vertex: `vertex_edges[offsets[v]..offsets[v + 1]]`.
     pub offsets: Vec<u32>,
     pub vertex_edges: Vec<u32>,
+    /// Each vertex's barycentric dual area ([`vertex_areas`](super::normal_cycle::vertex_areas)),
+    /// which the jet and the field both weigh by: made once, beside the graph's own passes.
+    pub vertex_area: Vec<f32>,
 }
 
 impl EdgeGraph {
@@ -45,7 +48,11 @@ const VERTICES_PER_TASK: usize = 1024;
 /// Builds the edge graph. Degenerate triangles (repeated vertex) are skipped. Edges are numbered
 /// in the order of their (lower, higher) end, and each lists its faces in index order.
 pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
-    let half = half_edges_by_lower_end(positions.len(), triangles);
+    // The areas' sum runs on one core, in face order: beside the half-edges' sort.
+    let (half, vertex_area) = rayon::join(
+        || half_edges_by_lower_end(positions.len(), triangles),
+        || super::normal_cycle::vertex_areas(positions, triangles),
+    );
     let face_normal = |f: u32| {
         let t = triangles[f as usize].map(|i| positions[i as usize]);
         (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero()
@@ -103,6 +110,7 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
         faces: Vec::with_capacity(count),
         offsets: Vec::new(),
         vertex_edges: Vec::new(),
+        vertex_area,
     };
     for (ends, faces, beta) in pieces.into_iter().flatten() {
         graph.ends.push(ends);

@@ -287,11 +287,10 @@ pub fn jet(
     graph: &EdgeGraph,
     positions: &[Vec3],
     normals: &[Vec3],
-    triangles: &[[u32; 3]],
     rings: u32,
     done: super::VerticesDone,
 ) -> Vec<(Principal, f32)> {
-    let vertex_area = super::normal_cycle::vertex_areas(positions, triangles);
+    let vertex_area = &graph.vertex_area;
     let bending = |v: u32| {
         let edges = graph.edges_of(v).iter();
         let (beta_sum, length_sum) = edges.fold((0.0f32, 0.0f32), |(b, l), &e| {

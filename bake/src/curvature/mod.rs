@@ -86,19 +86,16 @@ pub fn estimate(
     graph: &EdgeGraph,
     positions: &[Vec3],
     normals: &[Vec3],
-    triangles: &[[u32; 3]],
     params: &CurvatureParams,
     done: VerticesDone,
 ) -> Curvature {
     let frames = match params.estimator {
-        Estimator::Jet => jet::jet(graph, positions, normals, triangles, params.jet_rings, done),
+        Estimator::Jet => jet::jet(graph, positions, normals, params.jet_rings, done),
         Estimator::Sphere => {
             let radius = params.sphere_radius * mean_edge_length(graph, positions);
             normal_cycle::sphere(graph, positions, normals, radius, done)
         }
-        Estimator::Rings => {
-            normal_cycle::rings(graph, positions, normals, triangles, params.rings, done)
-        }
+        Estimator::Rings => normal_cycle::rings(graph, positions, normals, params.rings, done),
     };
     let (min, max) = crate::mesh::bounds(positions);
     let reference_radius = params.flat_radius * (max - min).length();

@@ -177,13 +177,11 @@ pub fn rings(
     graph: &EdgeGraph,
     positions: &[Vec3],
     normals: &[Vec3],
-    triangles: &[[u32; 3]],
     steps: u32,
     done: super::VerticesDone,
 ) -> Vec<(Principal, f32)> {
-    let areas = vertex_areas(positions, triangles);
     super::each_vertex(positions.len(), done, |_: &mut (), v| {
-        let g = rings_tensor(graph, positions, &areas, v, steps);
+        let g = rings_tensor(graph, positions, &graph.vertex_area, v, steps);
         (from_normal_cycle(&g.tensor, normals[v as usize]), g.bending)
     })
 }

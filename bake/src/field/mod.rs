@@ -284,7 +284,7 @@ pub fn global_system(
 ) -> System {
     let n = raw.len();
     let cot = cotan_weights(graph, positions, triangles);
-    let area = crate::curvature::normal_cycle::vertex_areas(positions, triangles);
+    let area = &graph.vertex_area;
     let h = crate::curvature::mean_edge_length(graph, positions) as f64;
     let lambda = alignment / (h * h).max(1e-30);
     let mut offsets = Vec::with_capacity(n + 1);
