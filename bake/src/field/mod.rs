@@ -428,14 +428,20 @@ pub fn line_field(
             field?
         }
     };
-    let singular = singularities(&face_indices(graph, &frames, positions, triangles, &field));
-    let mut dirs = directions(&frames, &field, &raw);
-    for (d, t) in dirs.iter_mut().zip(&frames.t1) {
-        if *d == Vec3::ZERO {
-            *d = *t;
-        }
-    }
-    comb(graph, &mut dirs);
+    // The count of singular faces beside the combing, which runs on one core.
+    let (singular, dirs) = rayon::join(
+        || singularities(&face_indices(graph, &frames, positions, triangles, &field)),
+        || {
+            let mut dirs = directions(&frames, &field, &raw);
+            for (d, t) in dirs.iter_mut().zip(&frames.t1) {
+                if *d == Vec3::ZERO {
+                    *d = *t;
+                }
+            }
+            comb(graph, &mut dirs);
+            dirs
+        },
+    );
     Ok((dirs, singular))
 }
 
