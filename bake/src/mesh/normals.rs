@@ -15,7 +15,7 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
             .map(|t| {
                 let p = t.map(|i| positions[i as usize]);
                 let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
-                (face != Vec3::ZERO).then(|| (face, [0, 1, 2].map(|k| corner_angle(&p, k))))
+                (face != Vec3::ZERO).then(|| (face, corner_angles(&p)))
             })
             .collect_into_vec(&mut weighted);
         for (t, w) in block.iter().zip(&weighted) {
@@ -28,6 +28,14 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     sums.into_par_iter()
         .map(|n| n.try_normalize().unwrap_or(Vec3::Z))
         .collect()
+}
+
+/// [`corner_angle`] at each corner of `p`, with each edge normalised once, not twice: corner k
+/// lies between the unit edges k and k + 2 turned round, and turning a vector round is exact,
+/// so the bits are the same.
+fn corner_angles(p: &[Vec3; 3]) -> [f32; 3] {
+    let unit = [0, 1, 2].map(|k| (p[(k + 1) % 3] - p[k]).normalize_or_zero());
+    [0, 1, 2].map(|k| unit[k].dot(-unit[(k + 2) % 3]).clamp(-1.0, 1.0).acos())
 }
 
 /// The angle of triangle `p` at its corner `k`, the weight of its face in the corner's normal.
@@ -55,5 +63,18 @@ mod tests {
             assert!((*v - Vec3::Z).length() < 1e-6);
         }
         assert_eq!(n[4], Vec3::Z);
+    }
+
+    #[test]
+    fn a_face_corners_are_its_corner_angles() {
+        let p = [
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.1, 0.0),
+            Vec3::new(0.3, 1.0, 0.5),
+        ];
+        let angles = corner_angles(&p);
+        assert_eq!(angles, [0, 1, 2].map(|k| corner_angle(&p, k)));
+        let sum: f32 = angles.iter().sum();
+        assert!((sum - std::f32::consts::PI).abs() < 1e-6, "{sum}");
     }
 }
