@@ -135,8 +135,10 @@ iterations = 30
 # global: the linear solver. "conjugate-gradient": preconditioned conjugate gradients, linear in
 # the mesh size. "cholesky": sparse Cholesky, exact but slower beyond ~100k vertices.
 solver = "conjugate-gradient"
-# conjugate-gradient: stop when the relative residual |b - Az| / |b| falls below this...
-tolerance = 1e-6
+# conjugate-gradient: stop when the relative residual |b - Az| / |b| falls below this (1e-5: on
+# the test meshes the directions then lie within 0.11 degrees of the exact solve's, and within
+# 0.02 at nine in ten vertices)...
+tolerance = 1e-5
 # ...or after this many iterations.
 max_iterations = 2000
 # Flat regions (the planar faces of CAD parts), where the curvature gives no direction and the

@@ -119,7 +119,7 @@ impl Default for FieldParams {
             alignment: 1.0,
             iterations: 30,
             solver: Solver::ConjugateGradient,
-            tolerance: 1e-6,
+            tolerance: 1e-5,
             max_iterations: 2000,
             flat_angle: 2.0,
             flat_min_area: 0.005,
