@@ -297,7 +297,7 @@ pub fn global_system(
     // block one piece of both arrays (collected by rayon instead, the six million entries of a
     // 1M-vertex mesh took 0.16 s of a 2-core machine, this 0.07 s).
     let entries = offsets[n] as usize;
-    let (mut columns, mut values) = (vec![0u32; entries], vec![C::default(); entries]);
+    let (mut columns, mut values) = (vec![0u32; entries], vec![solve::Entry::default(); entries]);
     let mut tasks = Vec::new();
     let (mut columns_left, mut values_left) = (columns.as_mut_slice(), values.as_mut_slice());
     for first in (0..n).step_by(ROWS_PER_TASK) {
@@ -319,7 +319,7 @@ pub fn global_system(
             } else {
                 (a, t.conj())
             };
-            (*column, *value) = (c, r.scale(-cot[e as usize]));
+            (*column, *value) = (c, solve::Entry::new(r.scale(-cot[e as usize])));
         }
     });
     let (diagonal, rhs): (Vec<f64>, Vec<C>) = (0..n)

@@ -326,7 +326,7 @@ fn galerkin(a: &System, t: &Transfer) -> System {
         system.diagonal.push(diagonal);
         for (column, value) in entries {
             system.columns.push(column);
-            system.values.push(value);
+            system.values.push(super::solve::Entry::new(value));
         }
         system.offsets.push(system.columns.len() as u32);
     }

@@ -28,7 +28,8 @@ pub struct System {
     /// peak memory, against 120 apart).
     pub offsets: Vec<u32>,
     pub columns: Vec<u32>,
-    pub values: Vec<C>,
+    /// Each entry's real and imaginary parts in single precision ([`Entry`]).
+    pub values: Vec<Entry>,
     pub rhs: Vec<C>,
 }
 
@@ -38,6 +39,24 @@ pub struct Convergence {
     pub iterations: u32,
     /// ‖b − A z‖ / ‖b‖ at the end.
     pub relative_residual: f64,
+}
+
+/// An off-diagonal entry of the system, stored in single precision: the matrix products of the
+/// solve are bound by memory, and its entries are three quarters of what one product reads (six
+/// an unknown). Rounding an entry moves it by 6·10⁻⁸ of itself, far below the solve's tolerance,
+/// and the rounded matrix is still exactly Hermitian (the two entries of an edge round to
+/// conjugates). Every product and sum is taken in double precision.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Entry([f32; 2]);
+
+impl Entry {
+    pub fn new(value: C) -> Entry {
+        Entry([value.0 as f32, value.1 as f32])
+    }
+
+    pub fn value(self) -> C {
+        C(self.0[0] as f64, self.0[1] as f64)
+    }
 }
 
 impl System {
@@ -50,7 +69,7 @@ impl System {
         self.columns[range.clone()]
             .iter()
             .copied()
-            .zip(self.values[range].iter().copied())
+            .zip(self.values[range].iter().map(|e| e.value()))
     }
 
     /// (A x)_v, the row product of vertex v.
@@ -183,18 +202,16 @@ fn jacobi_cg(
     let mut history = vec![residual];
     while residual > tolerance && iterations < max_iterations && !give_up(&history) {
         let alpha = rz / system.multiply_and_dot(&p, &mut ap).max(1e-300);
-        // x and r step together, and the two sums the next step needs are taken on the way
-        // (chunk by chunk, as [`dot`] sums): one pass over the vectors instead of four.
-        let partial: Vec<(f64, f64)> = x
+        // r steps, and the two sums the next step needs are taken on the way (chunk by chunk,
+        // as [`dot`] sums); x steps with p, which it needs before p changes: two passes over the
+        // vectors instead of five, each vector read as few times as the sums allow.
+        let partial: Vec<(f64, f64)> = r
             .par_chunks_mut(CHUNK)
-            .zip(r.par_chunks_mut(CHUNK))
-            .zip(p.par_chunks(CHUNK))
             .zip(ap.par_chunks(CHUNK))
             .zip(system.diagonal.par_chunks(CHUNK))
-            .map(|((((x, r), p), ap), d)| {
+            .map(|((r, ap), d)| {
                 let (mut rz, mut rr) = (-0.0, -0.0);
-                for ((((x, r), p), ap), d) in x.iter_mut().zip(r).zip(p).zip(ap).zip(d) {
-                    *x = *x + p.scale(alpha);
+                for ((r, ap), d) in r.iter_mut().zip(ap).zip(d) {
                     *r = *r + ap.scale(-alpha);
                     let z = precondition(*r, *d);
                     rz += r.0 * z.0 + r.1 * z.1;
@@ -207,10 +224,14 @@ fn jacobi_cg(
         let rr: f64 = partial.iter().map(|(_, rr)| rr).sum();
         let beta = rz_next / rz.max(1e-300);
         rz = rz_next;
-        p.par_iter_mut()
+        x.par_iter_mut()
+            .zip(&mut p)
             .zip(&r)
             .zip(&system.diagonal)
-            .for_each(|((p, r), d)| *p = precondition(*r, *d) + p.scale(beta));
+            .for_each(|(((x, p), r), d)| {
+                *x = *x + p.scale(alpha);
+                *p = precondition(*r, *d) + p.scale(beta);
+            });
         iterations += 1;
         residual = rr.sqrt() / b_norm;
         history.push(residual);
@@ -403,6 +424,16 @@ mod tests {
     const DRAGON: [f64; 11] = [
         3.522e1, 7.967, 3.810, 2.585, 1.534, 1.234, 1.096, 8.778e-1, 8.095e-1, 6.333e-1, 5.920e-1,
     ];
+
+    #[test]
+    fn an_edge_s_two_entries_round_to_conjugates() {
+        for value in [C(-0.3, 1.7), C(1e-3, -2.5e-4), C(-7.0, 0.0)] {
+            let (forward, back) = (Entry::new(value), Entry::new(value.conj()));
+            assert_eq!(back.value(), forward.value().conj());
+            let error = (forward.value().0 - value.0).hypot(forward.value().1 - value.1);
+            assert!(error <= 1e-7 * value.norm(), "{value:?}");
+        }
+    }
 
     #[test]
     fn jacobi_gives_way_only_where_its_pace_falls_short() {
