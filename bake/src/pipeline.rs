@@ -99,12 +99,14 @@ pub fn output_container(output: &Path) -> Result<Container, BakeError> {
 /// turns smoothly into a fillet takes the plane's direction, the fillet turning from it).
 struct FlatVertices {
     regions: Vec<crate::field::FlatRegion>,
+    /// Each vertex's region; empty where the mesh has none.
     region_of_vertex: Vec<Option<u32>>,
 }
 
 impl FlatVertices {
     fn direction_of(&self, vertex: usize) -> Option<glam::Vec3> {
-        self.region_of_vertex[vertex].map(|r| self.regions[r as usize].direction)
+        let region = self.region_of_vertex.get(vertex).copied().flatten();
+        region.map(|r| self.regions[r as usize].direction)
     }
 }
 
@@ -120,7 +122,7 @@ fn flat_vertices(
 ) -> FlatVertices {
     let mut out = FlatVertices {
         regions: Vec::new(),
-        region_of_vertex: vec![None; mesh.positions.len()],
+        region_of_vertex: Vec::new(),
     };
     if params.flat_angle <= 0.0 {
         return out;
@@ -145,6 +147,11 @@ fn flat_vertices(
                 .all(|&i| mesh.normals[i as usize].dot(face) >= shading)
         })
         .collect();
+    // Without a triangle shaded flat no region can form (a smooth-shaded scan or tessellated
+    // curve), and the regions' per-triangle arrays, 26 bytes a triangle, are not made.
+    if !shaded_flat.contains(&true) {
+        return out;
+    }
     let (region_of_triangle, regions) = crate::field::flat_regions(
         graph,
         &welded.positions,
@@ -158,6 +165,7 @@ fn flat_vertices(
         ),
     );
     const MIXED: Option<u32> = Some(u32::MAX);
+    out.region_of_vertex = vec![None; mesh.positions.len()];
     for (t, region) in mesh.triangles.iter().zip(&region_of_triangle) {
         let Some(region) = *region else { continue };
         for &v in t {
