@@ -66,7 +66,7 @@ mod tests {
     }
 
     #[test]
-    fn a_face_corners_are_its_corner_angles() {
+    fn a_face_s_corner_angles_are_each_corner_s_angle() {
         let p = [
             Vec3::ZERO,
             Vec3::new(2.0, 0.1, 0.0),
