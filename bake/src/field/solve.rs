@@ -203,8 +203,8 @@ fn jacobi_cg(
     while residual > tolerance && iterations < max_iterations && !give_up(&history) {
         let alpha = rz / system.multiply_and_dot(&p, &mut ap).max(1e-300);
         // r steps, and the two sums the next step needs are taken on the way (chunk by chunk,
-        // as [`dot`] sums); x steps with p, which it needs before p changes: two passes over the
-        // vectors instead of five, each vector read as few times as the sums allow.
+        // as [`dot`] sums); x steps in the pass that updates p, as it needs p before p changes.
+        // The products are bound by memory, so each pass reads only what it needs.
         let partial: Vec<(f64, f64)> = r
             .par_chunks_mut(CHUNK)
             .zip(ap.par_chunks(CHUNK))
@@ -259,8 +259,9 @@ const PACE_OVER: usize = 5;
 
 /// Whether Jacobi, at the pace of its last [`PACE_OVER`] iterations, would still be short of
 /// `tolerance` after [`JACOBI_ITERATIONS`]. Conjugate gradients fall fastest at first, so the
-/// pace is taken after [`PACE_FROM`]: on the 1M-vertex torus it foretells 19.4 iterations at
-/// the 10th (19 are needed), on the 435k-vertex dragon 100 (Jacobi alone needed 416).
+/// pace is taken after [`PACE_FROM`]: at a tolerance of 1e-6, on the 1M-vertex torus it foretells
+/// 19.4 iterations at the 10th (19 are needed), on the 435k-vertex dragon 100 (Jacobi alone
+/// needed 416).
 fn too_slow(residuals: &[f64], tolerance: f64) -> bool {
     let done = residuals.len() - 1;
     if done < PACE_FROM {
@@ -276,8 +277,9 @@ fn too_slow(residuals: &[f64], tolerance: f64) -> bool {
 }
 
 /// The default iterative solve. Jacobi's preconditioner first: on a surface whose principal
-/// directions are already smooth (the benchmark tori) it converges in about 20 iterations at any
-/// size, at the cost of one matrix product each. Where it would need more than
+/// directions are already smooth (the benchmark tori) it converges in few iterations at any size
+/// (at the default tolerance, 13 at 1M vertices and 18 at 10M), at the cost of one matrix
+/// product each. Where it would need more than
 /// [`JACOBI_ITERATIONS`] (a scan's noisy low-confidence parts: 416 iterations on the
 /// 435k-vertex dragon), the multigrid takes over from where it is, as soon as Jacobi's pace
 /// shows it ([`too_slow`]; 12 more on the dragon after 10). `observe` sees the iterations of
