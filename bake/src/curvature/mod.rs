@@ -135,14 +135,15 @@ fn each_vertex_group<T: Send, S: Default>(
     per_group: impl Fn(&mut S, std::ops::Range<u32>, &mut Vec<T>) + Sync,
 ) -> Vec<T> {
     const BLOCK: usize = 4096;
+    let group = group.max(1);
     (0..count.div_ceil(BLOCK))
         .into_par_iter()
         .flat_map_iter(|block| {
             let mut scratch = S::default();
             let vertices = block * BLOCK..((block + 1) * BLOCK).min(count);
             let mut out = Vec::with_capacity(vertices.len());
-            for first in vertices.clone().step_by(group.max(1)) {
-                let last = (first + group.max(1)).min(vertices.end);
+            for first in vertices.clone().step_by(group) {
+                let last = (first + group).min(vertices.end);
                 per_group(&mut scratch, first as u32..last as u32, &mut out);
             }
             done(out.len());
