@@ -2,10 +2,14 @@
 
 use std::ops::Range;
 
-/// The most bytes in one piece, so that a progress bar moves along a large file.
-pub(super) const PIECE_BYTES: usize = 16 << 20;
+/// The most bytes in one piece: small enough that the last pieces, parsed while the other cores
+/// have nothing left, are short (the TAM is made beside the parse and frees its core late), and
+/// that a progress bar moves along a large file; a piece costs a few vectors, so it stays large
+/// enough to be worth a task.
+pub(super) const PIECE_BYTES: usize = 4 << 20;
 
-/// How many pieces to cut `len` bytes into: four a thread, more for a large file.
+/// How many pieces to cut `len` bytes into: four a thread at least, and pieces of at most
+/// [`PIECE_BYTES`].
 pub(super) fn piece_count(len: usize) -> usize {
     (4 * rayon::current_num_threads()).max(len.div_ceil(PIECE_BYTES))
 }

@@ -67,8 +67,11 @@ pub fn parse_obj_metered(text: &str, meter: &Meter) -> Result<RawMesh, String> {
     let count = piece_count(text.len());
     // A line ending in a backslash continues on the next one.
     let pieces = pieces_at_line_ends(text.as_bytes(), count, |line| line.ends_with(b"\\"));
+    // One piece a task: rayon would otherwise hand out runs of pieces, and the last run, parsed
+    // on one core while the other has finished its share, is what the small pieces are for.
     let parsed: Result<Vec<Statements>, String> = pieces
         .into_par_iter()
+        .with_max_len(1)
         .map(|range| {
             // Pieces end after a '\n', so each is whole UTF-8.
             let piece = &text[range];

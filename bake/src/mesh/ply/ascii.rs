@@ -39,6 +39,7 @@ pub(super) fn read(
     let jobs: Vec<_> = pieces.into_iter().zip(firsts).collect();
     let rows: Vec<AsciiRows> = jobs
         .into_par_iter()
+        .with_max_len(1)
         .map(|(range, first)| {
             let rows = layout.read(&body[range.clone()], first);
             advance(range.len());
