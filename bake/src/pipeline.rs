@@ -407,9 +407,10 @@ fn bake_mesh(
 /// The part (primitive, in the mesh's order) of each of `mesh`'s triangles, which the welded
 /// surface keeps in the same order.
 fn part_of_face(mesh: &SurfaceMesh) -> Vec<u32> {
+    use rayon::prelude::*;
     let starts: Vec<usize> = mesh.primitives.iter().map(|r| r.first_vertex).collect();
     mesh.triangles
-        .iter()
+        .par_iter()
         .map(|t| {
             starts
                 .partition_point(|&s| s <= t[0] as usize)

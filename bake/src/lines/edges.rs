@@ -28,6 +28,7 @@ pub fn feature_edges(
         let p = triangles[f as usize].map(|i| positions[i as usize]);
         (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
     };
+    use rayon::prelude::*;
     let min_cos = crease_angle.cos();
     let role = |&[f, g]: &[u32; 2]| {
         if g == NONE {
@@ -42,7 +43,7 @@ pub fn feature_edges(
     };
     graph
         .ends
-        .iter()
+        .par_iter()
         .zip(&graph.faces)
         .filter_map(|(&ends, faces)| role(faces).map(|role| FeatureEdge { ends, role }))
         .collect()

@@ -112,9 +112,10 @@ pub fn smooth_everywhere(
     normals: &[Vec3],
     crease_angle: f32,
 ) -> bool {
+    use rayon::prelude::*;
     let near = (0.5 * crease_angle).cos();
     crease_angle > 0.0
-        && triangles.iter().all(|t| {
+        && triangles.par_iter().all(|t| {
             let p = t.map(|i| positions[i as usize]);
             let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
             // A degenerate face bends nowhere (see `crease_edges`).
