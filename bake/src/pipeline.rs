@@ -420,27 +420,38 @@ fn part_of_face(mesh: &SurfaceMesh) -> Vec<u32> {
 }
 
 /// The corner colouring the runtime draws with (SPEC 3.3), over each primitive's triangles as
-/// the document stores them: asset-only work that would otherwise be done at every load.
+/// the document stores them: asset-only work that would otherwise be done at every load. It
+/// reads the source (a glTF's own document, or an OBJ or PLY's one mesh, which its document is
+/// made from), so that it can run while the document is made.
 fn colour_corners(
-    document: &sketch_formats::GltfDocument,
+    model: &crate::mesh::SourceModel,
     primitives: &mut [PrimitiveBake],
 ) -> Result<(), sketch_formats::DataError> {
     use rayon::prelude::*;
-    let gltf = document.typed()?;
+    use sketch_formats::{corners, DataError};
+    let typed = model.file_document().map(|d| d.typed()).transpose()?;
     primitives.par_iter_mut().try_for_each(|baked| {
-        let at = |e: sketch_formats::DataError| {
-            sketch_formats::DataError::new(format!(
+        let at = |e: DataError| {
+            DataError::new(format!(
                 "mesh {} primitive {}: {e}",
                 baked.mesh, baked.primitive
             ))
         };
-        let primitive = gltf
-            .meshes()
-            .nth(baked.mesh)
-            .and_then(|m| m.primitives().nth(baked.primitive))
-            .ok_or_else(|| at(sketch_formats::DataError::new("does not exist")))?;
-        let corners = sketch_formats::corners::colour_primitive(&primitive, &document.bin);
-        baked.corners = Some(corners.map_err(at)?);
+        let colours = match (&typed, model.file_document(), &model.meshes[..]) {
+            (Some(gltf), Some(document), _) => {
+                let primitive = gltf
+                    .meshes()
+                    .nth(baked.mesh)
+                    .and_then(|m| m.primitives().nth(baked.primitive))
+                    .ok_or_else(|| at(DataError::new("does not exist")))?;
+                corners::colour_primitive(&primitive, &document.bin).map_err(at)?
+            }
+            (None, None, [only]) if (baked.mesh, baked.primitive) == (0, 0) => {
+                corners::colour_corners(only.triangles.as_flattened(), only.positions.len())
+            }
+            _ => return Err(at(DataError::new("does not exist"))),
+        };
+        baked.corners = Some(colours);
         Ok(())
     })
 }
@@ -712,9 +723,14 @@ fn write_output(
     progress.stage(&format!("writing {}", output.display()), || {
         // An OBJ or PLY's document is made here, from the mesh (see SourceModel::document), a
         // glTF's copied, either with room for what the bake appends.
-        let document = model.document_with_room(appended_bytes(&bake));
-        colour_corners(&document, &mut bake.primitives)
-            .map_err(|e| BakeError::input(input, e.to_string()))?;
+        // The colouring reads the source, not the document, so both are made at once: each
+        // is a serial pass over the whole mesh.
+        let room = appended_bytes(&bake);
+        let (document, coloured) = rayon::join(
+            || model.document_with_room(room),
+            || colour_corners(model, &mut bake.primitives),
+        );
+        coloured.map_err(|e| BakeError::input(input, e.to_string()))?;
         write_baked(output, document, &bake, container, &tam_storage)?;
         Ok::<_, BakeError>(())
     })?;

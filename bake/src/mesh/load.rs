@@ -112,6 +112,16 @@ impl SourceModel {
         }
     }
 
+    /// The file's own document for a GLB or glTF; None for an OBJ or PLY, whose document is
+    /// made from the one surface mesh (its triangles and vertices as [`SourceModel::meshes`]
+    /// holds them).
+    pub fn file_document(&self) -> Option<&GltfDocument> {
+        match &self.source {
+            SourceDocument::File(document) => Some(document),
+            SourceDocument::Converted { .. } => None,
+        }
+    }
+
     /// The compression extensions the source used, which reading decoded.
     pub fn compression(&self) -> &[String] {
         match &self.source {
