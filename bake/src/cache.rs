@@ -203,7 +203,7 @@ impl Cache {
             return load();
         }
         let bytes = read_source(path, policy)?;
-        let hash = blake3::hash(&bytes);
+        let hash = crate::content_hash(&bytes);
         let lock = || sources.lock().unwrap_or_else(|e| e.into_inner());
         {
             let mut sources = lock();
@@ -271,7 +271,7 @@ impl Cache {
     fn get<T: DeserializeOwned>(&self, key: &Key, valid: impl Fn(&T) -> bool) -> Option<T> {
         let decode = |bytes: &[u8]| -> Option<T> {
             let (hash, payload) = bytes.split_at_checked(32)?;
-            if blake3::hash(payload).as_bytes() != hash {
+            if crate::content_hash(payload).as_bytes() != hash {
                 return None;
             }
             let (value, _) =
@@ -335,7 +335,7 @@ impl Cache {
             return;
         };
         let mut bytes = Vec::with_capacity(32 + payload.len());
-        bytes.extend_from_slice(blake3::hash(&payload).as_bytes());
+        bytes.extend_from_slice(crate::content_hash(&payload).as_bytes());
         bytes.extend_from_slice(&payload);
         if let Some(remote) = &self.remote {
             remote.put(key.file_name().as_bytes(), &bytes);

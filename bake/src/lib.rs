@@ -33,3 +33,10 @@ pub use progress::{Meter, Progress};
 
 /// Written into every output as the glTF `asset.generator` and the extension's `generator`.
 pub const GENERATOR: &str = concat!("sketch-bake ", env!("CARGO_PKG_VERSION"));
+
+/// BLAKE3 of `bytes`, on every core for a large input (the same hash as `blake3::hash`): a
+/// source file or a cache entry is tens of megabytes, which one core hashes in tens of
+/// milliseconds while the other waits.
+pub(crate) fn content_hash(bytes: &[u8]) -> blake3::Hash {
+    blake3::Hasher::new().update_rayon(bytes).finalize()
+}

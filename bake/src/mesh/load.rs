@@ -214,7 +214,7 @@ pub fn load_model_from(
     }
     Ok(SourceModel {
         format,
-        hash: blake3::hash(bytes),
+        hash: crate::content_hash(bytes),
         source,
         meshes,
         normals_computed,
