@@ -297,7 +297,11 @@ pub fn global_system(
     // block one piece of both arrays (collected by rayon instead, the six million entries of a
     // 1M-vertex mesh took 0.16 s of a 2-core machine, this 0.07 s).
     let entries = offsets[n] as usize;
-    let (mut columns, mut values) = (vec![0u32; entries], vec![solve::Entry::default(); entries]);
+    // Zeroed on every core too: the first touch of 72 MB of fresh memory (at 1M vertices) is
+    // itself tens of milliseconds of the kernel's page clearing.
+    let mut columns: Vec<u32> = rayon::iter::repeat_n(0, entries).collect();
+    let mut values: Vec<solve::Entry> =
+        rayon::iter::repeat_n(solve::Entry::default(), entries).collect();
     let mut tasks = Vec::new();
     let (mut columns_left, mut values_left) = (columns.as_mut_slice(), values.as_mut_slice());
     for first in (0..n).step_by(ROWS_PER_TASK) {
