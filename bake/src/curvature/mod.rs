@@ -100,10 +100,11 @@ pub fn estimate(
     let (min, max) = crate::mesh::bounds(positions);
     let reference_radius = params.flat_radius * (max - min).length();
     let weights = frames
-        .iter()
+        .par_iter()
         .map(|(p, bending)| confidence(p, *bending, reference_radius))
         .collect();
     Curvature {
+        // In place (the frames' own memory), where a parallel copy would take fresh memory.
         principal: frames.into_iter().map(|(p, _)| p).collect(),
         weights,
     }
@@ -115,7 +116,7 @@ pub type VerticesDone<'a> = &'a (dyn Fn(usize) + Sync);
 
 /// `per_vertex` of every vertex `0..count`, in order, on every core; `S` is scratch space reused
 /// within a block of vertices, and `done` is told of each block finished.
-fn each_vertex<T: Send, S: Default>(
+fn each_vertex<T: Send + Sync + Copy + Default, S: Default>(
     count: usize,
     done: VerticesDone,
     per_vertex: impl Fn(&mut S, u32) -> T + Sync,
@@ -128,7 +129,7 @@ fn each_vertex<T: Send, S: Default>(
 /// [`each_vertex`] for an estimator that handles `group` consecutive vertices at a time:
 /// `per_group` appends the results of the vertices it is given (`group` of them, fewer at the
 /// end) to its output.
-fn each_vertex_group<T: Send, S: Default>(
+fn each_vertex_group<T: Send + Sync + Copy + Default, S: Default>(
     count: usize,
     group: usize,
     done: VerticesDone,
@@ -136,20 +137,27 @@ fn each_vertex_group<T: Send, S: Default>(
 ) -> Vec<T> {
     const BLOCK: usize = 4096;
     let group = group.max(1);
-    (0..count.div_ceil(BLOCK))
-        .into_par_iter()
-        .flat_map_iter(|block| {
+    // Each block's results go to their place in the output on the core that made them. Collected
+    // from a flat_map instead, they were joined on one core: at 10M vertices 360 MB copied into
+    // fresh memory, about 0.8 s while the other core waited.
+    let mut out: Vec<T> = rayon::iter::repeat_n(T::default(), count).collect();
+    out.par_chunks_mut(BLOCK)
+        .enumerate()
+        .for_each(|(block, slots)| {
             let mut scratch = S::default();
-            let vertices = block * BLOCK..((block + 1) * BLOCK).min(count);
-            let mut out = Vec::with_capacity(vertices.len());
+            let vertices = block * BLOCK..block * BLOCK + slots.len();
+            let mut results = Vec::with_capacity(slots.len());
             for first in vertices.clone().step_by(group) {
                 let last = (first + group).min(vertices.end);
-                per_group(&mut scratch, first as u32..last as u32, &mut out);
+                per_group(&mut scratch, first as u32..last as u32, &mut results);
             }
-            done(out.len());
-            out
-        })
-        .collect()
+            debug_assert_eq!(results.len(), slots.len(), "one result a vertex");
+            for (slot, result) in slots.iter_mut().zip(results) {
+                *slot = result;
+            }
+            done(slots.len());
+        });
+    out
 }
 
 /// Mean length of the mesh's edges (the unit of relative radii).

@@ -2,8 +2,8 @@
 
 use glam::{Mat3, Vec3};
 
-/// The principal frame at a vertex.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+/// The principal frame at a vertex (by default all zeros: a placeholder, not a frame).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Principal {
     /// Largest normal curvature and its unit tangent direction.
     pub k1: f32,
