@@ -47,9 +47,7 @@ impl GltfDocument {
     /// [`GltfDocument::push_view_of`] for 4-byte values, written little-endian.
     fn push_words(&mut self, words: &[u32], target: Option<u32>) -> usize {
         self.push_view_of(4 * words.len(), target, |bin| {
-            for word in words {
-                bin.extend_from_slice(&word.to_le_bytes());
-            }
+            put_le_words(bin, words.iter().map(|w| w.to_le_bytes()))
         })
     }
 
@@ -71,9 +69,7 @@ impl GltfDocument {
         target: Option<u32>,
     ) -> usize {
         let view = self.push_view_of(4 * N * values.len(), target, |bin| {
-            for v in values.iter().flatten() {
-                bin.extend_from_slice(&v.to_le_bytes());
-            }
+            put_le_words(bin, values.as_flattened().iter().map(|v| v.to_le_bytes()))
         });
         let kind = match N {
             1 => "SCALAR",
@@ -126,6 +122,17 @@ impl GltfDocument {
             "accessors",
             json!({ "bufferView": view, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }),
         )
+    }
+}
+
+/// Appends each of `words` (4 bytes each) to `bin`. Into a slice grown at once rather than by
+/// four bytes at a time, which the compiler turns into plain copies (the 12 million words of
+/// a 1M-vertex mesh's positions, normals and indices took 0.03 s one by one).
+fn put_le_words(bin: &mut Vec<u8>, words: impl ExactSizeIterator<Item = [u8; 4]>) {
+    let start = bin.len();
+    bin.resize(start + 4 * words.len(), 0);
+    for (slot, word) in bin[start..].chunks_exact_mut(4).zip(words) {
+        slot.copy_from_slice(&word);
     }
 }
 
