@@ -429,7 +429,8 @@ fn colour_corners(
 ) -> Result<(), sketch_formats::DataError> {
     use rayon::prelude::*;
     use sketch_formats::{corners, DataError};
-    let typed = model.file_document().map(|d| d.typed()).transpose()?;
+    let file = model.file_document();
+    let typed = file.map(|d| d.typed()).transpose()?;
     primitives.par_iter_mut().try_for_each(|baked| {
         let at = |e: DataError| {
             DataError::new(format!(
@@ -437,7 +438,7 @@ fn colour_corners(
                 baked.mesh, baked.primitive
             ))
         };
-        let colours = match (&typed, model.file_document(), &model.meshes[..]) {
+        let colours = match (&typed, file, &model.meshes[..]) {
             (Some(gltf), Some(document), _) => {
                 let primitive = gltf
                     .meshes()
