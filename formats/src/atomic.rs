@@ -80,8 +80,9 @@ const DIRECT_FROM_BYTES: usize = 8 << 20;
 /// anyway, and through the page cache it first takes a page of memory for every 4 KiB written:
 /// the write stage of an 800 MB bake (10M vertices) took 2.3-2.7 s on this project's 2-core VM,
 /// whose kernel sets up each fresh page on first use, and 0.66 s past the cache (80 MB: 0.13-0.28
-/// s, 0.08-0.12 s). Nor does a large bake's output push other files out of the cache. The data goes through an aligned buffer of a few MiB, the last block padded with
-/// zeros and the file then cut to its length.
+/// s, 0.08-0.12 s). Nor does a large bake's output push other files out of the cache. The data
+/// goes through an aligned buffer of a few MiB, the last block padded with zeros and the file
+/// then cut to its length.
 #[cfg(target_os = "linux")]
 mod direct {
     use std::io::Write;
