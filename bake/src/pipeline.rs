@@ -137,9 +137,10 @@ fn flat_vertices(
     // curvature ball around a vertex near a bolt hole or an edge takes in the crease.
     let same = params.flat_angle.to_radians().cos();
     let shading = SHADED_FLAT_DEGREES.to_radians().cos();
+    use rayon::prelude::*;
     let shaded_flat: Vec<bool> = mesh
         .triangles
-        .iter()
+        .par_iter()
         .map(|t| {
             let p = t.map(|i| mesh.positions[i as usize]);
             let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
@@ -164,6 +165,11 @@ fn flat_vertices(
             params.flat_direction,
         ),
     );
+    // Finely tessellated curved surfaces (the 4M-vertex benchmark torus: its shading normals
+    // are within a quarter degree of its faces') grow candidate regions and keep none.
+    if regions.is_empty() {
+        return out;
+    }
     const MIXED: Option<u32> = Some(u32::MAX);
     out.region_of_vertex = vec![None; mesh.positions.len()];
     for (t, region) in mesh.triangles.iter().zip(&region_of_triangle) {

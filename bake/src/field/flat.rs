@@ -43,8 +43,9 @@ const FLATTEST_BOW: f32 = 1e-3;
 /// shading normals agree with the face: a smooth-shaded tessellated curve is not), grown from a
 /// seed across edges while their normals stay within `angle` (radians) of the seed's, kept when
 /// their area is at least `min_area` of the whole surface's and they are not a thin strip.
-/// Returns each triangle's region (None where it is in none) and the regions, with directions
-/// chosen by `policy` from `field` (the smoothed direction of each welded vertex).
+/// Returns each triangle's region (None where it is in none; an empty list where no region is
+/// kept) and the regions, with directions chosen by `policy` from `field` (the smoothed
+/// direction of each welded vertex).
 pub fn flat_regions(
     graph: &EdgeGraph,
     positions: &[Vec3],
@@ -64,7 +65,8 @@ pub fn flat_regions(
         .unzip();
     let total: f32 = areas.iter().sum();
     let same_plane = angle.cos();
-    let mut region_of = vec![None; triangles.len()];
+    // Made with the first region kept: a finely tessellated curved surface keeps none.
+    let mut region_of = Vec::new();
     let mut grown = vec![false; triangles.len()];
     let mut regions = Vec::new();
     let large_enough = could_be_large(&normals, &areas, shaded_flat, angle, min_area * total);
@@ -100,6 +102,7 @@ pub fn flat_regions(
             continue;
         }
         let id = regions.len() as u32;
+        region_of.resize(triangles.len(), None);
         for &f in &members {
             region_of[f as usize] = Some(id);
         }
@@ -130,7 +133,10 @@ fn could_be_large(
     // Unit normals within `angle` of n lie within the chord 2 sin(angle / 2) of it, so within
     // the 27 cells of that size around n's cell.
     let cell = (2.0 * (0.5 * angle).sin()).max(1e-4);
-    let cell_of = |n: Vec3| (n / cell).floor().as_ivec3();
+    let cell_of = |n: Vec3| {
+        let c = n / cell;
+        glam::IVec3::new(floor(c.x), floor(c.y), floor(c.z))
+    };
     type Cells = HashMap<u64, f32, BuildCellHasher>;
     // Neighbouring triangles mostly share a cell, so runs of one cell are summed before the map
     // is touched, and looked up once.
@@ -187,27 +193,40 @@ fn could_be_large(
         .keys()
         .map(|&key| (key, area_around(cell_of_key(key)) >= 0.99 * min_area))
         .collect();
-    let large = &large;
-    (normals.par_chunks(CHUNK), shaded_flat.par_chunks(CHUNK))
+    // Written in place, chunk by chunk: a collected `flat_map_iter` joined its pieces on one
+    // core (50 ms of the 4M-vertex torus).
+    let mut could = vec![false; normals.len()];
+    (
+        could.par_chunks_mut(CHUNK),
+        normals.par_chunks(CHUNK),
+        shaded_flat.par_chunks(CHUNK),
+    )
         .into_par_iter()
-        .flat_map_iter(|(normals, flat)| {
+        .for_each(|(could, normals, flat)| {
             let mut last: Option<(u64, bool)> = None;
-            normals.iter().zip(flat).map(move |(n, &flat)| {
+            for ((could, n), &flat) in could.iter_mut().zip(normals).zip(flat) {
                 if !flat {
-                    return false;
+                    continue;
                 }
                 let key = cell_key(cell_of(*n));
-                match last {
+                *could = match last {
                     Some((k, large)) if k == key => large,
                     _ => {
                         let is = large.get(&key).copied().unwrap_or(false);
                         last = Some((key, is));
                         is
                     }
-                }
-            })
-        })
-        .collect()
+                };
+            }
+        });
+    could
+}
+
+/// `x.floor() as i32` for |x| < 2^31, inline: `f32::floor` is a call into libm on x86-64's
+/// baseline (no SSE4.1), three a triangle here.
+fn floor(x: f32) -> i32 {
+    let truncated = x as i32;
+    truncated - (x < truncated as f32) as i32
 }
 
 /// A cell of normal space (each coordinate in [-1/cell - 1, 1/cell], so within ±2^20 for any
@@ -421,6 +440,29 @@ mod tests {
         let d = by_edge[0].direction;
         // The square's longest edges are its diagonals inside, its sides on the border.
         assert!(d.x.abs() > 0.999 || d.y.abs() > 0.999, "along a side: {d}");
+    }
+
+    #[test]
+    fn the_inline_floor_is_floor() {
+        for x in [
+            -2.5f32,
+            -2.0,
+            -1e-7,
+            -0.0,
+            0.0,
+            1e-7,
+            0.999_999_9,
+            1.0,
+            3.5,
+            -1e4,
+            1e4,
+        ] {
+            assert_eq!(floor(x), x.floor() as i32, "{x}");
+        }
+        for i in 0..10_000 {
+            let x = (i as f32 * 0.618_034).sin() * 3000.0;
+            assert_eq!(floor(x), x.floor() as i32, "{x}");
+        }
     }
 
     #[test]
