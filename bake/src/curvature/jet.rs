@@ -84,6 +84,7 @@ type Lanes = [f64; LANES];
 /// whichever lanes it is solved beside.
 // Indexed loops over the lanes: the form the compiler turns into vector operations.
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 fn solve_lanes(a: &[[Lanes; TERMS]; TERMS], b: &[Lanes; TERMS]) -> [Option<[f64; TERMS]>; LANES] {
     // The lower factor L (a = L Lᵀ), row by row, with the reciprocals of its diagonal.
     let mut l = [[[0.0; LANES]; TERMS]; TERMS];
@@ -192,6 +193,7 @@ impl LanePoints {
 /// The shape operator, in the (t1, t2) basis of its lane, of each lane's jet (None where the
 /// points do not determine a cubic, and for lanes not added).
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 fn fit_lanes(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
     // Entry (i, j) of the normal matrix is the weighted moment of x^(aᵢ + aⱼ) y^(bᵢ + bⱼ), so a
     // point adds to 28 moments rather than to the matrix's 45 distinct entries; every lane at
@@ -235,6 +237,25 @@ fn fit_lanes(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
         let &(_, _, scale) = lanes.frames.get(s)?;
         solved[s].map(|c| shape_operator(&c, scale))
     })
+}
+
+/// [`fit_lanes`] in the widest vectors the CPU has: with AVX2 the four lanes are one 256-bit
+/// operation instead of two of x86-64's baseline 128-bit ones (curvature stage 0.27 -> 0.21 s
+/// on the 1M-vertex torus, 2 cores). The same bits either way: each lane takes the same IEEE
+/// operations, and Rust never fuses a multiply and an add.
+fn fit_lanes_widest(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { fit_lanes_avx2(lanes) };
+    }
+    fit_lanes(lanes)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fit_lanes_avx2(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
+    fit_lanes(lanes)
 }
 
 /// The shape operator, in the (t1, t2) basis, of the jet with coefficients `c` (in units of
@@ -321,7 +342,7 @@ pub fn jet(
                 let centre = positions[v as usize].as_dvec3();
                 lanes.add_lane(points, areas, centre, normals[v as usize].as_dvec3());
             }
-            let shapes = fit_lanes(lanes);
+            let shapes = fit_lanes_widest(lanes);
             for ((v, shape), &(t1, t2, _)) in vertices.zip(shapes).zip(&lanes.frames) {
                 let normal = normals[v as usize];
                 let Some([a, b, c]) = shape else {
@@ -431,6 +452,12 @@ mod tests {
             assert!(alone.is_some());
         }
         assert_eq!(shapes[3], None, "a lane not added");
+        // The widest vectors this CPU has (AVX2 on the x86-64 machines of CI) give the same bits.
+        let widest = fit_lanes_widest(&together);
+        for (wide, narrow) in widest.iter().zip(&shapes) {
+            let bits = |s: &Option<[f64; 3]>| s.map(|s| s.map(f64::to_bits));
+            assert_eq!(bits(wide), bits(narrow));
+        }
     }
 
     #[test]
