@@ -1,7 +1,7 @@
 //! The singular faces of a line field: its index around each face, from the field's turning
 //! along the face's edges and the face's share of Gaussian curvature.
 
-use super::{Frames, C};
+use super::{angles, Frames, C};
 use crate::curvature::EdgeGraph;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -27,11 +27,12 @@ pub fn face_indices(
             .map(|&e| e as usize)
             .find(|&e| graph.ends[e] == [lo, hi])
     };
-    let wrap = |x: f64| x - TAU * ((x + PI) / TAU).floor();
+    let wrap = |x: f64| x - TAU * angles::floor((x + PI) / TAU);
     let curvature_share = face_curvature(graph, positions, triangles);
     // Each vertex's and each edge's angle once, not once a face it is on.
-    let field_angle: Vec<f64> = field.par_iter().map(|z| z.arg()).collect();
-    let transport_angle: Vec<f64> = frames.transport.par_iter().map(|r| r.arg()).collect();
+    let arg = |z: &C| angles::atan2(z.1, z.0);
+    let field_angle: Vec<f64> = field.par_iter().map(arg).collect();
+    let transport_angle: Vec<f64> = frames.transport.par_iter().map(arg).collect();
     triangles
         .par_iter()
         .zip(&curvature_share)
@@ -47,7 +48,7 @@ pub fn face_indices(
                 };
                 turning += wrap(field_angle[y as usize] + r - field_angle[x as usize]);
             }
-            ((turning + 2.0 * k) / TAU).round() as i32
+            angles::round_to_i32((turning + 2.0 * k) / TAU)
         })
         .collect()
 }
@@ -57,23 +58,18 @@ pub fn face_indices(
 /// give none.
 fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
     // The angles on every core (three arc cosines a face were most of this at 4M vertices),
-    // summed per vertex in face order as before. Corner k lies between the unit edges k and
-    // k + 2 (this one turned around): each edge normalised once, not twice, and the same bits,
-    // since turning a vector round is exact (0.25 -> 0.13 s on a 1M-vertex torus, 2 cores).
-    let angles: Vec<[f64; 3]> = triangles
+    // summed per vertex in face order. Corner k lies between the unit edges k and k + 2 (this
+    // one turned around): each edge normalised once, not twice.
+    let corner_angles: Vec<[f64; 3]> = triangles
         .par_iter()
         .map(|t| {
             let p = t.map(|i| positions[i as usize]);
             let unit = [0, 1, 2].map(|k| (p[(k + 1) % 3] - p[k]).normalize_or_zero());
-            [0, 1, 2].map(|k| {
-                (unit[k].dot(-unit[(k + 2) % 3]) as f64)
-                    .clamp(-1.0, 1.0)
-                    .acos()
-            })
+            [0, 1, 2].map(|k| angles::acos(unit[k].dot(-unit[(k + 2) % 3]) as f64))
         })
         .collect();
     let mut total = vec![0.0f64; positions.len()];
-    for (t, a) in triangles.iter().zip(&angles) {
+    for (t, a) in triangles.iter().zip(&corner_angles) {
         for k in 0..3 {
             total[t[k] as usize] += a[k];
         }
@@ -88,7 +84,7 @@ fn face_curvature(graph: &EdgeGraph, positions: &[Vec3], triangles: &[[u32; 3]])
     }
     triangles
         .par_iter()
-        .zip(&angles)
+        .zip(&corner_angles)
         .map(|(t, a)| {
             (0..3)
                 .filter(|&k| !boundary[t[k] as usize] && total[t[k] as usize] > 0.0)

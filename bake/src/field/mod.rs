@@ -22,6 +22,7 @@ use num_complex_lite::C;
 use rayon::prelude::*;
 pub use solve::{Convergence, System};
 
+mod angles;
 mod comb;
 mod flat;
 mod index;
