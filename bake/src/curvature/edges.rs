@@ -29,6 +29,16 @@ impl EdgeGraph {
             [self.offsets[vertex as usize] as usize..self.offsets[vertex as usize + 1] as usize]
     }
 
+    /// The edge between vertices `a` and `b`, if there is one: searched among the lower end's
+    /// edges (a handful).
+    pub fn edge_between(&self, a: u32, b: u32) -> Option<u32> {
+        let (lo, hi) = (a.min(b), a.max(b));
+        self.edges_of(lo)
+            .iter()
+            .find(|&&e| self.ends[e as usize] == [lo, hi])
+            .copied()
+    }
+
     pub fn other_end(&self, edge: u32, vertex: u32) -> u32 {
         let [a, b] = self.ends[edge as usize];
         if a == vertex {

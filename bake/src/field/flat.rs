@@ -246,13 +246,9 @@ fn cell_of_key(key: u64) -> glam::IVec3 {
 /// The edge graph the curvature built, searched from the lower end (a handful of edges):
 /// a hash map of edges to faces cost 17 s and over a gigabyte at 4M vertices.
 fn faces_on_edge(graph: &EdgeGraph, a: u32, b: u32) -> impl Iterator<Item = u32> + '_ {
-    let (lo, hi) = (a.min(b), a.max(b));
-    let edge = graph
-        .edges_of(lo)
-        .iter()
-        .find(|&&e| graph.ends[e as usize] == [lo, hi]);
+    let edge = graph.edge_between(a, b);
     edge.into_iter()
-        .flat_map(|&e| graph.faces[e as usize])
+        .flat_map(|e| graph.faces[e as usize])
         .filter(|&f| f != NONE)
 }
 

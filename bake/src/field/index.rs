@@ -19,14 +19,7 @@ pub fn face_indices(
     triangles: &[[u32; 3]],
     field: &[C],
 ) -> Vec<i32> {
-    let edge_of = |a: u32, b: u32| -> Option<usize> {
-        let (lo, hi) = (a.min(b), a.max(b));
-        graph
-            .edges_of(lo)
-            .iter()
-            .map(|&e| e as usize)
-            .find(|&e| graph.ends[e] == [lo, hi])
-    };
+    let edge_of = |a: u32, b: u32| graph.edge_between(a, b).map(|e| e as usize);
     let wrap = |x: f64| x - TAU * angles::floor((x + PI) / TAU);
     let curvature_share = face_curvature(graph, positions, triangles);
     // Each vertex's and each edge's angle once, not once a face it is on.
