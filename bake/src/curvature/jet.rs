@@ -240,9 +240,10 @@ fn fit_lanes(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
 }
 
 /// [`fit_lanes`] in the widest vectors the CPU has: with AVX2 the four lanes are one 256-bit
-/// operation instead of two of x86-64's baseline 128-bit ones (curvature stage 0.27 -> 0.21 s
-/// on the 1M-vertex torus, 2 cores). The same bits either way: each lane takes the same IEEE
-/// operations, and Rust never fuses a multiply and an add.
+/// operation instead of two of x86-64's baseline 128-bit ones (curvature stage 0.22 -> 0.20 s
+/// on the 1M-vertex torus, 0.88 -> 0.77 s at 4M: medians of alternating runs, 2 cores). The
+/// same bits either way: each lane takes the same IEEE operations, and Rust never fuses a
+/// multiply and an add.
 fn fit_lanes_widest(lanes: &LanePoints) -> [Option<[f64; 3]>; LANES] {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
