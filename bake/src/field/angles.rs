@@ -63,7 +63,7 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
-/// `x.floor()` for |x| < 2^52, inline.
+/// `x.floor()` for |x| < 2^52, inline (also the flat regions' normal cells).
 pub fn floor(x: f64) -> f64 {
     let truncated = x as i64 as f64;
     truncated - (x < truncated) as i64 as f64

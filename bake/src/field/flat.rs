@@ -133,6 +133,8 @@ fn could_be_large(
     // Unit normals within `angle` of n lie within the chord 2 sin(angle / 2) of it, so within
     // the 27 cells of that size around n's cell.
     let cell = (2.0 * (0.5 * angle).sin()).max(1e-4);
+    // Floored inline: `f32::floor` is a call into libm on x86-64's baseline, three a triangle.
+    let floor = |x: f32| super::angles::floor(f64::from(x)) as i32;
     let cell_of = |n: Vec3| {
         let c = n / cell;
         glam::IVec3::new(floor(c.x), floor(c.y), floor(c.z))
@@ -220,13 +222,6 @@ fn could_be_large(
             }
         });
     could
-}
-
-/// `x.floor() as i32` for |x| < 2^31, inline: `f32::floor` is a call into libm on x86-64's
-/// baseline (no SSE4.1), three a triangle here.
-fn floor(x: f32) -> i32 {
-    let truncated = x as i32;
-    truncated - (x < truncated as f32) as i32
 }
 
 /// A cell of normal space (each coordinate in [-1/cell - 1, 1/cell], so within ±2^20 for any
@@ -436,29 +431,6 @@ mod tests {
         let d = by_edge[0].direction;
         // The square's longest edges are its diagonals inside, its sides on the border.
         assert!(d.x.abs() > 0.999 || d.y.abs() > 0.999, "along a side: {d}");
-    }
-
-    #[test]
-    fn the_inline_floor_is_floor() {
-        for x in [
-            -2.5f32,
-            -2.0,
-            -1e-7,
-            -0.0,
-            0.0,
-            1e-7,
-            0.999_999_9,
-            1.0,
-            3.5,
-            -1e4,
-            1e4,
-        ] {
-            assert_eq!(floor(x), x.floor() as i32, "{x}");
-        }
-        for i in 0..10_000 {
-            let x = (i as f32 * 0.618_034).sin() * 3000.0;
-            assert_eq!(floor(x), x.floor() as i32, "{x}");
-        }
     }
 
     #[test]
