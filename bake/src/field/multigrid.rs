@@ -100,7 +100,7 @@ impl<'a> Multigrid<'a> {
             transfers.push(transfer);
         }
         let bottom = DenseCholesky::new(coarse.last().unwrap_or(fine))?;
-        let zeros = |n: usize| vec![C::default(); n];
+        let zeros = super::solve::zeros;
         let work = transfers
             .iter()
             .enumerate()

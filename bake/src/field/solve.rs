@@ -83,7 +83,7 @@ impl System {
 
     /// b − A x.
     pub(super) fn residual(&self, b: &[C], x: &[C]) -> Vec<C> {
-        let mut r = vec![C::default(); b.len()];
+        let mut r = zeros(b.len());
         self.residual_into(b, x, &mut r);
         r
     }
@@ -115,6 +115,18 @@ impl System {
             .collect();
         partial.iter().sum()
     }
+}
+
+/// A vector of `n` zeros, written on every core. The solve's vectors are the bake's high-water
+/// mark of memory, so theirs is fresh memory, whose first touch is the kernel's page clearing:
+/// 0.55 s of one core for one vector of the 10M-vertex torus, written by `vec!`.
+pub(super) fn zeros(n: usize) -> Vec<C> {
+    rayon::iter::repeat_n(C::default(), n).collect()
+}
+
+/// A copy of `v`, written on every core (see [`zeros`]).
+pub(super) fn copied(v: &[C]) -> Vec<C> {
+    v.par_iter().copied().collect()
 }
 
 /// The length of the pieces a parallel sum is cut into (see [`dot`]).
@@ -187,7 +199,7 @@ fn jacobi_cg(
             .collect();
         partial.iter().sum::<f64>()
     };
-    let mut x = start.to_vec();
+    let mut x = copied(start);
     let mut r = system.residual(&system.rhs, &x);
     let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
     let mut p: Vec<C> = r
@@ -196,7 +208,7 @@ fn jacobi_cg(
         .map(|(r, d)| precondition(*r, *d))
         .collect();
     let mut rz = preconditioned_dot(&r);
-    let mut ap = vec![C::default(); n];
+    let mut ap = zeros(n);
     let mut iterations = 0;
     let mut residual = dot(&r, &r).sqrt() / b_norm;
     let mut history = vec![residual];
@@ -354,11 +366,11 @@ fn preconditioned_cg(
     let mut x = start;
     let mut r = system.residual(&system.rhs, &x);
     let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
-    let mut z = vec![C::default(); n];
+    let mut z = zeros(n);
     precondition(&r, &mut z);
-    let mut p = z.clone();
+    let mut p = copied(&z);
     let mut rz = dot(&r, &z);
-    let mut ap = vec![C::default(); n];
+    let mut ap = zeros(n);
     let mut iterations = 0;
     let mut residual = dot(&r, &r).sqrt() / b_norm;
     while residual > tolerance && iterations < max_iterations {
