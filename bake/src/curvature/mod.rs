@@ -143,6 +143,7 @@ fn each_vertex_group<T: Send + Sync + Copy + Default, S: Default>(
     let mut out: Vec<T> = rayon::iter::repeat_n(T::default(), count).collect();
     out.par_chunks_mut(BLOCK)
         .enumerate()
+        .with_max_len(1)
         .for_each(|(block, slots)| {
             let mut scratch = S::default();
             let vertices = block * BLOCK..block * BLOCK + slots.len();
