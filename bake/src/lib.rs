@@ -20,6 +20,7 @@ mod pipeline;
 mod progress;
 pub mod remote;
 pub mod report;
+mod rounding;
 pub mod tam;
 pub mod watch;
 

@@ -1,6 +1,6 @@
 //! Angles to within 3e-8 radians, inline: the singular-face count rounds a sum of angles to a
 //! whole number of turns, so it needs no correctly rounded arc cosine or arc tangent, and on
-//! x86-64's baseline libm's (and even `floor` and `round`) are calls. Six arc cosines, four arc
+//! x86-64's baseline libm's are calls (floor and round: [`crate::rounding`]). Six arc cosines, four arc
 //! tangents and four roundings a vertex were 0.1 s of CPU time of the 1M-vertex torus's bake.
 
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -63,19 +63,6 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
-/// `x.floor()` for |x| < 2^52, inline (also the flat regions' normal cells).
-pub fn floor(x: f64) -> f64 {
-    let truncated = x as i64 as f64;
-    truncated - (x < truncated) as i64 as f64
-}
-
-/// `x.round() as i32` (halves away from zero) for |x| < 2^31, inline.
-pub fn round_to_i32(x: f64) -> i32 {
-    let whole = x as i64;
-    let fraction = x - whole as f64;
-    (whole + (fraction >= 0.5) as i64 - (fraction <= -0.5) as i64) as i32
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,24 +99,5 @@ mod tests {
             assert_eq!(atan2(y, x), y.atan2(x), "({y}, {x})");
         }
         assert_eq!(atan2(0.0, 0.0), 0.0);
-    }
-
-    #[test]
-    fn floor_and_round_are_std_s() {
-        for i in -20_000..20_000 {
-            let x = i as f64 * 0.25 + if i % 3 == 0 { 1e-9 } else { 0.0 };
-            assert_eq!(floor(x), x.floor(), "{x}");
-            assert_eq!(round_to_i32(x), x.round() as i32, "{x}");
-        }
-        for x in [
-            0.499_999_999_999_999_94,
-            -0.499_999_999_999_999_94,
-            -0.0,
-            2.5,
-            -2.5,
-        ] {
-            assert_eq!(floor(x), x.floor(), "{x}");
-            assert_eq!(round_to_i32(x), x.round() as i32, "{x}");
-        }
     }
 }

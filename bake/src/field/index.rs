@@ -20,7 +20,7 @@ pub fn face_indices(
     field: &[C],
 ) -> Vec<i32> {
     let edge_of = |a: u32, b: u32| graph.edge_between(a, b).map(|e| e as usize);
-    let wrap = |x: f64| x - TAU * angles::floor((x + PI) / TAU);
+    let wrap = |x: f64| x - TAU * crate::rounding::floor((x + PI) / TAU);
     let curvature_share = face_curvature(graph, positions, triangles);
     // Each vertex's and each edge's angle once, not once a face it is on.
     let arg = |z: &C| angles::atan2(z.1, z.0);
@@ -41,7 +41,7 @@ pub fn face_indices(
                 };
                 turning += wrap(field_angle[y as usize] + r - field_angle[x as usize]);
             }
-            angles::round_to_i32((turning + 2.0 * k) / TAU)
+            crate::rounding::round_to_i32((turning + 2.0 * k) / TAU)
         })
         .collect()
 }

@@ -136,7 +136,10 @@ impl SortedGrid {
     }
 
     fn cell_of(&self, p: Vec3) -> glam::IVec3 {
-        ((p - self.min) / self.cell_size).floor().as_ivec3()
+        // Floored inline: `f32::floor` is a libm call on x86-64's baseline, three a vertex.
+        let floor = |x: f32| crate::rounding::floor(f64::from(x)) as i32;
+        let c = (p - self.min) / self.cell_size;
+        glam::IVec3::new(floor(c.x), floor(c.y), floor(c.z))
     }
 
     /// (vertex, the earliest vertex within its reach) for every vertex that has one.
