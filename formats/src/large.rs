@@ -4,9 +4,19 @@
 //! vertex streams, all fresh memory: faulting it in 4 KiB at a time was 40 % of the load on a
 //! 2-core VM. On Linux, whose transparent huge pages are commonly in `madvise` mode, advising a
 //! large buffer lets the kernel back it with 2 MiB pages instead (the read measured 107 → 67 ms).
+//!
+//! Only up to [`ADVISE_UP_TO_BYTES`]: above about 100 MB the same VM's huge pages were first
+//! touched at a quarter of the speed of its ordinary ones, as if the kernel ran out of huge pages
+//! it had lately used and handed out memory the hypervisor had taken back (a VM that reports its
+//! free memory to the host reports the huge-page-sized blocks). Reading a file into an advised
+//! buffer, against an ordinary one: 64 MB 10–12 ms against 26–31 ms; 128 MB 18–240 ms against
+//! 43–49 ms; 354 MB 447–484 ms against 93–96 ms; 890 MB 0.46–1.14 s against 0.24–0.29 s.
 
 /// Buffers below this size keep the allocator's ordinary pages.
 const ADVISE_FROM_BYTES: usize = 4 << 20;
+
+/// Buffers above this size keep them too (see above).
+const ADVISE_UP_TO_BYTES: usize = 96 << 20;
 
 /// Files from this size are read on two cores.
 const READ_IN_HALVES_FROM_BYTES: usize = 16 << 20;
@@ -69,7 +79,7 @@ pub(crate) fn vec_with_capacity<T>(capacity: usize) -> Vec<T> {
 fn advise_huge_pages<T>(v: &mut Vec<T>) {
     const HUGE_PAGE: usize = 2 << 20;
     let bytes = v.capacity() * std::mem::size_of::<T>();
-    if bytes < ADVISE_FROM_BYTES {
+    if !(ADVISE_FROM_BYTES..=ADVISE_UP_TO_BYTES).contains(&bytes) {
         return;
     }
     let start = v.as_mut_ptr() as usize;
