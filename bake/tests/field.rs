@@ -184,7 +184,7 @@ fn conjugate_gradients_agree_with_the_exact_solve_on_the_real_meshes() {
         let observe = |c: solve::Convergence| seen.lock().unwrap().push(c.iterations);
         let (iterative, convergence) = solve::iterative(
             &system,
-            &raw,
+            raw.clone(),
             defaults.tolerance,
             defaults.max_iterations,
             &observe,

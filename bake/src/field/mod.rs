@@ -173,21 +173,30 @@ fn doubled(x: f64, y: f64) -> C {
 
 /// The doubled angle of each vertex's maximum-curvature direction.
 pub fn doubled_angles(frames: &Frames, principal: &[Principal]) -> Vec<C> {
-    principal
-        .par_iter()
-        .enumerate()
-        .map(|(v, p)| doubled(p.d1.dot(frames.t1[v]) as f64, p.d1.dot(frames.t2[v]) as f64))
+    (0..principal.len())
+        .into_par_iter()
+        .map(|v| doubled_angle(frames, principal, v))
         .collect()
+}
+
+/// The doubled angle of vertex `v`'s maximum-curvature direction.
+fn doubled_angle(frames: &Frames, principal: &[Principal], v: usize) -> C {
+    let d1 = principal[v].d1;
+    doubled(d1.dot(frames.t1[v]) as f64, d1.dot(frames.t2[v]) as f64)
 }
 
 /// Unit direction of each vertex from its doubled angle; where the field vanishes, `fallback`.
 pub fn directions(frames: &Frames, field: &[C], fallback: &[C]) -> Vec<Vec3> {
+    directions_or(frames, field, |v| fallback[v])
+}
+
+/// [`directions`], with the fallback of vertex v as `fallback(v)`.
+fn directions_or(frames: &Frames, field: &[C], fallback: impl Fn(usize) -> C + Sync) -> Vec<Vec3> {
     field
         .par_iter()
-        .zip(fallback)
         .enumerate()
-        .map(|(v, (z, f))| {
-            let z = if z.norm() > 1e-9 { *z } else { *f };
+        .map(|(v, z)| {
+            let z = if z.norm() > 1e-9 { *z } else { fallback(v) };
             let theta = (z.arg() * 0.5) as f32;
             (frames.t1[v] * theta.cos() + frames.t2[v] * theta.sin()).normalize_or_zero()
         })
@@ -370,13 +379,13 @@ pub fn global_smoothing(
         weights,
         params.alignment,
     );
-    solve_global(&system, raw, params, observe)
+    solve_global(&system, raw.to_vec(), params, observe)
 }
 
 /// Solves the global smoothing's system with the chosen solver, from the raw field.
 fn solve_global(
     system: &System,
-    raw: &[C],
+    raw: Vec<C>,
     params: &FieldParams,
     observe: solve::Observer,
 ) -> Result<Vec<C>, String> {
@@ -412,7 +421,7 @@ pub fn line_field(
     let mut frames = frames(graph, positions, normals);
     let raw = doubled_angles(&frames, principal);
     let field = match params.smoothing {
-        Smoothing::None => raw.clone(),
+        Smoothing::None => raw,
         Smoothing::Thesis => thesis_smoothing(graph, &frames, &raw, weights, params.iterations),
         Smoothing::Global => {
             let system = global_system(
@@ -425,9 +434,11 @@ pub fn line_field(
                 params.alignment,
             );
             // The solve is the bake's peak of memory: the transport (16 bytes an edge, 48 MB
-            // of a 1M-vertex mesh) is let go for it and made again for the index below.
+            // of a 1M-vertex mesh) is let go for it and made again for the index below, and
+            // the raw field becomes the solve's start rather than being copied into it (its
+            // few uses after are recomputed where they fall).
             frames.transport = Vec::new();
-            let field = solve_global(&system, &raw, params, observe);
+            let field = solve_global(&system, raw, params, observe);
             drop(system);
             frames.transport = transport(graph, positions, &frames.t1, &frames.t2);
             field?
@@ -437,7 +448,8 @@ pub fn line_field(
     let (singular, dirs) = rayon::join(
         || singularities(&face_indices(graph, &frames, positions, triangles, &field)),
         || {
-            let mut dirs = directions(&frames, &field, &raw);
+            let raw = |v: usize| doubled_angle(&frames, principal, v);
+            let mut dirs = directions_or(&frames, &field, raw);
             for (d, t) in dirs.iter_mut().zip(&frames.t1) {
                 if *d == Vec3::ZERO {
                     *d = *t;

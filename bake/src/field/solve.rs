@@ -161,7 +161,7 @@ pub fn conjugate_gradient(
 ) -> (Vec<C>, Convergence) {
     jacobi_cg(
         system,
-        start,
+        copied(start),
         tolerance,
         max_iterations,
         &|_| false,
@@ -173,7 +173,7 @@ pub fn conjugate_gradient(
 /// far (the start's first).
 fn jacobi_cg(
     system: &System,
-    start: &[C],
+    start: Vec<C>,
     tolerance: f64,
     max_iterations: u32,
     give_up: &dyn Fn(&[f64]) -> bool,
@@ -199,7 +199,7 @@ fn jacobi_cg(
             .collect();
         partial.iter().sum::<f64>()
     };
-    let mut x = copied(start);
+    let mut x = start;
     let mut r = system.residual(&system.rhs, &x);
     let b_norm = dot(&system.rhs, &system.rhs).sqrt().max(1e-300);
     let mut p: Vec<C> = r
@@ -298,7 +298,7 @@ fn too_slow(residuals: &[f64], tolerance: f64) -> bool {
 /// both, counted on.
 pub fn iterative(
     system: &System,
-    start: &[C],
+    start: Vec<C>,
     tolerance: f64,
     max_iterations: u32,
     observe: Observer,
