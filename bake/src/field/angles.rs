@@ -1,7 +1,8 @@
 //! Angles to within 3e-8 radians, inline: the singular-face count rounds a sum of angles to a
 //! whole number of turns, so it needs no correctly rounded arc cosine or arc tangent, and on
-//! x86-64's baseline libm's are calls (floor and round: [`crate::rounding`]). Six arc cosines, four arc
-//! tangents and four roundings a vertex were 0.1 s of CPU time of the 1M-vertex torus's bake.
+//! x86-64's baseline libm's are calls (its floor and round: [`crate::rounding`]). Six arc
+//! cosines, four arc tangents and four roundings a vertex were 0.1 s of CPU time of the
+//! 1M-vertex torus's bake.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
