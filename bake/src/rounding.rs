@@ -9,6 +9,11 @@ pub fn floor(x: f64) -> f64 {
     truncated - (x < truncated) as i64 as f64
 }
 
+/// `x.floor() as i32` for an `f32`, inline: the grids' cell coordinates.
+pub fn floor_to_i32(x: f32) -> i32 {
+    floor(f64::from(x)) as i32
+}
+
 /// `x.round() as i32` (halves away from zero) for |x| < 2^31, inline.
 pub fn round_to_i32(x: f64) -> i32 {
     let whole = x as i64;
@@ -46,6 +51,7 @@ mod tests {
             f64::NAN,
         ] {
             assert_eq!(floor(x) as i32, x.floor() as i32, "{x}");
+            assert_eq!(floor_to_i32(x as f32), (x as f32).floor() as i32, "{x}");
         }
     }
 }

@@ -134,9 +134,9 @@ fn could_be_large(
     // the 27 cells of that size around n's cell.
     let cell = (2.0 * (0.5 * angle).sin()).max(1e-4);
     // Floored inline: `f32::floor` is a call into libm on x86-64's baseline, three a triangle.
-    let floor = |x: f32| crate::rounding::floor(f64::from(x)) as i32;
     let cell_of = |n: Vec3| {
         let c = n / cell;
+        let floor = crate::rounding::floor_to_i32;
         glam::IVec3::new(floor(c.x), floor(c.y), floor(c.z))
     };
     type Cells = HashMap<u64, f32, BuildCellHasher>;

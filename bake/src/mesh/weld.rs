@@ -137,7 +137,7 @@ impl SortedGrid {
 
     fn cell_of(&self, p: Vec3) -> glam::IVec3 {
         // Floored inline: `f32::floor` is a libm call on x86-64's baseline, three a vertex.
-        let floor = |x: f32| crate::rounding::floor(f64::from(x)) as i32;
+        let floor = crate::rounding::floor_to_i32;
         let c = (p - self.min) / self.cell_size;
         glam::IVec3::new(floor(c.x), floor(c.y), floor(c.z))
     }
