@@ -18,6 +18,10 @@ pub struct EdgeGraph {
     /// Edges around each vertex: `vertex_edges[offsets[v]..offsets[v + 1]]`.
     pub offsets: Vec<u32>,
     pub vertex_edges: Vec<u32>,
+    /// The other end of each of those edges, at the same places: the walks over neighbours (the
+    /// jet's rings, the comb) read it where a lookup of the edge's ends missed the cache, and it
+    /// is the field system's column array as it stands.
+    pub neighbours: Vec<u32>,
     /// Each vertex's barycentric dual area ([`vertex_areas`](super::normal_cycle::vertex_areas)),
     /// which the jet and the field both weigh by: made once, beside the graph's own passes.
     pub vertex_area: Vec<f32>,
@@ -29,14 +33,18 @@ impl EdgeGraph {
             [self.offsets[vertex as usize] as usize..self.offsets[vertex as usize + 1] as usize]
     }
 
+    /// The other ends of [`edges_of`](Self::edges_of)`(vertex)`, in the same order.
+    pub fn neighbours_of(&self, vertex: u32) -> &[u32] {
+        &self.neighbours
+            [self.offsets[vertex as usize] as usize..self.offsets[vertex as usize + 1] as usize]
+    }
+
     /// The edge between vertices `a` and `b`, if there is one: searched among the lower end's
-    /// edges (a handful).
+    /// neighbours (a handful).
     pub fn edge_between(&self, a: u32, b: u32) -> Option<u32> {
         let (lo, hi) = (a.min(b), a.max(b));
-        self.edges_of(lo)
-            .iter()
-            .find(|&&e| self.ends[e as usize] == [lo, hi])
-            .copied()
+        let at = self.neighbours_of(lo).iter().position(|&w| w == hi)?;
+        Some(self.edges_of(lo)[at])
     }
 
     pub fn other_end(&self, edge: u32, vertex: u32) -> u32 {
@@ -120,6 +128,7 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
         faces: Vec::with_capacity(count),
         offsets: Vec::new(),
         vertex_edges: Vec::new(),
+        neighbours: Vec::new(),
         vertex_area,
     };
     for (ends, faces, beta) in pieces.into_iter().flatten() {
@@ -138,9 +147,11 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
     }
     let mut fill = counts.clone();
     graph.vertex_edges = vec![0; graph.ends.len() * 2];
+    graph.neighbours = vec![0; graph.ends.len() * 2];
     for (e, [a, b]) in graph.ends.iter().enumerate() {
-        for v in [*a, *b] {
+        for (v, w) in [(*a, *b), (*b, *a)] {
             graph.vertex_edges[fill[v as usize] as usize] = e as u32;
+            graph.neighbours[fill[v as usize] as usize] = w;
             fill[v as usize] += 1;
         }
     }
@@ -282,5 +293,16 @@ mod tests {
             .position(|&e| e == [id(0, 0), id(1, 1)])
             .unwrap();
         assert_eq!(g.faces[shared], [0, 1], "the fin is the third face");
+        // Each vertex's neighbours are its edges' other ends, in the same order, and every
+        // edge is found again between its ends.
+        for v in 0..p.len() as u32 {
+            let others: Vec<u32> = g.edges_of(v).iter().map(|&e| g.other_end(e, v)).collect();
+            assert_eq!(g.neighbours_of(v), others.as_slice(), "vertex {v}");
+            for (&e, &w) in g.edges_of(v).iter().zip(g.neighbours_of(v)) {
+                assert_eq!(g.edge_between(v, w), Some(e));
+                assert_eq!(g.edge_between(w, v), Some(e));
+            }
+        }
+        assert_eq!(g.edge_between(id(0, 0), id(2, 2)), None);
     }
 }

@@ -54,8 +54,7 @@ fn neighbourhood(
     while ring < rings || (out.len() < min_points && ring < rings + 3) {
         let end = out.len();
         for i in start..end {
-            for &e in graph.edges_of(out[i]) {
-                let other = graph.other_end(e, out[i]);
+            for &other in graph.neighbours_of(out[i]) {
                 if !out.contains(&other) {
                     out.push(other);
                 }
@@ -314,12 +313,12 @@ pub fn jet(
 ) -> Vec<(Principal, f32)> {
     let vertex_area = &graph.vertex_area;
     let bending = |v: u32| {
-        let edges = graph.edges_of(v).iter();
-        let (beta_sum, length_sum) = edges.fold((0.0f32, 0.0f32), |(b, l), &e| {
-            let [p, q] = graph.ends[e as usize];
+        let edges = graph.edges_of(v).iter().zip(graph.neighbours_of(v));
+        // |p − q| = |q − p| to the bit: negating is exact.
+        let (beta_sum, length_sum) = edges.fold((0.0f32, 0.0f32), |(b, l), (&e, &w)| {
             (
                 b + graph.dihedral[e as usize].abs(),
-                l + positions[p as usize].distance(positions[q as usize]),
+                l + positions[v as usize].distance(positions[w as usize]),
             )
         });
         beta_sum / length_sum.max(1e-30)

@@ -27,8 +27,7 @@ pub fn comb(graph: &EdgeGraph, dirs: &mut [Vec3]) {
         let mut reached = start;
         loop {
             let from = dirs[reached as usize];
-            for &e in graph.edges_of(reached) {
-                let w = graph.other_end(e, reached);
+            for &w in graph.neighbours_of(reached) {
                 if !seen[w as usize] {
                     queue.push(from.dot(dirs[w as usize]).abs(), w, reached);
                 }

@@ -35,7 +35,8 @@ pub fn face_indices(
                 let (x, y) = (t[i], t[(i + 1) % 3]);
                 let Some(e) = edge_of(x, y) else { return 0 };
                 // Transport from y into x's frame (the conjugate of the edge's the other way).
-                let r = match graph.ends[e][0] == x {
+                // The edge's ends are lower first.
+                let r = match x < y {
                     true => transport_angle[e],
                     false => -transport_angle[e],
                 };

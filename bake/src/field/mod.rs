@@ -21,6 +21,7 @@ pub use num_complex_lite::C as Complex;
 use num_complex_lite::C;
 use rayon::prelude::*;
 pub use solve::{Convergence, System};
+use std::borrow::Cow;
 
 mod angles;
 mod comb;
@@ -283,57 +284,53 @@ const ROWS_PER_TASK: usize = 4096;
 
 /// The global solve: minimise Σ_edges w_e |z_a − r_e z_b|² + λ Σ_v A_v w_v |z_v − u_v|², with
 /// λ = alignment / (mean edge length)² so the balance does not depend on the mesh's scale.
-pub fn global_system(
-    graph: &EdgeGraph,
+pub fn global_system<'g>(
+    graph: &'g EdgeGraph,
     frames: &Frames,
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     raw: &[C],
     weights: &[f32],
     alignment: f64,
-) -> System {
+) -> System<'g> {
     let n = raw.len();
     let cot = cotan_weights(graph, positions, triangles);
     let area = &graph.vertex_area;
     let h = crate::curvature::mean_edge_length(graph, positions) as f64;
     let lambda = alignment / (h * h).max(1e-30);
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0u32);
-    for v in 0..n as u32 {
-        offsets.push(offsets[v as usize] + graph.edges_of(v).len() as u32);
-    }
     // Row v holds, for each edge e = (a, b) at v, −w r at column b if v is a, and the conjugate
-    // at column a if v is b. The rows are filled on every core, a block of them a task, each
-    // block one piece of both arrays (collected by rayon instead, the six million entries of a
-    // 1M-vertex mesh took 0.16 s of a 2-core machine, this 0.07 s).
-    let entries = offsets[n] as usize;
-    // Zeroed on every core too: the first touch of 72 MB of fresh memory (at 1M vertices) is
+    // at column a if v is b: its columns are the graph's neighbours of v, borrowed as they are.
+    // The values are filled on every core, a block of rows a task, each block one piece of the
+    // array (collected by rayon instead, the six million entries of a 1M-vertex mesh took 0.16 s
+    // of a 2-core machine, this 0.07 s).
+    let offsets = &graph.offsets;
+    // Zeroed on every core too: the first touch of 48 MB of fresh memory (at 1M vertices) is
     // itself tens of milliseconds of the kernel's page clearing.
-    let mut columns: Vec<u32> = rayon::iter::repeat_n(0, entries).collect();
     let mut values: Vec<solve::Entry> =
-        rayon::iter::repeat_n(solve::Entry::default(), entries).collect();
+        rayon::iter::repeat_n(solve::Entry::default(), graph.neighbours.len()).collect();
     let mut tasks = Vec::new();
-    let (mut columns_left, mut values_left) = (columns.as_mut_slice(), values.as_mut_slice());
+    let mut values_left = values.as_mut_slice();
     for first in (0..n).step_by(ROWS_PER_TASK) {
         let last = (first + ROWS_PER_TASK).min(n);
         let len = (offsets[last] - offsets[first]) as usize;
-        let (c, c_after) = columns_left.split_at_mut(len);
         let (v, v_after) = values_left.split_at_mut(len);
-        tasks.push((first..last, c, v));
-        (columns_left, values_left) = (c_after, v_after);
+        tasks.push((first..last, v));
+        values_left = v_after;
     }
-    tasks.into_par_iter().for_each(|(rows, columns, values)| {
-        let places = columns.iter_mut().zip(values.iter_mut());
-        let row_entries = rows.flat_map(|v| graph.edges_of(v as u32).iter().map(move |&e| (v, e)));
-        for ((column, value), (v, e)) in places.zip(row_entries) {
-            let [a, b] = graph.ends[e as usize];
+    tasks.into_par_iter().for_each(|(rows, values)| {
+        let row_entries = rows.flat_map(|v| {
+            let v = v as u32;
+            let edges = graph.edges_of(v).iter().zip(graph.neighbours_of(v));
+            edges.map(move |(&e, &w)| (v, e, w))
+        });
+        for (value, (v, e, w)) in values.iter_mut().zip(row_entries) {
             let t = frames.transport[e as usize];
-            let (c, r) = if a as usize == v {
-                (b, t)
-            } else {
-                (a, t.conj())
+            // An edge's ends are lower first: v is its first end where its neighbour is higher.
+            let r = match v < w {
+                true => t,
+                false => t.conj(),
             };
-            (*column, *value) = (c, solve::Entry::new(r.scale(-cot[e as usize])));
+            *value = solve::Entry::new(r.scale(-cot[e as usize]));
         }
     });
     let (diagonal, rhs): (Vec<f64>, Vec<C>) = (0..n)
@@ -351,8 +348,8 @@ pub fn global_system(
         .unzip();
     System {
         diagonal,
-        offsets,
-        columns,
+        offsets: Cow::Borrowed(offsets),
+        columns: Cow::Borrowed(&graph.neighbours),
         values,
         rhs,
     }

@@ -71,10 +71,10 @@ struct Work {
 }
 
 pub struct Multigrid<'a> {
-    fine: &'a System,
+    fine: &'a System<'a>,
     /// `transfers[l]` maps level l + 1 to level l; `coarse[l]` is level l + 1's matrix.
     transfers: Vec<Transfer>,
-    coarse: Vec<System>,
+    coarse: Vec<System<'static>>,
     bottom: DenseCholesky,
     /// `work[l]` for the cycle at level l.
     work: Vec<Work>,
@@ -83,7 +83,7 @@ pub struct Multigrid<'a> {
 impl<'a> Multigrid<'a> {
     /// The hierarchy of `fine`, or None where its coarsening stalls or the bottom matrix is not
     /// numerically definite.
-    pub fn new(fine: &'a System) -> Option<Multigrid<'a>> {
+    pub fn new(fine: &'a System<'a>) -> Option<Multigrid<'a>> {
         let (mut transfers, mut coarse) = (Vec::new(), Vec::<System>::new());
         loop {
             let matrix = coarse.last().unwrap_or(fine);
@@ -142,7 +142,7 @@ impl<'a> Multigrid<'a> {
 
 /// The hierarchy as one cycle reads it.
 struct Levels<'h> {
-    matrices: &'h [&'h System],
+    matrices: &'h [&'h System<'h>],
     transfers: &'h [Transfer],
     bottom: &'h DenseCholesky,
 }
@@ -286,7 +286,7 @@ fn members(aggregate: &[u32], count: usize) -> (Vec<u32>, Vec<u32>) {
 
 /// The coarse matrix PᴴAP, row by row on every core: each aggregate's members' rows, carried
 /// into the aggregate's frame and summed by coarse column.
-fn galerkin(a: &System, t: &Transfer) -> System {
+fn galerkin(a: &System, t: &Transfer) -> System<'static> {
     let n = t.coarse_count;
     let rows: Vec<(f64, Vec<(u32, C)>)> = (0..n)
         .into_par_iter()
@@ -314,23 +314,24 @@ fn galerkin(a: &System, t: &Transfer) -> System {
             (diagonal, entries)
         })
         .collect();
-    let mut system = System {
-        diagonal: Vec::with_capacity(n),
-        offsets: Vec::with_capacity(n + 1),
-        columns: Vec::new(),
-        values: Vec::new(),
-        rhs: Vec::new(),
-    };
-    system.offsets.push(0);
+    let (mut offsets, mut columns) = (Vec::with_capacity(n + 1), Vec::new());
+    let (mut diagonals, mut values) = (Vec::with_capacity(n), Vec::new());
+    offsets.push(0);
     for (diagonal, entries) in rows {
-        system.diagonal.push(diagonal);
+        diagonals.push(diagonal);
         for (column, value) in entries {
-            system.columns.push(column);
-            system.values.push(super::solve::Entry::new(value));
+            columns.push(column);
+            values.push(super::solve::Entry::new(value));
         }
-        system.offsets.push(system.columns.len() as u32);
+        offsets.push(columns.len() as u32);
     }
-    system
+    System {
+        diagonal: diagonals,
+        offsets: offsets.into(),
+        columns: columns.into(),
+        values,
+        rhs: Vec::new(),
+    }
 }
 
 /// A dense Hermitian Cholesky factor L (row-major, lower triangle) of the bottom level.

@@ -19,15 +19,17 @@ use faer::prelude::*;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{c64, Side};
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// Rows of the Hermitian matrix A and the right-hand side b of A z = b.
-pub struct System {
+pub struct System<'g> {
     pub diagonal: Vec<f64>,
     /// Off-diagonal entries of row v: `columns[offsets[v]..offsets[v + 1]]` and `values` at the
     /// same places (two arrays: a (u32, C) pair is padded to 24 bytes, 144 a vertex of the bake's
-    /// peak memory, against 120 apart).
-    pub offsets: Vec<u32>,
-    pub columns: Vec<u32>,
+    /// peak memory, against 120 apart). The mesh's system borrows both index arrays from its
+    /// edge graph (28 bytes a vertex fewer at the peak); a coarse level owns its own.
+    pub offsets: Cow<'g, [u32]>,
+    pub columns: Cow<'g, [u32]>,
     /// Each entry's real and imaginary parts in single precision ([`Entry`]).
     pub values: Vec<Entry>,
     pub rhs: Vec<C>,
@@ -59,7 +61,7 @@ impl Entry {
     }
 }
 
-impl System {
+impl System<'_> {
     pub(super) fn len(&self) -> usize {
         self.diagonal.len()
     }
@@ -319,7 +321,7 @@ pub fn iterative(
     let (x, more) = match multigrid(system, x, tolerance, left, &counted) {
         Ok(solved) => solved,
         // No hierarchy: Jacobi goes on.
-        Err(x) => conjugate_gradient(system, &x, tolerance, left, &counted),
+        Err(x) => jacobi_cg(system, x, tolerance, left, &|_| false, &counted),
     };
     let total = Convergence {
         iterations: done.iterations + more.iterations,
