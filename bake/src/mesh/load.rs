@@ -1,5 +1,6 @@
 //! The load stage: any supported file in, a glTF document and its surfaces out.
 
+use super::gltf_meshes::KeptWeld;
 use super::{
     crease_normals, parse_obj_metered, parse_ply_metered, surface_meshes, weld_surface,
     PrimitiveRange, RawMesh, SurfaceMesh,
@@ -252,6 +253,9 @@ fn convert(
         .map(Vec3::from)
         .collect();
     let mut welded_surface = None;
+    // The merge distance of a weld that merged nothing and gave the mesh its normals: the mesh
+    // is its own welded surface, kept without a copy of it.
+    let mut welded_itself = None;
     let normals: Vec<Vec3> = match raw.normals.take() {
         // glTF requires unit normals; files often store them unnormalised.
         Some(n) => n
@@ -262,7 +266,7 @@ fn convert(
             // Over the welded surface, so seams introduced by UV splits do not show, and split
             // where faces meet at a crease.
             meter.note("welding and normals");
-            let mut welded = weld_surface(&positions, &raw.triangles, weld.tolerance).into_owned();
+            let welded = weld_surface(&positions, &raw.triangles, weld.tolerance);
             let crease_angle = weld.crease_angle.to_radians();
             let smooth = weld.crease_angle >= 180.0
                 || super::creases::smooth_everywhere(
@@ -271,13 +275,19 @@ fn convert(
                     &welded.normals,
                     crease_angle,
                 );
-            if smooth {
+            if smooth && welded.merged_nothing() {
+                // Smooth across every edge, over the mesh itself (a scan's usual case): the
+                // normals are moved out, and nothing else is copied (36 MB at 1M vertices).
+                welded_itself = Some(welded.tolerance);
+                welded.normals.into_owned()
+            } else if smooth {
                 // Smooth across every edge: the welded surface's own normals.
                 let normals = welded.remap.iter().map(|&w| welded.normals[w as usize]);
                 let normals = normals.collect();
-                welded_surface = Some(welded);
+                welded_surface = Some(welded.into_owned());
                 normals
             } else {
+                let mut welded = welded.into_owned();
                 let split = crease_normals(
                     &welded.positions,
                     &welded.triangles,
@@ -324,9 +334,12 @@ fn convert(
         skipped_primitives: 0,
         weld: None,
     };
-    let normals_computed = welded_surface.is_some();
+    let normals_computed = welded_surface.is_some() || welded_itself.is_some();
     if let Some(welded) = welded_surface {
         mesh.keep_weld(weld.tolerance, welded);
+    }
+    if let Some(distance) = welded_itself {
+        mesh.weld = Some((weld.tolerance, KeptWeld::Itself { distance }));
     }
     let source = SourceDocument::Converted {
         name,
@@ -338,7 +351,6 @@ fn convert(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::gltf_meshes::KeptWeld;
     use std::borrow::Cow;
 
     #[test]
