@@ -67,11 +67,13 @@ mod tests {
 
     #[test]
     fn a_face_s_corner_angles_are_each_corner_s_angle() {
-        let p = [
+        // Hidden from the optimiser: LLVM folds an arc cosine of a constant in double precision,
+        // one ulp from libm's `acosf` at times, and would fold one side and not the other.
+        let p = std::hint::black_box([
             Vec3::ZERO,
             Vec3::new(2.0, 0.1, 0.0),
             Vec3::new(0.3, 1.0, 0.5),
-        ];
+        ]);
         let angles = corner_angles(&p);
         assert_eq!(angles, [0, 1, 2].map(|k| corner_angle(&p, k)));
         let sum: f32 = angles.iter().sum();
