@@ -5,11 +5,11 @@ use glam::Vec3;
 pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     use rayon::prelude::*;
     // Each face's unit normal and corner angles on every core, a block of faces at a time; then
-    // added to its corners' sums in face order, so each sum rounds as it would on one core.
+    // added to its corners' sums in face order, so each sum rounds as it would on one core. The
+    // next block is weighed while this one is added, so the adding does not idle a core.
     const FACES_PER_BLOCK: usize = 1 << 16;
-    let mut sums = vec![Vec3::ZERO; positions.len()];
-    let mut weighted: Vec<Option<(Vec3, [f32; 3])>> = Vec::new();
-    for block in triangles.chunks(FACES_PER_BLOCK) {
+    type Weighted = Vec<Option<(Vec3, [f32; 3])>>;
+    let weigh = |block: &[[u32; 3]], out: &mut Weighted| {
         block
             .par_iter()
             .map(|t| {
@@ -17,13 +17,28 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
                 let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
                 (face != Vec3::ZERO).then(|| (face, corner_angles(&p)))
             })
-            .collect_into_vec(&mut weighted);
-        for (t, w) in block.iter().zip(&weighted) {
+            .collect_into_vec(out)
+    };
+    let add = |block: &[[u32; 3]], weighted: &Weighted, sums: &mut [Vec3]| {
+        for (t, w) in block.iter().zip(weighted) {
             let Some((face, angles)) = w else { continue };
             for k in 0..3 {
                 sums[t[k] as usize] += *face * angles[k];
             }
         }
+    };
+    let mut sums = vec![Vec3::ZERO; positions.len()];
+    let blocks: Vec<&[[u32; 3]]> = triangles.chunks(FACES_PER_BLOCK).collect();
+    let (mut this, mut next) = (Weighted::new(), Weighted::new());
+    if let Some(first) = blocks.first() {
+        weigh(first, &mut this);
+    }
+    for (i, block) in blocks.iter().enumerate() {
+        rayon::join(
+            || add(block, &this, &mut sums),
+            || blocks.get(i + 1).map(|b| weigh(b, &mut next)),
+        );
+        std::mem::swap(&mut this, &mut next);
     }
     sums.into_par_iter()
         .map(|n| n.try_normalize().unwrap_or(Vec3::Z))
