@@ -82,8 +82,8 @@ mod tests {
 
     #[test]
     fn a_face_s_corner_angles_are_each_corner_s_angle() {
-        // Hidden from the optimiser: LLVM folds an arc cosine of a constant in double precision,
-        // one ulp from libm's `acosf` at times, and would fold one side and not the other.
+        // Hidden from the optimiser: a release build folded one side's arc cosine of this
+        // constant at compile time (one ulp from libm's `acosf`) and not the other's.
         let p = std::hint::black_box([
             Vec3::ZERO,
             Vec3::new(2.0, 0.1, 0.0),
