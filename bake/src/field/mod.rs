@@ -253,14 +253,13 @@ pub fn thesis_smoothing(
                     return raw[v];
                 }
                 let mut sum = C::default();
-                for &e in edges {
-                    let [a, b] = graph.ends[e as usize];
+                for (&e, &w) in edges.iter().zip(graph.neighbours_of(v as u32)) {
                     let t = frames.transport[e as usize];
-                    // transport[e] carries b into a; the reverse is its conjugate.
-                    let carried = if a as usize == v {
-                        t * z[b as usize]
-                    } else {
-                        t.conj() * z[a as usize]
+                    // transport[e] carries b into a (ends lower first); the reverse is its
+                    // conjugate.
+                    let carried = match (v as u32) < w {
+                        true => t * z[w as usize],
+                        false => t.conj() * z[w as usize],
                     };
                     sum = sum + carried;
                 }
