@@ -39,23 +39,26 @@ const fn moment_index(a: usize, b: usize) -> usize {
     a * (2 * MOMENT_DEGREE + 3 - a) / 2 + b
 }
 
-/// The vertex and its neighbours within `rings` edge steps (more if that gives too few points).
+/// The vertex and its neighbours within `rings` edge steps (more if that gives too few points),
+/// in the order a breadth-first walk meets them.
 fn neighbourhood(
     graph: &EdgeGraph,
     vertex: u32,
     rings: u32,
     min_points: usize,
+    taken: &mut VertexBits,
     out: &mut Vec<u32>,
 ) {
     out.clear();
     out.push(vertex);
+    taken.insert(vertex);
     let mut start = 0;
     let mut ring = 0;
     while ring < rings || (out.len() < min_points && ring < rings + 3) {
         let end = out.len();
         for i in start..end {
             for &other in graph.neighbours_of(out[i]) {
-                if !out.contains(&other) {
+                if taken.insert(other) {
                     out.push(other);
                 }
             }
@@ -65,6 +68,34 @@ fn neighbourhood(
         }
         start = end;
         ring += 1;
+    }
+    taken.remove_all(out);
+}
+
+/// A set of a mesh's vertices, one bit each, empty between neighbourhoods. A valence-6
+/// neighbourhood is three rings (37 vertices, for the 20 points a cubic needs), and scanning the
+/// list so far at each of its 114 neighbour visits was a sixth of the curvature stage (a
+/// hashed set was no faster); the bits of a 1M-vertex mesh, 125 KB, stay in cache.
+#[derive(Default)]
+struct VertexBits(Vec<u64>);
+
+impl VertexBits {
+    /// Adds `v`; false if it was there already.
+    fn insert(&mut self, v: u32) -> bool {
+        let (word, bit) = (v as usize / 64, 1u64 << (v % 64));
+        if word >= self.0.len() {
+            self.0.resize(word + 1, 0);
+        }
+        let was = self.0[word] & bit != 0;
+        self.0[word] |= bit;
+        !was
+    }
+
+    /// Empties the set, which holds `vertices` and nothing else.
+    fn remove_all(&mut self, vertices: &[u32]) {
+        for &v in vertices {
+            self.0[v as usize / 64] &= !(1u64 << (v % 64));
+        }
     }
 }
 
@@ -293,10 +324,11 @@ fn fit(
     Some((shape?, t1, t2))
 }
 
-/// One thread's buffers for the vertices it fits: a neighbourhood's indices, points and areas,
-/// and the points of the vertices fitted together.
+/// One thread's buffers for the vertices it fits: the vertices taken so far, a neighbourhood's
+/// indices, points and areas, and the points of the vertices fitted together.
 #[derive(Default)]
 struct Neighbourhood {
+    taken: VertexBits,
     ring: Vec<u32>,
     points: Vec<DVec3>,
     areas: Vec<f64>,
@@ -326,6 +358,7 @@ pub fn jet(
     let fit_group =
         |buffers: &mut Neighbourhood, vertices: std::ops::Range<u32>, out: &mut Vec<_>| {
             let Neighbourhood {
+                taken,
                 ring,
                 points,
                 areas,
@@ -333,7 +366,7 @@ pub fn jet(
             } = buffers;
             lanes.clear();
             for v in vertices.clone() {
-                neighbourhood(graph, v, rings, 2 * TERMS, ring);
+                neighbourhood(graph, v, rings, 2 * TERMS, taken, ring);
                 points.clear();
                 points.extend(ring.iter().map(|&i| positions[i as usize].as_dvec3()));
                 areas.clear();
@@ -362,6 +395,60 @@ pub fn jet(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_neighbourhood_is_the_breadth_first_walk_and_leaves_the_set_empty() {
+        // A grid of 12 × 9 vertices with its diagonals in both directions, and a vertex joined
+        // to a far corner, so that rings reach back into ones already taken.
+        let (w, h) = (12u32, 9u32);
+        let id = |i: u32, j: u32| j * w + i;
+        let positions: Vec<Vec3> = (0..w * h)
+            .map(|v| Vec3::new((v % w) as f32, (v / w) as f32, 0.0))
+            .collect();
+        let mut triangles = Vec::new();
+        for j in 0..h - 1 {
+            for i in 0..w - 1 {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                match (i + j) % 2 {
+                    0 => triangles.extend([[a, b, c], [a, c, d]]),
+                    _ => triangles.extend([[a, b, d], [b, c, d]]),
+                }
+            }
+        }
+        triangles.push([id(5, 4), id(11, 8), id(6, 4)]);
+        let graph = crate::curvature::edges::edge_graph(&positions, &triangles);
+        // The walk as written first: each ring's new vertices, in the order they are met.
+        let walk = |vertex: u32, rings: u32, min_points: usize| {
+            let mut out = vec![vertex];
+            let (mut start, mut ring) = (0, 0);
+            while ring < rings || (out.len() < min_points && ring < rings + 3) {
+                let end = out.len();
+                for i in start..end {
+                    for &other in graph.neighbours_of(out[i]) {
+                        if !out.contains(&other) {
+                            out.push(other);
+                        }
+                    }
+                }
+                if out.len() == end {
+                    break;
+                }
+                (start, ring) = (end, ring + 1);
+            }
+            out
+        };
+        let (mut taken, mut out) = (VertexBits::default(), Vec::new());
+        for (rings, min_points) in [(1, 0), (2, 20), (3, 20), (1, 60)] {
+            for v in 0..w * h {
+                neighbourhood(&graph, v, rings, min_points, &mut taken, &mut out);
+                assert_eq!(out, walk(v, rings, min_points), "vertex {v}, {rings} rings");
+                assert!(
+                    taken.0.iter().all(|&word| word == 0),
+                    "the set is left empty"
+                );
+            }
+        }
+    }
 
     #[test]
     fn moment_indices_follow_the_order_of_accumulation() {

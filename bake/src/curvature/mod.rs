@@ -114,9 +114,10 @@ pub fn estimate(
 /// that a progress display can show the count and the rate.
 pub type VerticesDone<'a> = &'a (dyn Fn(usize) + Sync);
 
-/// `per_vertex` of every vertex `0..count`, in order, on every core; `S` is scratch space reused
-/// within a block of vertices, and `done` is told of each block finished.
-fn each_vertex<T: Send + Sync + Copy + Default, S: Default>(
+/// `per_vertex` of every vertex `0..count`, in order, on every core; `S` is scratch space, one
+/// for each block of vertices running at once and handed on to the blocks after, and `done` is
+/// told of each block finished.
+fn each_vertex<T: Send + Sync + Copy + Default, S: Default + Send>(
     count: usize,
     done: VerticesDone,
     per_vertex: impl Fn(&mut S, u32) -> T + Sync,
@@ -129,7 +130,7 @@ fn each_vertex<T: Send + Sync + Copy + Default, S: Default>(
 /// [`each_vertex`] for an estimator that handles `group` consecutive vertices at a time:
 /// `per_group` appends the results of the vertices it is given (`group` of them, fewer at the
 /// end) to its output.
-fn each_vertex_group<T: Send + Sync + Copy + Default, S: Default>(
+fn each_vertex_group<T: Send + Sync + Copy + Default, S: Default + Send>(
     count: usize,
     group: usize,
     done: VerticesDone,
@@ -141,11 +142,15 @@ fn each_vertex_group<T: Send + Sync + Copy + Default, S: Default>(
     // from a flat_map instead, they were joined on one core: at 10M vertices 360 MB copied into
     // fresh memory, about 0.8 s while the other core waited.
     let mut out: Vec<T> = rayon::iter::repeat_n(T::default(), count).collect();
+    // A block takes the scratch a finished block gave back, so there are only as many as
+    // blocks run at once (the jet's holds a bit for every vertex of the mesh).
+    let spare = std::sync::Mutex::new(Vec::new());
+    let spare_scratch = || spare.lock().unwrap_or_else(|e| e.into_inner());
     out.par_chunks_mut(BLOCK)
         .enumerate()
         .with_max_len(1)
         .for_each(|(block, slots)| {
-            let mut scratch = S::default();
+            let mut scratch: S = spare_scratch().pop().unwrap_or_default();
             let vertices = block * BLOCK..block * BLOCK + slots.len();
             let mut results = Vec::with_capacity(slots.len());
             for first in vertices.clone().step_by(group) {
@@ -157,6 +162,7 @@ fn each_vertex_group<T: Send + Sync + Copy + Default, S: Default>(
                 *slot = result;
             }
             done(slots.len());
+            spare_scratch().push(scratch);
         });
     out
 }
@@ -226,9 +232,14 @@ mod tests {
         );
         assert_eq!(reported.into_inner(), count);
         assert!(out.iter().enumerate().all(|(i, &(v, _))| v as usize == i));
-        // The scratch space lives for one block.
-        assert_eq!(out[4096].1, 1);
-        assert_eq!(out[4095].1, 4096);
+        // A block keeps one scratch space from its first vertex to its last.
+        for block in out.chunks(4096) {
+            assert!(block.windows(2).all(|w| w[1].1 == w[0].1 + 1));
+        }
+        // A scratch space is made only for a block that found none handed on: at most one for
+        // each block running at once.
+        let made = out.iter().filter(|&&(_, calls)| calls == 1).count();
+        assert!((1..=rayon::current_num_threads().min(3)).contains(&made));
     }
 
     #[test]
