@@ -72,10 +72,10 @@ fn neighbourhood(
     taken.remove_all(out);
 }
 
-/// A set of a mesh's vertices, one bit each, empty between neighbourhoods. A valence-6
-/// neighbourhood is three rings (37 vertices, for the 20 points a cubic needs), and scanning the
-/// list so far at each of its 114 neighbour visits was a sixth of the curvature stage (a
-/// hashed set was no faster); the bits of a 1M-vertex mesh, 125 KB, stay in cache.
+/// A set of a mesh's vertices, one bit each, empty between neighbourhoods. Scanning the list so
+/// far at each neighbour visit (42 of them for the two rings of a valence-6 vertex, 19
+/// vertices) cost a tenth of the curvature stage, and a small hash set was no faster; the bits
+/// of a 1M-vertex mesh, 125 KB, stay in cache.
 #[derive(Default)]
 struct VertexBits(Vec<u64>);
 
