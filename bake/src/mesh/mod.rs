@@ -6,6 +6,7 @@
 //! writer asks for it ([`SourceModel::document`]).
 
 mod creases;
+mod decimal;
 mod gltf_meshes;
 mod lines;
 mod load;

@@ -1,6 +1,7 @@
 //! Wavefront OBJ: `v`, `vt`, `vn` and `f` (any polygon, fan-triangulated; negative indices allowed).
 //! Other statements (groups, materials, lines) carry nothing the bake uses and are skipped.
 
+use super::decimal::plain_f32;
 use super::lines::{piece_count, pieces_at_line_ends};
 use super::RawMesh;
 use crate::Meter;
@@ -137,6 +138,14 @@ fn parse_piece(text: &str, exact: bool) -> Result<Statements, String> {
 }
 
 fn statement(line: &str, exact: bool, out: &mut Statements) -> Result<(), String> {
+    match plain_statement(line.as_bytes(), exact, out) {
+        true => Ok(()),
+        false => general_statement(line, exact, out),
+    }
+}
+
+/// Any statement, as [`statement`] reads it.
+fn general_statement(line: &str, exact: bool, out: &mut Statements) -> Result<(), String> {
     // A byte loop: lines are short, and this runs once per line.
     let line = match line.bytes().position(|b| b == b'#') {
         Some(i) => &line[..i],
@@ -162,6 +171,67 @@ fn statement(line: &str, exact: bool, out: &mut Statements) -> Result<(), String
         _ => {}
     }
     Ok(())
+}
+
+/// `v x y z` and `f i j k …` in their plainest forms, read straight from the bytes: numbers
+/// that [`plain_f32`] reads, and positive vertex indices alone. These are most of a large file
+/// (and read in about half the time of [`statement`]'s general reading, which gives the same
+/// result). False, with nothing added, for any other line, which [`statement`] then reads.
+fn plain_statement(line: &[u8], exact: bool, out: &mut Statements) -> bool {
+    match line {
+        [b'v', b' ' | b'\t', rest @ ..] => {
+            let mut words = plain_words(rest);
+            let mut position = [0.0f32; 3];
+            for value in &mut position {
+                match words.next().and_then(plain_f32) {
+                    Some(v) => *value = v,
+                    None => return false,
+                }
+            }
+            if words.next().is_some() {
+                return false;
+            }
+            out.positions.push(position);
+            true
+        }
+        [b'f', b' ' | b'\t', rest @ ..] => {
+            let (first, reach) = (out.corners.len(), out.reach[0]);
+            let defined = out.positions.len() as i64;
+            for word in plain_words(rest) {
+                // 1-based; a plain word has at most nine digits, so no overflow.
+                let index = match word.len() {
+                    1..=9 if word.iter().all(u8::is_ascii_digit) => {
+                        word.iter().fold(0i64, |n, &d| n * 10 + (d - b'0') as i64) - 1
+                    }
+                    _ => -1,
+                };
+                if index < 0 || (exact && index >= defined) {
+                    // Not plain, 0, or out of range: the general reading says which.
+                    out.corners.truncate(first);
+                    out.reach[0] = reach;
+                    return false;
+                }
+                let ahead = &mut out.reach[0].ahead;
+                *ahead = (*ahead).max(index - defined);
+                out.corners.push([index as u32, NONE, NONE]);
+            }
+            let size = out.corners.len() - first;
+            if size < 3 {
+                out.corners.truncate(first);
+                out.reach[0] = reach;
+                return false;
+            }
+            out.sizes.push(size as u32);
+            true
+        }
+        _ => false,
+    }
+}
+
+/// The words of a plain line: split at spaces and tabs (other whitespace is not plain).
+fn plain_words(rest: &[u8]) -> impl Iterator<Item = &[u8]> {
+    rest.split(|&b| b == b' ' || b == b'\t')
+        .filter(|word| !word.is_empty())
 }
 
 /// One `v`, `v/vt`, `v//vn` or `v/vt/vn` word of a face, resolved (see [`parse_piece`]).
@@ -352,9 +422,12 @@ fn floats<const N: usize>(words: &mut std::str::SplitAsciiWhitespace) -> Result<
         let word = words
             .next()
             .ok_or_else(|| format!("expected {N} numbers"))?;
-        *value = word
-            .parse()
-            .map_err(|_| format!("{word:?} is not a number"))?;
+        *value = match plain_f32(word.as_bytes()) {
+            Some(v) => v,
+            None => word
+                .parse()
+                .map_err(|_| format!("{word:?} is not a number"))?,
+        };
         if !value.is_finite() {
             return Err(format!("non-finite value {word}"));
         }
@@ -454,6 +527,63 @@ mod tests {
                 err.starts_with(&format!("line {}:", line + 1)) && err.contains("out of range"),
                 "{err}"
             );
+        }
+    }
+
+    /// What a piece's statements hold, to compare two readings of it.
+    fn held(s: &Statements) -> impl PartialEq + std::fmt::Debug {
+        let bits = |p: &[[f32; 3]]| p.iter().map(|v| v.map(f32::to_bits)).collect::<Vec<_>>();
+        let reach = s.reach.map(|r| (r.ahead, r.behind));
+        let t = s
+            .texcoords
+            .iter()
+            .map(|v| v.map(f32::to_bits))
+            .collect::<Vec<_>>();
+        let lists = (s.corners.clone(), s.sizes.clone(), s.relative.clone(), t);
+        (bits(&s.positions), bits(&s.normals), lists, reach)
+    }
+
+    #[test]
+    fn plain_lines_read_as_the_general_reading_reads_them() {
+        let lines = [
+            "v 1 2 3",
+            "v -0.5 +2.25 .5",
+            "v\t2.699945\t0.000000\t-0.008796",
+            "v 16777217 0.1 0.2",
+            "v 1e3 2 3",
+            "v 1 2 3 1.0",
+            "v 1 2",
+            "v 1 2 x",
+            "vt 0.5 0.5",
+            "vn 0 0 1",
+            "f 1 2 3",
+            "f 1  2   3 ",
+            "f 0001 2 3 4 5",
+            "f 1 2",
+            "f 0 1 2",
+            "f 1 2 99",
+            "f -1 -2 -3",
+            "f 1/1 2/1 3/1",
+            "f 1//1 2//1 3//1",
+            "f 1234567890 1 2",
+            "f 1 2 3 # a comment",
+            "f 3 2 1\r",
+        ];
+        for exact in [true, false] {
+            for line in lines {
+                let mut both = Statements::default();
+                let mut general = Statements::default();
+                for prefix in [
+                    "v 0 0 0", "v 1 0 0", "v 0 1 0", "v 1 1 0", "v 2 2 2", "vt 0 0", "vn 0 0 1",
+                ] {
+                    statement(prefix, exact, &mut both).unwrap();
+                    general_statement(prefix, exact, &mut general).unwrap();
+                }
+                let read = statement(line, exact, &mut both);
+                let expected = general_statement(line, exact, &mut general);
+                assert_eq!(read, expected, "{line:?}, exact {exact}");
+                assert_eq!(held(&both), held(&general), "{line:?}, exact {exact}");
+            }
         }
     }
 

@@ -1,5 +1,6 @@
 //! The common ASCII PLY layout, one row a line, read in pieces on every core.
 
+use super::super::decimal::plain_f64;
 use super::{common_layout, CommonLayout, Element, RawMesh};
 use rayon::prelude::*;
 
@@ -121,7 +122,11 @@ impl AsciiLayout {
             let mut words = line.split_ascii_whitespace();
             if row < self.vertices {
                 for value in values.iter_mut() {
-                    *value = words.next()?.parse().ok()?;
+                    let word = words.next()?;
+                    *value = match plain_f64(word.as_bytes()) {
+                        Some(v) => v,
+                        None => word.parse().ok()?,
+                    };
                 }
                 let p = self.xyz.map(|s| values[s] as f32);
                 if words.next().is_some() || p.iter().any(|c| !c.is_finite()) {
