@@ -66,20 +66,23 @@ const VERTICES_PER_TASK: usize = 1024;
 /// Builds the edge graph. Degenerate triangles (repeated vertex) are skipped. Edges are numbered
 /// in the order of their (lower, higher) end, and each lists its faces in index order.
 pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
-    // The areas' sum runs on one core, in face order: beside the half-edges' sort.
-    let (half, vertex_area) = rayon::join(
+    // The areas' sum runs on one core, in face order: beside the half-edges' sort. The faces'
+    // normals are made once, not once for each edge of a face.
+    let (half, (vertex_area, face_normal)) = rayon::join(
         || half_edges_by_lower_end(positions.len(), triangles),
-        || super::normal_cycle::vertex_areas(positions, triangles),
+        || {
+            let areas = super::normal_cycle::vertex_areas(positions, triangles);
+            (areas, crate::mesh::face_normals(positions, triangles))
+        },
     );
-    let face_normal = |f: u32| {
-        let t = triangles[f as usize].map(|i| positions[i as usize]);
-        (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero()
-    };
     let dihedral = |a: u32, b: u32, faces: [u32; 2]| {
         if faces[1] == NONE {
             return 0.0;
         }
-        let (n1, n2) = (face_normal(faces[0]), face_normal(faces[1]));
+        let (n1, n2) = (
+            face_normal[faces[0] as usize],
+            face_normal[faces[1] as usize],
+        );
         let angle = n1.dot(n2).clamp(-1.0, 1.0).acos();
         // Convex when the second face's far vertex lies below the first face's plane.
         let far = triangles[faces[1] as usize]
@@ -120,7 +123,7 @@ pub fn edge_graph(positions: &[Vec3], triangles: &[[u32; 3]]) -> EdgeGraph {
             edges
         })
         .collect();
-    drop(half);
+    drop((half, face_normal));
     let count = pieces.iter().map(Vec::len).sum();
     let mut graph = EdgeGraph {
         ends: Vec::with_capacity(count),

@@ -24,10 +24,8 @@ pub fn feature_edges(
     part_of_face: &[u32],
     crease_angle: f32,
 ) -> Vec<FeatureEdge> {
-    let normal = |f: u32| {
-        let p = triangles[f as usize].map(|i| positions[i as usize]);
-        (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
-    };
+    // Made once, not once for each edge of a face.
+    let normal = crate::mesh::face_normals(positions, triangles);
     use rayon::prelude::*;
     let min_cos = crease_angle.cos();
     let role = |&[f, g]: &[u32; 2]| {
@@ -37,7 +35,7 @@ pub fn feature_edges(
         if part_of_face[f as usize] != part_of_face[g as usize] {
             return Some(LineRole::Part);
         }
-        let (a, b) = (normal(f), normal(g));
+        let (a, b) = (normal[f as usize], normal[g as usize]);
         let creased = a != Vec3::ZERO && b != Vec3::ZERO && a.dot(b) <= min_cos;
         creased.then_some(LineRole::Crease)
     };

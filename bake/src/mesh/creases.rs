@@ -39,13 +39,7 @@ pub fn crease_edges(
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
     // 0 shades every face flat: every edge is a crease, whatever its neighbours.
     let every_edge = crease_angle <= 0.0;
-    let normals: Vec<Vec3> = triangles
-        .par_iter()
-        .map(|t| {
-            let p = t.map(|i| positions[i as usize]);
-            (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
-        })
-        .collect();
+    let normals = super::face_normals(positions, triangles);
     // Every side of every face (edge, face, side k from corner k to k + 1), grouped by edge.
     let mut sides: Vec<((u32, u32), u32, u8)> = triangles
         .iter()
@@ -144,11 +138,7 @@ pub fn crease_normals(
     triangles: &[[u32; 3]],
     crease_angle: f32,
 ) -> CreaseNormals {
-    let face = |t: &[u32; 3]| {
-        let p = t.map(|i| welded_positions[i as usize]);
-        (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
-    };
-    let faces: Vec<Vec3> = welded_triangles.iter().map(face).collect();
+    let faces = super::face_normals(welded_positions, welded_triangles);
     let creases = crease_edges(welded_positions, welded_triangles, crease_angle);
     // The triangles around each welded vertex (corner lists, CSR).
     let mut start = vec![0u32; welded_positions.len() + 1];

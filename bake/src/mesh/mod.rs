@@ -21,7 +21,7 @@ pub use gltf_meshes::{surface_meshes, PrimitiveRange, SurfaceMesh};
 pub use load::{
     load_model, load_model_from, load_model_metered, read_source, SourceFormat, SourceModel,
 };
-pub use normals::vertex_normals;
+pub use normals::{face_normals, vertex_normals};
 pub use obj::{parse_obj, parse_obj_metered};
 pub use ply::{parse_ply, parse_ply_metered};
 pub use topology::{topology, Topology};

@@ -45,6 +45,19 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
         .collect()
 }
 
+/// Each triangle's unit normal (zero for a degenerate one), on every core: for the passes over
+/// edges, which would otherwise make each face's normal once for each of its edges.
+pub fn face_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    use rayon::prelude::*;
+    triangles
+        .par_iter()
+        .map(|t| {
+            let p = t.map(|i| positions[i as usize]);
+            (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
+        })
+        .collect()
+}
+
 /// [`corner_angle`] at each corner of `p`, with each edge normalised once, not twice: corner k
 /// lies between the unit edges k and k + 2 turned round, and turning a vector round is exact,
 /// so the bits are the same.
