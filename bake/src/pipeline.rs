@@ -113,6 +113,50 @@ impl FlatVertices {
 /// How far a triangle's shading normals may be from its face's for it to be part of a plane.
 const SHADED_FLAT_DEGREES: f32 = 0.25;
 
+/// How far apart, at most, the shading normals of one triangle of a mesh must be for its flat
+/// regions to be looked for, as the length of their difference (0.02°, in radians). A plane's
+/// inner triangles have equal normals to float precision (those at its border may be bent
+/// towards a neighbouring face by up to [`SHADED_FLAT_DEGREES`]); a smooth-shaded curve's turn
+/// from vertex to vertex, by 0.23° on the 10M-vertex benchmark torus, whose faces they are
+/// within [`SHADED_FLAT_DEGREES`] of: without this test the region pass ran on all of it (0.75 s
+/// of its 15 s bake, 0.3 s at 4M) and found nothing.
+const PLANE_INSIDE_SPREAD: f32 = 3.5e-4;
+
+/// Whether each triangle of `mesh` is shaded flat: its shading normals are its face's within
+/// [`SHADED_FLAT_DEGREES`]. A plane's are to float precision, a smooth-shaded tessellated
+/// curve's are off by half a step (0.36 degrees on the 1M-vertex benchmark torus), which keeps
+/// it out before any region is grown (growing regions over the torus cost 2.5 s of its 6 s
+/// bake). The curvature's confidence is no test: on the planes of a CAD assembly it is often
+/// high (a mean of 0.6 on the 2CylinderEngine's flat-shaded faces), because the curvature ball
+/// around a vertex near a bolt hole or an edge takes in the crease.
+///
+/// None where no region can form, and the regions' per-triangle arrays (26 bytes a triangle)
+/// are not made: without a triangle shaded flat (a smooth-shaded scan or coarse tessellated
+/// curve), or without one whose shading normals are one normal, the inside of a plane (a finely
+/// tessellated curve).
+fn shaded_flat(mesh: &SurfaceMesh) -> Option<Vec<bool>> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let shading = SHADED_FLAT_DEGREES.to_radians().cos();
+    let inside_a_plane = AtomicBool::new(false);
+    let shaded_flat: Vec<bool> = mesh
+        .triangles
+        .par_iter()
+        .map(|t| {
+            let p = t.map(|i| mesh.positions[i as usize]);
+            let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+            let n = t.map(|i| mesh.normals[i as usize]);
+            let flat = n.iter().all(|n| n.dot(face) >= shading);
+            let spread = (n[0] - n[1]).length().max((n[0] - n[2]).length());
+            if flat && spread <= PLANE_INSIDE_SPREAD {
+                inside_a_plane.store(true, Ordering::Relaxed);
+            }
+            flat
+        })
+        .collect();
+    inside_a_plane.into_inner().then_some(shaded_flat)
+}
+
 fn flat_vertices(
     graph: &crate::curvature::EdgeGraph,
     mesh: &SurfaceMesh,
@@ -128,31 +172,11 @@ fn flat_vertices(
         return out;
     }
     // Regions on the welded surface (UV seams do not cut a face), whose triangles are the
-    // source's in the same order. A triangle counts where its shading normals are its face's
-    // within SHADED_FLAT_DEGREES: a plane's are to float precision, a smooth-shaded tessellated
-    // curve's are off by half a step (0.36 degrees on the 1M-vertex benchmark torus), which
-    // keeps it out before any region is grown (growing regions over the torus cost 2.5 s of its
-    // 6 s bake). The curvature's confidence is no test: on the planes of a CAD assembly it is
-    // often high (a mean of 0.6 on the 2CylinderEngine's flat-shaded faces), because the
-    // curvature ball around a vertex near a bolt hole or an edge takes in the crease.
-    let same = params.flat_angle.to_radians().cos();
-    let shading = SHADED_FLAT_DEGREES.to_radians().cos();
-    use rayon::prelude::*;
-    let shaded_flat: Vec<bool> = mesh
-        .triangles
-        .par_iter()
-        .map(|t| {
-            let p = t.map(|i| mesh.positions[i as usize]);
-            let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
-            t.iter()
-                .all(|&i| mesh.normals[i as usize].dot(face) >= shading)
-        })
-        .collect();
-    // Without a triangle shaded flat no region can form (a smooth-shaded scan or tessellated
-    // curve), and the regions' per-triangle arrays, 26 bytes a triangle, are not made.
-    if !shaded_flat.contains(&true) {
+    // source's in the same order.
+    let Some(shaded_flat) = shaded_flat(mesh) else {
         return out;
-    }
+    };
+    let same = params.flat_angle.to_radians().cos();
     let (region_of_triangle, regions) = crate::field::flat_regions(
         graph,
         &welded.positions,
@@ -165,8 +189,7 @@ fn flat_vertices(
             params.flat_direction,
         ),
     );
-    // Finely tessellated curved surfaces (the 4M-vertex benchmark torus: its shading normals
-    // are within a quarter degree of its faces') grow candidate regions and keep none.
+    // Curved surfaces that pass `shaded_flat` grow candidate regions and keep none.
     if regions.is_empty() {
         return out;
     }
@@ -761,8 +784,74 @@ fn write_output(
 
 #[cfg(test)]
 mod tests {
-    use super::{match_signs_to_the_field, relative_uri};
+    use super::{match_signs_to_the_field, relative_uri, shaded_flat};
+    use crate::mesh::SurfaceMesh;
+    use glam::Vec3;
     use std::path::Path;
+
+    /// A band of `segments` quads around a unit cylinder, smooth-shaded (normals radial).
+    fn cylinder_band(segments: u32) -> SurfaceMesh {
+        let mut positions = Vec::new();
+        let mut normals = Vec::new();
+        for i in 0..segments {
+            let a = i as f32 / segments as f32 * std::f32::consts::TAU;
+            let n = Vec3::new(a.cos(), a.sin(), 0.0);
+            positions.extend([n, n + Vec3::Z * 0.01]);
+            normals.extend([n, n]);
+        }
+        let triangles = (0..segments)
+            .flat_map(|i| {
+                let (a, b) = (2 * i, 2 * ((i + 1) % segments));
+                [[a, b, b + 1], [a, b + 1, a + 1]]
+            })
+            .collect();
+        surface(positions, normals, triangles)
+    }
+
+    fn surface(positions: Vec<Vec3>, normals: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> SurfaceMesh {
+        SurfaceMesh {
+            mesh: 0,
+            name: String::new(),
+            positions,
+            normals,
+            triangles,
+            primitives: Vec::new(),
+            skipped_primitives: 0,
+            weld: None,
+        }
+    }
+
+    #[test]
+    fn only_a_mesh_with_the_inside_of_a_plane_is_searched_for_flat_regions() {
+        // Coarse: the normals are off the faces by half a step of 0.72 degrees.
+        assert_eq!(shaded_flat(&cylinder_band(500)), None);
+        // Fine (a step of 0.24 degrees): every face is within a quarter degree of its normals,
+        // which differ from each other, so no face is inside a plane.
+        let fine = cylinder_band(1500);
+        assert_eq!(shaded_flat(&fine), None);
+        // A plane of 4 x 4 quads beside it, its border vertices' normals bent by 0.1 degree
+        let mut mesh = fine;
+        let first = mesh.positions.len() as u32;
+        let bent = Vec3::new(0.0, (0.1f32).to_radians().sin(), 1.0).normalize();
+        for j in 0..5 {
+            for i in 0..5 {
+                mesh.positions.push(Vec3::new(i as f32, j as f32, 5.0));
+                let border = i == 0 || j == 0 || i == 4 || j == 4;
+                mesh.normals.push(if border { bent } else { Vec3::Z });
+            }
+        }
+        let id = |i: u32, j: u32| first + j * 5 + i;
+        for j in 0..4 {
+            for i in 0..4 {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                mesh.triangles.extend([[a, b, c], [a, c, d]]);
+            }
+        }
+        // towards the cylinder: the plane's inside makes the search run, over every face shaded
+        // flat (the plane's border too; the cylinder's faces, which no region will keep).
+        let flat = shaded_flat(&mesh).expect("the plane's inside makes the search run");
+        assert!(flat.len() == 2 * 1500 + 32 && flat.iter().all(|&f| f));
+    }
 
     #[test]
     fn a_flat_region_takes_the_sign_of_the_field_around_it() {
