@@ -197,31 +197,31 @@ fn plain_statement(line: &[u8], exact: bool, out: &mut Statements) -> bool {
         [b'f', b' ' | b'\t', rest @ ..] => {
             let (first, reach) = (out.corners.len(), out.reach[0]);
             let defined = out.positions.len() as i64;
-            for word in plain_words(rest) {
-                // 1-based; a plain word has at most nine digits, so no overflow.
-                let index = match word.len() {
-                    1..=9 if word.iter().all(u8::is_ascii_digit) => {
-                        word.iter().fold(0i64, |n, &d| n * 10 + (d - b'0') as i64) - 1
-                    }
-                    _ => -1,
-                };
-                if index < 0 || (exact && index >= defined) {
+            let plain = 'face: {
+                for word in plain_words(rest) {
+                    // 1-based; a plain word has at most nine digits, so no overflow.
+                    let index = match word.len() {
+                        1..=9 if word.iter().all(u8::is_ascii_digit) => {
+                            word.iter().fold(0i64, |n, &d| n * 10 + (d - b'0') as i64) - 1
+                        }
+                        _ => -1,
+                    };
                     // Not plain, 0, or out of range: the general reading says which.
-                    out.corners.truncate(first);
-                    out.reach[0] = reach;
-                    return false;
+                    if index < 0 || (exact && index >= defined) {
+                        break 'face false;
+                    }
+                    let ahead = &mut out.reach[0].ahead;
+                    *ahead = (*ahead).max(index - defined);
+                    out.corners.push([index as u32, NONE, NONE]);
                 }
-                let ahead = &mut out.reach[0].ahead;
-                *ahead = (*ahead).max(index - defined);
-                out.corners.push([index as u32, NONE, NONE]);
-            }
-            let size = out.corners.len() - first;
-            if size < 3 {
+                out.corners.len() - first >= 3
+            };
+            if !plain {
                 out.corners.truncate(first);
                 out.reach[0] = reach;
                 return false;
             }
-            out.sizes.push(size as u32);
+            out.sizes.push((out.corners.len() - first) as u32);
             true
         }
         _ => false,
