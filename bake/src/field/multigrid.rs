@@ -284,46 +284,65 @@ fn members(aggregate: &[u32], count: usize) -> (Vec<u32>, Vec<u32>) {
     (start, members)
 }
 
+/// Coarse rows that one task of [`galerkin`] fills.
+const ROWS_PER_TASK: usize = 4096;
+
 /// The coarse matrix PᴴAP, row by row on every core: each aggregate's members' rows, carried
-/// into the aggregate's frame and summed by coarse column.
+/// into the aggregate's frame and summed by coarse column. A task fills a block of rows into
+/// arrays of its own with one row's scratch, and the blocks are joined in order (a `Vec` a row,
+/// then joined row by row, took 0.07 s of the dragon's finest level against 0.03 s).
 fn galerkin(a: &System, t: &Transfer) -> System<'static> {
     let n = t.coarse_count;
-    let rows: Vec<(f64, Vec<(u32, C)>)> = (0..n)
+    let blocks: Vec<CoarseRows> = (0..n.div_ceil(ROWS_PER_TASK))
         .into_par_iter()
-        .map(|c| {
-            let mut diagonal = 0.0;
+        .map(|block| {
+            let rows = block * ROWS_PER_TASK..((block + 1) * ROWS_PER_TASK).min(n);
+            let mut out = CoarseRows::default();
             let mut entries: Vec<(u32, C)> = Vec::new();
-            for &v in t.members_of(c) {
-                let v = v as usize;
-                diagonal += a.diagonal[v];
-                let pv = t.phase[v].conj();
-                for (u, entry) in a.row(v) {
-                    let value = pv * entry * t.phase[u as usize];
-                    let d = t.aggregate[u as usize];
-                    if d as usize == c {
-                        // Within the aggregate: the pair (v, u) and (u, v) add to a real number.
-                        diagonal += value.0;
-                    } else if let Some(e) = entries.iter_mut().find(|e| e.0 == d) {
-                        e.1 = e.1 + value;
-                    } else {
-                        entries.push((d, value));
+            for c in rows {
+                entries.clear();
+                let mut diagonal = 0.0;
+                for &v in t.members_of(c) {
+                    let v = v as usize;
+                    diagonal += a.diagonal[v];
+                    let pv = t.phase[v].conj();
+                    for (u, entry) in a.row(v) {
+                        let value = pv * entry * t.phase[u as usize];
+                        let d = t.aggregate[u as usize];
+                        if d as usize == c {
+                            // Within the aggregate: the pair (v, u) and (u, v) add to a real
+                            // number.
+                            diagonal += value.0;
+                        } else if let Some(e) = entries.iter_mut().find(|e| e.0 == d) {
+                            e.1 = e.1 + value;
+                        } else {
+                            entries.push((d, value));
+                        }
                     }
                 }
+                entries.sort_by_key(|e| e.0);
+                out.diagonals.push(diagonal);
+                out.lengths.push(entries.len() as u32);
+                for &(column, value) in &entries {
+                    out.columns.push(column);
+                    out.values.push(super::solve::Entry::new(value));
+                }
             }
-            entries.sort_by_key(|e| e.0);
-            (diagonal, entries)
+            out
         })
         .collect();
-    let (mut offsets, mut columns) = (Vec::with_capacity(n + 1), Vec::new());
-    let (mut diagonals, mut values) = (Vec::with_capacity(n), Vec::new());
-    offsets.push(0);
-    for (diagonal, entries) in rows {
-        diagonals.push(diagonal);
-        for (column, value) in entries {
-            columns.push(column);
-            values.push(super::solve::Entry::new(value));
+    let entries: usize = blocks.iter().map(|b| b.columns.len()).sum();
+    let mut offsets = Vec::with_capacity(n + 1);
+    let (mut columns, mut values) = (Vec::with_capacity(entries), Vec::with_capacity(entries));
+    let mut diagonals = Vec::with_capacity(n);
+    offsets.push(0u32);
+    for block in blocks {
+        diagonals.extend(block.diagonals);
+        for length in block.lengths {
+            offsets.push(offsets[offsets.len() - 1] + length);
         }
-        offsets.push(columns.len() as u32);
+        columns.extend(block.columns);
+        values.extend(block.values);
     }
     System {
         diagonal: diagonals,
@@ -332,6 +351,15 @@ fn galerkin(a: &System, t: &Transfer) -> System<'static> {
         values,
         rhs: Vec::new(),
     }
+}
+
+/// A block of the coarse matrix's rows, as one task of [`galerkin`] fills it.
+#[derive(Default)]
+struct CoarseRows {
+    diagonals: Vec<f64>,
+    lengths: Vec<u32>,
+    columns: Vec<u32>,
+    values: Vec<super::solve::Entry>,
 }
 
 /// A dense Hermitian Cholesky factor L (row-major, lower triangle) of the bottom level.
